@@ -1,0 +1,35 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>strainbeam_ros</name>
+  <version>0.1.0</version>
+  <description>
+    Real-time simulation of very flexible wings with the strain-based
+    geometrically nonlinear beam formulation of Su and Cesnik (2011):
+    a solver library, a command line, and the ROS 2 node wing_node
+    (wrench inputs; pose, strain, gauge, marker and diagnostics outputs)
+    with an optional rerun mirror. The rerun mirror needs the pip package
+    rerun-sdk (not a rosdep key: pip install "rerun-sdk==0.41.*").
+  </description>
+  <maintainer email="strainbeam@example.com">strainbeam_ros maintainers</maintainer>
+  <license>MIT</license>
+
+  <buildtool_depend>ament_python</buildtool_depend>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

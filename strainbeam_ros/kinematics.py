@@ -264,8 +264,8 @@ class Kinematics:
             st.Hs = H[self.joint_start]
             # W[k, j] = G_k^-1 dE_k,j H_start(k)   (4x3)
             st.W = np.einsum("kab,kjbc,kcd->kjad", st.Ginv, st.dE, st.Hs)
-            Jk = np.einsum("nab,kjbc->nkjac", G, st.W) * self.Df[:, :, None, None, None]
-            st.J = Jk[:, :ne] + Jk[:, ne:]
+            Jk = np.einsum("nab,kjbc->nackj", G, st.W) * self.Df[:, None, None, :, None]
+            st.J = Jk[:, :, :, :ne] + Jk[:, :, :, ne:]
         if order >= 2:
             st.d2E = res[2]
         return st
@@ -275,8 +275,8 @@ class KinState:
     """Kinematics at one strain state.
 
     H (N, 4, 3): node positions and frames in B; G (N, 4, 4) cumulative
-    transfers; J (N, n_e, 4, 4, 3) = dH_n / d eps_{e,j} (the paper's J_he,
-    node-major) when evaluated with order >= 1.
+    transfers; J (N, 4, 3, n_e, 4): J[n, a, c, e, j] = dH_n[a, c] /
+    d eps_{e,j} (the paper's J_he) when evaluated with order >= 1.
     """
 
     def __init__(self, kin, eps, H, G):
@@ -288,23 +288,23 @@ class KinState:
     # -- derived Jacobians -------------------------------------------------
     def J_flat(self) -> np.ndarray:
         """J_he as (N*4*3, n_strains) with row order (node, row, column)."""
-        N, ne = self.kin.n_nodes, self.kin.n_elements
-        return self.J.transpose(0, 3, 4, 1, 2).reshape(N * 12, ne * 4)
+        N = self.kin.n_nodes
+        return self.J.reshape(N * 12, -1)
 
     def J_p(self, node: int) -> np.ndarray:
         """J_pe of one node: (3, n_strains), body frame [m per strain unit]."""
-        return self.J[node, :, :, 0, :].reshape(-1, 3).T
+        return self.J[node, 0].reshape(3, -1)
 
     def J_theta_local(self, node: int) -> np.ndarray:
         """J_te of one node in local components (dtheta_x, dtheta_y,
         dtheta_z) = (w_z.dw_y, w_x.dw_z, w_y.dw_x): (3, n_strains)."""
         w = self.H[node, 1:]
-        Jn = self.J[node].reshape(-1, 4, 3)          # (ns, 4, 3)
-        return np.stack([Jn[:, 2] @ w[2], Jn[:, 3] @ w[0], Jn[:, 1] @ w[1]])
+        Jn = self.J[node].reshape(4, 3, -1)
+        return np.stack([w[2] @ Jn[2], w[0] @ Jn[3], w[1] @ Jn[1]])
 
     def velocity(self, eps_dot: np.ndarray) -> np.ndarray:
         """H' = J eps' (N, 4, 3) [m/s, 1/s]."""
-        return np.einsum("nejac,ej->nac", self.J, np.asarray(eps_dot).reshape(-1, 4))
+        return self.J_flat().dot(np.ravel(eps_dot)).reshape(-1, 4, 3)
 
     def accel_quadratic(self, eps_dot: np.ndarray, Hdot=None) -> np.ndarray:
         """J_he' eps' (N, 4, 3): the part of H'' that is quadratic in the

@@ -205,9 +205,12 @@ class Checker:
 
     def relocate(self, exc: ModelError) -> ModelError:
         """Add the line number to an error raised without one (Model.index)."""
-        if self.lines and "(line " not in exc.reason:
-            return self.error(exc.key, exc.reason)
-        return exc
+        key = exc.key
+        if key.endswith(".root.s.s"):     # Model.index passes '...root.s' to node_at
+            key = key[:-2]
+        if "(line " not in exc.reason:
+            return self.error(key, exc.reason)
+        return ModelError(exc.file, key, exc.reason)
 
     # -- structure -----------------------------------------------------------
     def mapping(self, value, path: str, required=(), optional=(), what="a mapping"):
@@ -324,9 +327,11 @@ def _unknown_key_reason(key, valid) -> str:
 
 
 def _unknown_value_reason(value, valid, what="value") -> str:
-    close = difflib.get_close_matches(value, list(valid), n=1, cutoff=0.6)
-    hint = f"did you mean '{close[0]}'?" if close else f"expected one of: {', '.join(valid)}"
-    return f"unknown {what} '{value}' ({hint})"
+    valid = list(valid)
+    close = difflib.get_close_matches(value, valid, n=1, cutoff=0.6)
+    listed = ", ".join(valid[:12]) + (", ..." if len(valid) > 12 else "")
+    hint = f"did you mean '{close[0]}'? " if close else ""
+    return f"unknown {what} '{value}' ({hint}expected one of: {listed})"
 
 
 # --------------------------------------------------------------------------
@@ -649,13 +654,18 @@ def _parse_section(raw, path, ck: Checker) -> Section:
 
 
 def _check_symmetric(a, path, ck: Checker, what):
-    scale = np.abs(a).max()
-    asym = np.abs(a - a.T).max()
-    if asym > SYMMETRY_RTOL * max(scale, 1e-300):
-        i, j = np.unravel_index(np.argmax(np.abs(a - a.T)), a.shape)
+    """Symmetry within SYMMETRY_RTOL, entry by entry, relative to the
+    natural scale of an off-diagonal term, sqrt(|a_ii a_jj|) (or the entry
+    itself when larger)."""
+    d = np.sqrt(np.abs(np.outer(np.diag(a), np.diag(a))))
+    scale = np.maximum(np.maximum(np.abs(a), np.abs(a.T)), d)
+    scale = np.where(scale > 0, scale, 1e-300)
+    rel = np.abs(a - a.T) / scale
+    if rel.max() > SYMMETRY_RTOL:
+        i, j = np.unravel_index(np.argmax(rel), a.shape)
         raise ck.error(path, f"{what} must be symmetric (relative tolerance "
-                             f"{SYMMETRY_RTOL:g}): entry [{i}][{j}] = {a[i, j]:.6g} but "
-                             f"[{j}][{i}] = {a[j, i]:.6g}")
+                             f"{SYMMETRY_RTOL:g}): entry [{i}][{j}] = {a[i, j]:.9g} but "
+                             f"[{j}][{i}] = {a[j, i]:.9g}")
 
 
 def _parse_lumped(raw, path, ck: Checker, members) -> LumpedMass:

@@ -30,7 +30,7 @@ class BeamSystem:
 
     Attributes (SI): ``K`` (n_s, n_s) block-diagonal stiffness ``k ds``;
     ``C`` (n_s, n_s) damping ``alpha k ds``; ``eps0`` (n_s,) stress-free
-    strain; ``Mk`` sparse (12N, 12N) mass acting on flattened H; ``Nw``
+    strain; ``M4`` sparse (4N, 4N) mass acting on H (each entry times I_3); ``Nw``
     (N, 4) gravity weights (so that the gravity load is ``Nw[:, :, None] *
     g``); ``g`` (3,) gravity acceleration in B [m/s^2].
     """
@@ -82,7 +82,6 @@ class BeamSystem:
         M4 = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                            shape=(4 * N, 4 * N)).tocsr()
         self.M4 = M4
-        self.Mk = sp.kron(M4, sp.identity(3), format="csr")
         self.Nw = Nw
         self.g = np.asarray(model.gravity, float)
         self.f_gravity = Nw[:, :, None] * self.g[None, None, :]
@@ -101,15 +100,20 @@ class BeamSystem:
     def M_FF(self, st) -> np.ndarray:
         """Generalized mass J_he^T M J_he (n_s, n_s)."""
         Jf = st.J_flat()
-        return Jf.T @ (self.Mk @ Jf)
+        MJ = (self.M4 @ st.J.reshape(4 * self.N, -1)).reshape(Jf.shape)
+        return Jf.T @ MJ
 
     def inertia_force(self, st, acc_nodes: np.ndarray) -> np.ndarray:
         """J_he^T M H'' for node accelerations H'' (N, 4, 3)."""
-        return st.J_flat().T @ (self.Mk @ acc_nodes.ravel())
+        return st.adjoint(self.mass_times(acc_nodes))
+
+    def mass_times(self, acc_nodes: np.ndarray) -> np.ndarray:
+        """M H'' as node loads (N, 4, 3)."""
+        return (self.M4 @ acc_nodes.reshape(4 * self.N, 3)).reshape(-1, 4, 3)
 
     def kinetic_energy(self, st, eps_dot) -> float:
-        Hd = st.velocity(eps_dot).ravel()
-        return 0.5 * float(Hd @ (self.Mk @ Hd))
+        Hd = st.velocity(eps_dot).reshape(4 * self.N, 3)
+        return 0.5 * float(np.sum(Hd * (self.M4 @ Hd)))
 
     def strain_energy(self, eps) -> float:
         d = np.ravel(eps) - self.eps0
@@ -161,11 +165,10 @@ class BeamSystem:
             self._dist_cache[key] = (nodes, w)
         return self._dist_cache[key]
 
-    def external_force(self, st, loads: LoadSet, t: float, tangent: bool = False):
-        """Generalized external load R_ext (n_s,) = J^T f(H) (gravity plus
-        point and distributed loads; paper R_F without the K eps0 term) and,
-        with ``tangent``, its exact derivative dR_ext/d eps (n_s, n_s;
-        needs ``st`` of order 2).  Returns (R, dR or None, f)."""
+    def node_load_matrix(self, st, loads: LoadSet, t: float):
+        """f (N, 4, 3): gravity, point and distributed loads as loads
+        conjugate to H at the state ``st`` (follower components turned with
+        the nodes), plus the per-node intensities (Fd, Md, Ff, Mf, mu)."""
         Fd, Md, Ff, Mf = self.node_loads(loads, t)
         W = st.H[:, 1:]                                  # rows w_x, w_y, w_z
         f = self.f_gravity.copy()
@@ -174,8 +177,16 @@ class BeamSystem:
         f[:, 1] += mu[:, 2:3] * W[:, 1]
         f[:, 2] += mu[:, 0:1] * W[:, 2]
         f[:, 3] += mu[:, 1:2] * W[:, 0]
-        Jf = st.J_flat()
-        R = Jf.T @ f.ravel()
+        return f, (Fd, Md, Ff, Mf, mu)
+
+    def external_force(self, st, loads: LoadSet, t: float, tangent: bool = False):
+        """Generalized external load R_ext (n_s,) = J^T f(H) (gravity plus
+        point and distributed loads; paper R_F without the K eps0 term) and,
+        with ``tangent``, its exact derivative dR_ext/d eps (n_s, n_s;
+        needs ``st`` of order 2).  Returns (R, dR or None, f)."""
+        f, (Fd, Md, Ff, Mf, mu) = self.node_load_matrix(st, loads, t)
+        W = st.H[:, 1:]
+        R = st.adjoint(f)
         if not tangent:
             return R, None, f
         dR = st.hessian_contract(f)

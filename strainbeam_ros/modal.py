@@ -1,0 +1,83 @@
+"""Natural frequencies and mode shapes about a static equilibrium.
+
+Linearizing Eq. 68 about a static state ``eps_s`` (at rest, so the
+velocity terms vanish) gives ``M_FF(eps_s) x'' + K_t x = 0`` with the
+tangent ``K_t = K - dR_ext/d eps`` (+ constraint curvature).  Constraints
+are eliminated with a null-space basis ``Z`` of their Jacobian ``A``
+(``x = Z q``), so the eigenproblem is ``Z^T K_t Z q = w^2 Z^T M_FF Z q``.
+Follower loads make ``K_t`` non-symmetric; the general eigensolver is
+then used and complex pairs are reported by their real frequency.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from .static import StaticProblem, solve_static
+from .system import BeamSystem
+
+
+@dataclass
+class ModalResult:
+    """frequencies_hz (ascending, count), omega (rad/s), strain_shapes
+    (count, n_e, 4), node_shapes (count, N, 3) body-frame position shapes
+    (each normalized to unit largest node displacement), static (the
+    StaticResult linearized about, or None for the undeformed state)."""
+
+    frequencies_hz: np.ndarray
+    omega: np.ndarray
+    strain_shapes: np.ndarray
+    node_shapes: np.ndarray
+    static: object = None
+
+
+def solve_modes(model, loads=None, count: int = 6, system: BeamSystem = None,
+                static=None) -> ModalResult:
+    """Lowest ``count`` modes of ``model``.  With ``loads`` (or gravity in
+    the model) they are taken about the static equilibrium under them."""
+    sys = system or BeamSystem(model)
+    has_load = (loads is not None and not loads.is_empty()) or np.any(sys.g != 0)
+    if static is None and has_load:
+        static = solve_static(model, loads, system=sys)
+    eps = static.eps.ravel() if static is not None else sys.eps0.copy()
+    lam = static.lam if static is not None else np.zeros(0)
+    prob = StaticProblem(sys, loads if has_load else None)
+    st = sys.kin.evaluate(eps.reshape(-1, 4), order=2)
+    _, T, _, _ = prob.residual(eps, lam if lam.size else np.zeros(prob.cons.m),
+                               1.0 if has_load else 0.0)
+    ns = sys.ns
+    Kt = T[:ns, :ns]
+    M = sys.M_FF(st)
+    if prob.cons.m:
+        _, A = prob.cons.evaluate(st)
+        Z = sla.null_space(A)
+        Kr, Mr = Z.T @ Kt @ Z, Z.T @ M @ Z
+    else:
+        Z = None
+        Kr, Mr = Kt, M
+    count = int(min(count, Kr.shape[0]))
+    symmetric = np.allclose(Kr, Kr.T, rtol=1e-9, atol=1e-12 * np.abs(Kr).max())
+    if symmetric:
+        w2, vec = sla.eigh(0.5 * (Kr + Kr.T), 0.5 * (Mr + Mr.T),
+                           subset_by_index=[0, count - 1])
+    else:
+        w2, vec = sla.eig(Kr, Mr)
+        order = np.argsort(np.abs(w2))
+        w2, vec = w2[order][:count], vec[:, order][:, :count]
+        w2, vec = w2.real, vec.real
+    omega = np.sqrt(np.abs(w2)) * np.sign(w2)
+    x = vec if Z is None else Z @ vec
+    Jp = st.J[:, 0].reshape(sys.N, 3, ns)
+    nodes = np.einsum("ncs,sk->knc", Jp, x)
+    scale = np.abs(nodes).reshape(count, -1).max(axis=1)
+    scale[scale == 0] = 1.0
+    # sign convention: largest node component positive
+    big = np.abs(nodes.reshape(count, -1)).argmax(axis=1)
+    sign = np.sign(nodes.reshape(count, -1)[np.arange(count), big])
+    sign[sign == 0] = 1.0
+    f = sign / scale
+    return ModalResult(omega / (2 * np.pi), omega, (x * f).T.reshape(count, -1, 4),
+                       nodes * f[:, None, None], static)

@@ -1,0 +1,524 @@
+"""The ``strainbeam`` command line (also ``python -m strainbeam_ros``).
+
+Subcommands::
+
+    strainbeam static    MODEL [--loads LOADS] [--method newton|fixed_point] [--json]
+    strainbeam modes     MODEL [--loads LOADS] [--count K] [--json]
+    strainbeam transient MODEL --loads LOADS --duration T --dt DT
+                         [--rho-inf R] [--csv OUT] [--every N] [--quiet]
+
+All positions and axes are in the model's body frame B [m]; strains are per
+element ``[eps_x, k_x, k_y, k_z]`` [-, 1/m, 1/m, 1/m].
+
+Exit codes: 0 success, 2 bad input (model or load file, arguments,
+unreadable or unwritable file), 3 solver failure (no convergence,
+divergence), 1 internal error.  Every error is one line on stderr,
+``strainbeam: error: <message>``, never a traceback (set
+``STRAINBEAM_TRACEBACK=1`` to see one for internal errors).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+from . import __version__
+from .errors import ModelError, SolverError
+
+PROG = "strainbeam"
+EXIT_INPUT = 2
+EXIT_SOLVER = 3
+EXIT_INTERNAL = 1
+
+_COMPONENTS = ("eps_x", "k_x", "k_y", "k_z")
+_COMPONENT_NAMES = ("extension", "twist", "flat bending", "edge bending")
+
+
+class _UsageError(Exception):
+    """A bad command line (exit 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser whose errors are one line and an exception, not
+    usage text and sys.exit, so main() prints them uniformly."""
+
+    def error(self, message):
+        sub = self.prog[len(PROG):].strip()
+        hint = f"see '{self.prog} --help'"
+        raise _UsageError(f"{sub + ': ' if sub else ''}{message} ({hint})")
+
+
+def _positive_float(text):
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(x) or x <= 0.0:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
+    return x
+
+
+def _positive_int(text):
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
+    return n
+
+
+def _rho_inf(text):
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (0.0 <= x <= 1.0):
+        raise argparse.ArgumentTypeError(f"must be in [0, 1], got {text!r}")
+    return x
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argparse parser of ``strainbeam`` (exposed for docs and tests)."""
+    p = _Parser(prog=PROG, description="Strain-based geometrically nonlinear beams "
+                "(Su & Cesnik 2011): static, modal and transient solutions of a model file.",
+                epilog="Exit codes: 0 ok, 2 bad input, 3 solver failure. File formats: "
+                       "docs/file-formats.md.")
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    s = sub.add_parser("static", help="static equilibrium under loads and gravity",
+                       description="Static equilibrium of MODEL under LOADS (signals "
+                                   "evaluated at t = 0) and the model's gravity.")
+    s.add_argument("model", metavar="MODEL", help="model file (YAML)")
+    s.add_argument("--loads", metavar="LOADS", help="load file (YAML); default: no loads")
+    s.add_argument("--method", choices=("newton", "fixed_point"), default="newton",
+                   help="newton (default: Newton with load stepping) or fixed_point "
+                        "(the paper's Eq. 69/70 iteration)")
+    s.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+    m = sub.add_parser("modes", help="natural frequencies and mode shapes",
+                       description="Natural frequencies and mode shapes about the "
+                                   "undeformed state or, with --loads, about the static "
+                                   "equilibrium under LOADS (and gravity).")
+    m.add_argument("model", metavar="MODEL", help="model file (YAML)")
+    m.add_argument("--loads", metavar="LOADS",
+                   help="load file: linearize about this static equilibrium")
+    m.add_argument("--count", metavar="K", type=_positive_int, default=6,
+                   help="number of modes (default 6)")
+    m.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+    t = sub.add_parser("transient", help="time response (CSV)",
+                       description="Time response from rest at the initial strain under "
+                                   "LOADS (with their signals) and gravity; CSV to --csv "
+                                   "OUT or stdout.")
+    t.add_argument("model", metavar="MODEL", help="model file (YAML)")
+    t.add_argument("--loads", metavar="LOADS", required=True, help="load file (YAML)")
+    t.add_argument("--duration", metavar="T", type=_positive_float, required=True,
+                   help="simulated time [s]")
+    t.add_argument("--dt", metavar="DT", type=_positive_float, required=True,
+                   help="time step [s]")
+    t.add_argument("--rho-inf", metavar="R", type=_rho_inf, default=None,
+                   help="generalized-alpha spectral radius at infinity in [0, 1] "
+                        "(default: the solver's, 0.9; 1 = no numerical damping)")
+    t.add_argument("--csv", metavar="OUT", help="write the CSV here instead of stdout")
+    t.add_argument("--every", metavar="N", type=_positive_int, default=1,
+                   help="write every N-th step (default 1; the last step is always written)")
+    t.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+# --------------------------------------------------------------------------
+# helpers
+# --------------------------------------------------------------------------
+
+def _load_inputs(args):
+    from .model_file import load_model
+    from .load_file import load_loads
+    from .loads import LoadSet
+
+    model = load_model(args.model)
+    loads = load_loads(args.loads, model) if getattr(args, "loads", None) else LoadSet()
+    return model, loads
+
+
+def _tolist(x):
+    """numpy -> plain JSON-able Python (floats rounded to 12 significant
+    digits to keep the output readable)."""
+    if isinstance(x, dict):
+        return {k: _tolist(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_tolist(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _tolist(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        return float(f"{float(x):.12g}")
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def _dump_json(obj) -> str:
+    try:
+        return json.dumps(_tolist(obj), indent=2, allow_nan=False)
+    except ValueError:
+        raise SolverError("the solution contains NaN or Inf") from None
+
+
+def _gauge_values(model, eps) -> dict:
+    """Surface strain eps_x - y k_z + z k_y at every gauge (local frame y, z)."""
+    eps = np.asarray(eps, float).reshape(-1, 4)
+    out = {}
+    for g in model.gauges:
+        e = eps[model.node_element[g.node]]
+        out[g.name] = float(e[0] - g.y * e[3] + g.z * e[2])
+    return out
+
+
+def _stations_json(model, H) -> dict:
+    return {name: {"member": st.member, "s": st.s, "node": int(st.node),
+                   "position": H[st.node, 0], "axes": H[st.node, 1:4]}
+            for name, st in model.stations.items()}
+
+
+def _table(headers, rows) -> str:
+    """Fixed-width text table; numbers formatted by the caller."""
+    cols = list(zip(*([headers] + rows))) if rows else [[h] for h in headers]
+    widths = [max(len(str(c)) for c in col) for col in cols]
+    lines = ["  ".join(str(h).ljust(w) for h, w in zip(headers, widths)).rstrip()]
+    lines.append("  ".join("-" * w for w in widths))
+    for r in rows:
+        lines.append("  ".join(str(c).rjust(w) if i else str(c).ljust(w)
+                               for i, (c, w) in enumerate(zip(r, widths))).rstrip())
+    return "\n".join(lines)
+
+
+def _model_summary(model, path, loads, loads_path) -> str:
+    n_m = len(model.members)
+    text = (f"model: {path} ({n_m} member{'s' * (n_m != 1)}, {model.n_elements} elements, "
+            f"{model.n_nodes} nodes)")
+    if loads_path:
+        text += (f"\nloads: {loads_path} ({len(loads.point)} point, "
+                 f"{len(loads.distributed)} distributed)")
+    return text
+
+
+def _undeformed_H(model):
+    """Node positions and frames at the initial strain (for displacements);
+    None when the kinematics module is unavailable."""
+    try:
+        from .kinematics import Kinematics
+        return Kinematics(model).evaluate(np.asarray(model.eps0, float).reshape(-1, 4),
+                                          order=0).H
+    except Exception:            # optional information only
+        return None
+
+
+def _dominant(model, shape) -> str:
+    """Name of the strain component carrying most of a strain shape's
+    diagonal strain energy sum(ds k_jj eps_j^2)."""
+    shape = np.asarray(shape, float).reshape(-1, 4)
+    kdiag = np.array([np.diag(sec.stiffness) for sec in model.sections])
+    energy = (np.asarray(model.ds)[:, None] * kdiag * shape ** 2).sum(axis=0)
+    if not np.any(energy > 0):
+        return "-"
+    return _COMPONENT_NAMES[int(np.argmax(energy))]
+
+
+# --------------------------------------------------------------------------
+# commands
+# --------------------------------------------------------------------------
+
+def cmd_static(args, out) -> int:
+    model, loads = _load_inputs(args)        # before the solver import: fast errors
+    from .static import solve_static
+
+    res = solve_static(model, loads, method=args.method)
+    H = np.asarray(res.H)
+    eps = np.asarray(res.eps).reshape(-1, 4)
+    if not (np.all(np.isfinite(H)) and np.all(np.isfinite(eps))):
+        raise SolverError("static solution contains NaN or Inf")
+    if args.json:
+        doc = {
+            "converged": bool(res.converged),
+            "iterations": int(res.iterations),
+            "method": args.method,
+            "residual": float(res.residual),
+            "stations": _stations_json(model, H),
+            "strain": eps,
+            "nodes": H[:, 0],
+            "gauges": _gauge_values(model, eps),
+            "constraints": [
+                {"name": r.get("name"), "force": r.get("force"), "moment": r.get("moment"),
+                 "violation": r.get("violation")} for r in (res.reactions or [])],
+        }
+        out.write(_dump_json(doc) + "\n")
+        return 0
+    H0 = _undeformed_H(model)
+    lines = [_model_summary(model, args.model, loads, args.loads),
+             f"static ({args.method}): {'converged' if res.converged else 'NOT converged'} "
+             f"in {res.iterations} iterations, relative residual {res.residual:.2g}", ""]
+    rows = []
+    for name, st in model.stations.items():
+        p = H[st.node, 0]
+        row = [name, st.member, f"{st.s:.4g}"] + [f"{v:.6g}" for v in p]
+        if H0 is not None:
+            row.append(f"{np.linalg.norm(p - H0[st.node, 0]):.6g}")
+        rows.append(row)
+    if rows:
+        hdr = ["station", "member", "s [m]", "x [m]", "y [m]", "z [m]"]
+        if H0 is not None:
+            hdr.append("|u| [m]")
+        lines.append(_table(hdr, rows))
+    else:
+        tip = H[-1, 0]
+        lines.append(f"(no stations) last node at x, y, z = {tip[0]:.6g}, {tip[1]:.6g}, "
+                     f"{tip[2]:.6g} m")
+    gauges = _gauge_values(model, eps)
+    if gauges:
+        lines += ["", _table(["gauge", "strain [-]"],
+                             [[k, f"{v:.6g}"] for k, v in gauges.items()])]
+    if res.reactions:
+        rows = [[r["name"], " ".join(f"{v:.4g}" for v in r["force"]),
+                 " ".join(f"{v:.4g}" for v in r["moment"]), f"{r['violation']:.2g}"]
+                for r in res.reactions]
+        lines += ["", _table(["constraint", "force [N]", "moment [N m]", "violation [m]"],
+                             rows)]
+    root_rows = []
+    for mem in model.members:
+        e = eps[model.member_elements(mem.name)[0]]
+        root_rows.append([mem.name] + [f"{v:.6g}" for v in e])
+    lines += ["", "root element strain of each member:",
+              _table(["member"] + list(_COMPONENTS), root_rows)]
+    out.write("\n".join(lines) + "\n")
+    return 0
+
+
+def cmd_modes(args, out) -> int:
+    model, loads = _load_inputs(args)
+    from .modal import solve_modes
+
+    res = solve_modes(model, loads if args.loads else None, count=args.count)
+    f = np.asarray(res.frequencies_hz, float)
+    if not np.all(np.isfinite(f)):
+        raise SolverError("modal solution contains NaN or Inf")
+    strain = np.asarray(res.strain_shapes, float)
+    nodes = np.asarray(res.node_shapes, float)
+    kinds = [_dominant(model, strain[i]) for i in range(len(f))]
+    static = getattr(res, "static", None)
+    if args.json:
+        doc = {
+            "frequencies_hz": f,
+            "about": "static equilibrium" if args.loads else "undeformed state",
+            "mode_shapes": [{"frequency_hz": f[i], "dominant_strain": kinds[i],
+                             "strain": strain[i], "nodes": nodes[i]}
+                            for i in range(len(f))],
+        }
+        if static is not None:
+            doc["static"] = {"converged": bool(static.converged),
+                             "iterations": int(static.iterations),
+                             "stations": _stations_json(model, np.asarray(static.H))}
+        out.write(_dump_json(doc) + "\n")
+        return 0
+    about = (f"about the static equilibrium under {args.loads}" if args.loads
+             else "about the undeformed state")
+    lines = [_model_summary(model, args.model, loads, args.loads),
+             f"{len(f)} modes {about}", ""]
+    rows = [[str(i + 1), f"{fi:.6g}", f"{2 * math.pi * fi:.6g}", kinds[i]]
+            for i, fi in enumerate(f)]
+    lines.append(_table(["mode", "frequency [Hz]", "omega [rad/s]", "dominant strain"], rows))
+    out.write("\n".join(lines) + "\n")
+    return 0
+
+
+class _Progress:
+    """Plain text progress bar on a terminal stream (no dependency)."""
+
+    def __init__(self, stream, total, enabled):
+        self.stream, self.total, self.enabled = stream, total, enabled
+        self.t_start = time.monotonic()
+        self.last = -1.0
+        self.width = 30
+
+    def update(self, t, force=False):
+        if not self.enabled:
+            return
+        now = time.monotonic()
+        if not force and now - self.last < 0.1:
+            return
+        self.last = now
+        frac = min(max(t / self.total, 0.0), 1.0)
+        filled = int(round(frac * self.width))
+        bar = "#" * filled + "-" * (self.width - filled)
+        elapsed = now - self.t_start
+        eta = elapsed * (1 - frac) / frac if frac > 0 else float("nan")
+        eta_txt = f"ETA {eta:5.0f} s" if math.isfinite(eta) else "ETA     ? s"
+        self.stream.write(f"\r[{bar}] {100 * frac:5.1f}%  t = {t:.4g} / {self.total:.4g} s  "
+                          f"{eta_txt}")
+        self.stream.flush()
+
+    def close(self, done=True):
+        """Finish the bar (at 100% when ``done``) and end its line."""
+        if self.enabled:
+            if done:
+                self.update(self.total, force=True)
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _rotvec(A, A0):
+    """Rotation vector [rad] (body frame) taking frame rows A0 to A."""
+    from scipy.spatial.transform import Rotation
+
+    R = np.asarray(A).T @ np.asarray(A0)
+    return Rotation.from_matrix(R).as_rotvec()
+
+
+def cmd_transient(args, out) -> int:
+    model, loads = _load_inputs(args)
+    to_file = args.csv is not None
+    fh = open(args.csv, "w", newline="", encoding="utf-8") if to_file else out
+    try:
+        return _run_transient(args, model, loads, fh, out)
+    finally:
+        if to_file:
+            fh.close()
+
+
+def _run_transient(args, model, loads, fh, out) -> int:
+    from .transient import Transient
+
+    kwargs = {} if args.rho_inf is None else {"rho_inf": args.rho_inf}
+    sim = Transient(model, loads=loads, **kwargs)
+    n_steps = max(1, int(math.ceil(args.duration / args.dt - 1e-9)))
+
+    stations = list(model.stations.values())
+    H0 = np.asarray(sim.H)
+    header = ["t"]
+    for st in stations:
+        header += [f"{st.name}.{c}" for c in ("x", "y", "z", "rx", "ry", "rz")]
+    root_el = [(mem.name, int(model.member_elements(mem.name)[0])) for mem in model.members]
+    for name, _ in root_el:
+        header += [f"{name}.root.{c}" for c in _COMPONENTS]
+    header += [f"{g.name}.strain" for g in model.gauges]
+    header += ["iterations"]
+
+    def row(iterations):
+        H = np.asarray(sim.H)
+        eps = np.asarray(sim.eps).reshape(-1, 4)
+        if not (np.all(np.isfinite(H)) and np.all(np.isfinite(eps))):
+            raise SolverError(f"state became NaN or Inf at t = {sim.t:.6g} s")
+        vals = [sim.t]
+        for st in stations:
+            vals += list(H[st.node, 0])
+            vals += list(_rotvec(H[st.node, 1:4], H0[st.node, 1:4]))
+        for _, e in root_el:
+            vals += list(eps[e])
+        vals += list(_gauge_values(model, eps).values())
+        return [f"{v:.10g}" for v in vals] + [str(iterations)]
+
+    to_file = fh is not out
+    progress = _Progress(sys.stderr, args.duration,
+                         enabled=not args.quiet and _isatty(sys.stderr))
+    max_iter = 0
+    done = False
+    try:
+        writer = csv.writer(fh, lineterminator="\n")
+        writer.writerow(header)
+        writer.writerow(row(0))
+        t_wall = time.monotonic()
+        for k in range(1, n_steps + 1):
+            target = min(k * args.dt, args.duration)
+            sim.step(target - sim.t)       # SolverError names the time and reason
+            iters = int((getattr(sim, "stats", None) or {}).get("iterations", 0) or 0)
+            max_iter = max(max_iter, iters)
+            if k % args.every == 0 or k == n_steps:
+                writer.writerow(row(iters))
+            progress.update(sim.t)
+        wall = time.monotonic() - t_wall
+        done = True
+    finally:
+        progress.close(done)
+        fh.flush()
+    if to_file:
+        msg = [_model_summary(model, args.model, loads, args.loads),
+               f"transient: {n_steps} steps of {args.dt:g} s to t = {sim.t:.6g} s in "
+               f"{wall:.3g} s wall ({sim.t / wall if wall > 0 else float('inf'):.3g}x real "
+               f"time), at most {max_iter} Newton iterations per step",
+               f"wrote {args.csv} ({len(header)} columns)"]
+        out.write("\n".join(msg) + "\n")
+    return 0
+
+
+def _isatty(stream) -> bool:
+    try:
+        return stream.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+_COMMANDS = {"static": cmd_static, "modes": cmd_modes, "transient": cmd_transient}
+
+
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``strainbeam`` console script; returns the exit code."""
+    err = sys.stderr
+    args = None
+    try:
+        args = build_parser().parse_args(argv)
+        if args.command is None:
+            raise _UsageError(f"a command is required: {', '.join(_COMMANDS)} "
+                              f"(see '{PROG} --help')")
+        with np.errstate(all="ignore"):
+            return _COMMANDS[args.command](args, sys.stdout)
+    except _UsageError as exc:
+        err.write(f"{PROG}: error: {_one_line(exc)}\n")
+        return EXIT_INPUT
+    except ModelError as exc:
+        err.write(f"{PROG}: error: {_one_line(exc)}\n")
+        return EXIT_INPUT
+    except SolverError as exc:
+        where = getattr(args, "model", None)
+        prefix = f"{where}: {args.command}: " if where else ""
+        err.write(f"{PROG}: error: {_one_line(prefix + str(exc))}\n")
+        return EXIT_SOLVER
+    except BrokenPipeError:
+        # output piped into e.g. `head`: stop quietly
+        try:
+            sys.stdout = open(os.devnull, "w")
+        except OSError:
+            pass
+        return 0
+    except OSError as exc:
+        name = exc.filename if exc.filename is not None else ""
+        reason = exc.strerror or str(exc)
+        err.write(f"{PROG}: error: {_one_line(f'{name}: {reason}' if name else reason)}\n")
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        err.write(f"\n{PROG}: error: interrupted\n")
+        return 130
+    except SystemExit as exc:       # --help / --version
+        return exc.code if isinstance(exc.code, int) else 0
+    except Exception as exc:        # a bug: still one line unless asked for more
+        if os.environ.get("STRAINBEAM_TRACEBACK"):
+            raise
+        err.write(f"{PROG}: error: internal error: {type(exc).__name__}: "
+                  f"{_one_line(exc)} (set STRAINBEAM_TRACEBACK=1 for a traceback)\n")
+        return EXIT_INTERNAL
+
+
+if __name__ == "__main__":      # pragma: no cover
+    sys.exit(main())

@@ -174,14 +174,17 @@ def _dump_json(obj) -> str:
         raise SolverError("the solution contains NaN or Inf") from None
 
 
-def _gauge_values(model, eps) -> dict:
-    """Surface strain eps_x - y k_z + z k_y at every gauge (local frame y, z)."""
-    eps = np.asarray(eps, float).reshape(-1, 4)
-    out = {}
-    for g in model.gauges:
-        e = eps[model.node_element[g.node]]
-        out[g.name] = float(e[0] - g.y * e[3] + g.z * e[2])
-    return out
+def _gauge_values(model, eps, matrix=None) -> dict:
+    """Surface strain eps_x - y k_z + z k_y at every gauge (local frame y, z),
+    as the node publishes it (strainbeam_ros.sensors: mean of the two
+    elements at a shared node).  ``matrix``: a precomputed gauge matrix."""
+    if not model.gauges:
+        return {}
+    from .sensors import gauge_matrix
+
+    G = gauge_matrix(model) if matrix is None else matrix
+    vals = G @ np.ravel(np.asarray(eps, float))
+    return {g.name: float(v) for g, v in zip(model.gauges, vals)}
 
 
 def _stations_json(model, H) -> dict:
@@ -411,6 +414,10 @@ def _run_transient(args, model, loads, fh, out) -> int:
         header += [f"{name}.root.{c}" for c in _COMPONENTS]
     header += [f"{g.name}.strain" for g in model.gauges]
     header += ["iterations"]
+    gauges = None
+    if model.gauges:
+        from .sensors import gauge_matrix
+        gauges = gauge_matrix(model)
 
     def row(iterations):
         H = np.asarray(sim.H)
@@ -423,7 +430,7 @@ def _run_transient(args, model, loads, fh, out) -> int:
             vals += list(_rotvec(H[st.node, 1:4], H0[st.node, 1:4]))
         for _, e in root_el:
             vals += list(eps[e])
-        vals += list(_gauge_values(model, eps).values())
+        vals += list(_gauge_values(model, eps, gauges).values())
         return [f"{v:.10g}" for v in vals] + [str(iterations)]
 
     to_file = fh is not out

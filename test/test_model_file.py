@@ -900,3 +900,23 @@ def test_constraint_same_node(tmp_path):
     d["constraints"] = [{"name": "c", "type": "pin", "a": {"member": "wing", "s": 1.0},
                          "b": {"member": "wing", "s": 1.0}}]
     refuse(tmp_path, d, "constraints[0].b", "to itself")
+
+
+def test_docs_worked_example_loads(tmp_path):
+    """The YAML blocks of docs/file-formats.md stay valid."""
+    import re
+
+    from strainbeam_ros.load_file import load_loads
+
+    text = (CONFIG.parent / "docs" / "file-formats.md").read_text()
+    blocks = re.findall(r"```yaml\n(.*?)```", text, re.S)
+    models = [b for b in blocks if b.lstrip().startswith(("gravity:", "members:"))]
+    loads = [b for b in blocks if b.lstrip().startswith("point_loads:")]
+    assert models and loads
+    m = load_model(write(tmp_path, models[-1]))
+    assert [mem.name for mem in m.members] == ["wing", "winglet"]
+    for i, b in enumerate(loads):
+        ls = load_loads(write(tmp_path, b, f"loads{i}.yaml"), m)
+        assert ls.point
+        if "station: mid" in b:
+            assert ls.point[1].follower is True

@@ -365,8 +365,8 @@ class _Progress:
         elapsed = now - self.t_start
         eta = elapsed * (1 - frac) / frac if frac > 0 else float("nan")
         eta_txt = f"ETA {eta:5.0f} s" if math.isfinite(eta) else "ETA     ? s"
-        self.stream.write(f"\r[{bar}] {100 * frac:5.1f}%  t = {t:.4g} / {self.total:.4g} s  "
-                          f"{eta_txt}")
+        self.stream.write(f"\r[{bar}] {100 * frac:5.1f}%  t = {t:<9.4g}/ {self.total:.4g} s  "
+                          f"{eta_txt}  ")
         self.stream.flush()
 
     def close(self, done=True):

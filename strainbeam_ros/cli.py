@@ -434,8 +434,10 @@ def _run_transient(args, model, loads, fh, out) -> int:
         return [f"{v:.10g}" for v in vals] + [str(iterations)]
 
     to_file = fh is not out
+    # a bar on a terminal stderr, unless the CSV itself scrolls on that terminal
     progress = _Progress(sys.stderr, args.duration,
-                         enabled=not args.quiet and _isatty(sys.stderr))
+                         enabled=(not args.quiet and _isatty(sys.stderr)
+                                  and (to_file or not _isatty(out))))
     max_iter = 0
     done = False
     try:

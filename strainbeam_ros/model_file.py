@@ -42,7 +42,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
-from typing import Any, Optional
+from typing import Optional
 
 import numpy as np
 import yaml
@@ -246,7 +246,10 @@ class Checker:
             if isinstance(value, str):
                 hint = " (numbers must not be quoted)"
             raise self.error(path, f"expected a number, got {_describe(value)}{hint}")
-        x = float(value)
+        try:
+            x = float(value)
+        except OverflowError:          # an integer beyond the float range
+            x = math.inf
         if not math.isfinite(x):
             raise self.error(path, f"must be finite, got {x}")
         if minimum is not None:

@@ -394,6 +394,12 @@ def test_non_finite_numbers_refused(tmp_path, where, key):
     refuse(tmp_path, d, key, "finite")
 
 
+def test_huge_integer_is_not_finite(tmp_path):
+    d = base()
+    d["members"][0]["section"]["stiffness"]["EA"] = 10 ** 400
+    refuse(tmp_path, d, "members[0].section.stiffness.EA", "must be finite")
+
+
 def test_nan_written_as_yaml_literal(tmp_path):
     refuse(tmp_path, """
         gravity: [0, .nan, -9.81]

@@ -569,9 +569,6 @@ def _make_node_class():
                     self.skipped += missed
                     self.window["skipped"] += missed
             self.last_tick_wall = now
-            if self.epoch_ns is None:
-                self.epoch_ns = 0 if self.p["publish_clock"] else \
-                    self.get_clock().now().nanoseconds - int(self.sim.t * 1e9)
             self._apply_loads()
             step_time = 0.0
             advanced = 0.0
@@ -648,7 +645,18 @@ def _make_node_class():
             return g
 
         def _stamp(self, t):
-            return ros_msgs.time_from_ns(self.epoch_ns + int(round(t * 1e9)))
+            """Simulated time t on the node's clock: epoch + t, with the
+            epoch moved back whenever that would be ahead of the clock (a
+            late first tick, skipped ticks never move it forward), so
+            stamps never run ahead of wall time and never go back."""
+            t_ns = int(round(t * 1e9))
+            if self.p["publish_clock"]:
+                self.epoch_ns = 0
+            else:
+                cand = self.get_clock().now().nanoseconds - t_ns
+                if self.epoch_ns is None or cand < self.epoch_ns:
+                    self.epoch_ns = cand
+            return ros_msgs.time_from_ns(self.epoch_ns + t_ns)
 
         def _publish(self):
             t, H, eps = self.last_good

@@ -58,9 +58,14 @@ def ros_value(v) -> str:
     return str(v)
 
 
+# one solver step per 100 Hz tick in the tests (the test cantilever's first
+# mode has omega dt = 0.25 at this step)
+TEST_DT = 0.01
+
 # ------------------------------------------------------------------ models
 CANTILEVER = """\
-# test cantilever: Su & Cesnik Table 1 section, {n} elements, span along {axis}
+# test cantilever: Su & Cesnik Table 1 stiffness, 10x its mass, {n} elements,
+# span along {axis}
 gravity: [0.0, 0.0, 0.0]
 members:
   - name: wing
@@ -70,9 +75,9 @@ members:
     length: 1.0
     elements: {n}
     section:
-      mass_per_length: 0.1
+      mass_per_length: 1.0
       cg: [0.0, 0.0]
-      inertia: {{xx: 1.3e-4, yy: 5.0e-6, zz: 1.25e-4}}
+      inertia: {{xx: 1.3e-3, yy: 5.0e-5, zz: 1.25e-3}}
       stiffness: {{EA: 1.0e+6, GJ: 80.0, EIy: 50.0, EIz: 1.25e+3}}
       damping: {damping}
 stations:
@@ -87,9 +92,12 @@ RIGHT_AXES = "[[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]"   # span alo
 LEFT_AXES = "[[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]"    # span along +y
 
 
-def write_cantilever(path: Path, n=6, side="right", damping=0.005) -> Path:
-    """A 1 m cantilever (first flap mode 12.5 Hz; damping 0.005 s gives
-    20 % of critical in it, so a held load settles within ~0.5 s)."""
+def write_cantilever(path: Path, n=6, side="right", damping=0.04) -> Path:
+    """A 1 m cantilever: first flap mode 1.875^2 sqrt(EI/(m L^4)) = 24.9
+    rad/s (3.96 Hz), so the node's tick of 0.01 s is an accurate single
+    step (omega dt = 0.25); damping alpha = 0.04 s gives zeta = alpha
+    omega / 2 = 0.5 in that mode (more in the others): a held load settles
+    as e^(-12.4 t)."""
     axes = RIGHT_AXES if side == "right" else LEFT_AXES
     path.write_text(CANTILEVER.format(n=n, axes=axes, damping=damping,
                                       axis="-y" if side == "right" else "+y"))
@@ -239,10 +247,13 @@ class NodeProcess:
 def start_node(tmp_path):
     """Factory: ``start_node(params={...}, ns='/left_wing', args=[...])``
     starts ``python -m strainbeam_ros.wing_node --ros-args ...`` with the
-    parent's environment; stopped with SIGINT at teardown."""
+    parent's environment; stopped with SIGINT at teardown.  ``dt``
+    defaults to TEST_DT (one solver step per 100 Hz tick) so that two
+    nodes and the test fit on two cores."""
     procs = []
 
     def start(params=None, ns=None, args=(), cmd=None, env=None, name="wing_node"):
+        params = {"dt": TEST_DT, **(params or {})}
         argv = list(cmd) if cmd else [sys.executable, "-m", "strainbeam_ros.wing_node"]
         ros = ["--ros-args"]
         for k, v in (params or {}).items():
@@ -283,7 +294,7 @@ def dedent(s):
 def inproc_node(probe):
     """Factory: a WingNode in this process, spun by the probe's executor.
     ``inproc_node(model_file=..., rate_hz=100.0, ...)``; ``ns=`` for a
-    namespace."""
+    namespace; ``dt`` defaults to TEST_DT."""
     from rclpy.parameter import Parameter
 
     from strainbeam_ros.wing_node import WingNode
@@ -291,6 +302,7 @@ def inproc_node(probe):
     nodes = []
 
     def make(ns=None, **params):
+        params = {"dt": TEST_DT, **params}
         kw = {}
         if ns:
             kw["namespace"] = ns

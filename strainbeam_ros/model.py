@@ -229,7 +229,7 @@ class Model:
                     raise ModelError(self.source, f"members[{i}].root.parent",
                                      f"parent member '{m.parent}' must be listed before '{m.name}'")
                 self.member_attach_node[i] = self.node_at(
-                    m.parent, m.parent_s, f"members[{i}].root.s")
+                    m.parent, m.parent_s, f"members[{i}].root")
         # node arc lengths, owning member
         self.node_member = np.concatenate(
             [np.full(2 * m.n_elements + 1, i) for i, m in enumerate(self.members)]).astype(int)

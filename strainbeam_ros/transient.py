@@ -242,6 +242,9 @@ class Transient:
             rel_prev = rel
             d = -sla.lu_solve(self._lu, r, check_finite=False)
             dq = d[:ns]
+            if np.abs(dq).max() <= 1e-14 * max(np.abs(q).max(), 1e-300) and it > 1:
+                # at the round-off floor: the residual cannot drop further
+                break
             q = q + dq
             v = v + gp * dq
             qdd = qdd + bp * dq

@@ -36,10 +36,16 @@ class ModalResult:
 
 def solve_modes(model, loads=None, count: int = 6, system: BeamSystem = None,
                 static=None) -> ModalResult:
-    """Lowest ``count`` modes of ``model``.  With ``loads`` (or gravity in
-    the model) they are taken about the static equilibrium under them."""
+    """Lowest ``count`` modes of ``model``.
+
+    ``loads`` None: about the undeformed (stress-free) state, without
+    gravity (the undeformed state is not an equilibrium under gravity, so
+    its load stiffness would not belong to any vibration about it).  A
+    LoadSet (possibly empty): about the static equilibrium under those
+    loads plus the model's gravity, with their load stiffness.
+    ``static``: a StaticResult to linearize about instead of solving."""
     sys = system or BeamSystem(model)
-    has_load = (loads is not None and not loads.is_empty()) or np.any(sys.g != 0)
+    has_load = loads is not None
     if static is None and has_load:
         static = solve_static(model, loads, system=sys)
     eps = static.eps.ravel() if static is not None else sys.eps0.copy()
@@ -47,7 +53,7 @@ def solve_modes(model, loads=None, count: int = 6, system: BeamSystem = None,
     prob = StaticProblem(sys, loads if has_load else None)
     st = sys.kin.evaluate(eps.reshape(-1, 4), order=2)
     _, T, _, _ = prob.residual(eps, lam if lam.size else np.zeros(prob.cons.m),
-                               1.0 if has_load else 0.0)
+                               1.0 if (has_load or static is not None) else 0.0)
     ns = sys.ns
     Kt = T[:ns, :ns]
     M = sys.M_FF(st)

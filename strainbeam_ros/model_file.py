@@ -206,8 +206,6 @@ class Checker:
     def relocate(self, exc: ModelError) -> ModelError:
         """Add the line number to an error raised without one (Model.index)."""
         key = exc.key
-        if key.endswith(".root.s.s"):     # Model.index passes '...root.s' to node_at
-            key = key[:-2]
         if "(line " not in exc.reason:
             return self.error(key, exc.reason)
         return ModelError(exc.file, key, exc.reason)

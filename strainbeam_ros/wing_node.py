@@ -89,6 +89,9 @@ PARAMS = [
      "(s arc length on a node [m], y and z the surface point [m]).", False),
     ("markers_rate_hz", 20.0,
      "Rate of the RViz markers [Hz], at most rate_hz; 0 disables them.", True),
+    ("start_static", False,
+     "Start (and reset) at the static equilibrium under gravity instead of the "
+     "undeformed state at rest.", False),
     ("stop_after", 0.0,
      "Exit cleanly once simulated time reaches this many seconds; 0 runs forever.",
      True),
@@ -171,6 +174,7 @@ VALIDATORS = {
     "gauge_seed": lambda v: None if v >= 0 else "must be >= 0",
     "gauges": _gauges,
     "markers_rate_hz": _range(0.0, 2000.0),
+    "start_static": lambda v: None,
     "stop_after": _nonneg,
     "newton_tol": _range(0.0, 1.0, lo_open=True),
     "newton_max_iter": lambda v: None if 1 <= v <= 1000 else "must be in [1, 1000]",
@@ -342,6 +346,12 @@ def _make_node_class():
                                      tol=p["newton_tol"], max_iter=p["newton_max_iter"])
             except (ModelError, SolverError) as exc:
                 raise StartupError(f"model_file: {model_file}: {exc}") from exc
+            if p["start_static"]:
+                try:
+                    self.sim.solve_static()
+                except (StrainbeamError, ArithmeticError, ValueError) as exc:
+                    raise StartupError(f"start_static: no static equilibrium of "
+                                       f"{model_file} under gravity: {exc}") from exc
             from .sensors import gauge_matrix
             # readings = G @ eps (linear): the matrix is built once
             self._G = gauge_matrix(model, self.gauges) if self.gauges else None
@@ -375,6 +385,9 @@ def _make_node_class():
             self.overruns = 0
             self.skipped = 0
             self.ticks = 0
+            self.started = time.monotonic()
+            self.step_total = 0.0
+            self.steps_timed = 0
             self.last_tick_wall = None
             self.epoch_ns = None
             self.n_prev_load_markers = 0
@@ -594,6 +607,8 @@ def _make_node_class():
                         self.solver_error = ""
                         self.failed_version = None
                 step_time = time.perf_counter() - t0
+                self.step_total += step_time
+                self.steps_timed += 1
                 st = getattr(self.sim, "stats", {}) or {}
                 self.last_iterations = st.get("iterations", 0)
                 self.last_residual = st.get("residual", 0.0)
@@ -767,6 +782,18 @@ def _make_node_class():
         # ---------------------------------------------------------- services
         def _srv_reset(self, request, response):
             self.sim.reset()
+            if self.p["start_static"]:
+                saved = self.sim.loads
+                self.sim.loads = LoadSet()
+                try:
+                    self.sim.solve_static()
+                except (StrainbeamError, ArithmeticError, ValueError) as exc:
+                    self.sim.reset()
+                    response.success = False
+                    response.message = f"reset to the undeformed state: {exc}"
+                    return response
+                finally:
+                    self.sim.loads = saved
             self.solver_error = ""
             self.failed_version = None
             self.epoch_ns = None if not self.p["publish_clock"] else 0
@@ -839,6 +866,16 @@ def _make_node_class():
                 self._make_timer()
 
         # ---------------------------------------------------------- shutdown
+        def summary(self) -> str:
+            wall = time.monotonic() - self.started
+            t = self.last_good[0]
+            return (f"{self.ticks} ticks, simulated {t:.3f} s in {wall:.3f} s of wall time, "
+                    f"tick overruns {self.overruns}, ticks skipped {self.skipped}, "
+                    f"rejected messages {self.rejected}, solver failures "
+                    f"{self.solver_failures}, step time mean "
+                    f"{1e3 * self.step_total / max(self.steps_timed, 1):.2f} ms per tick"
+                    + (f"; rerun: {self.mirror.target}" if self.mirror else ""))
+
         def close(self):
             if self._closed:
                 return
@@ -926,6 +963,10 @@ def main(argv=None) -> int:
         rc = 0
     finally:
         if node is not None:
+            try:
+                print(f"wing_node: {node.summary()}", flush=True)
+            except Exception:
+                pass
             node.close()
             try:
                 node.destroy_node()

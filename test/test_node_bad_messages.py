@@ -75,12 +75,15 @@ def test_solver_failure_holds_state_and_recovers(probe, inproc_node, tiny_model)
         raise SolverError("injected failure", t=node.sim.t)
 
     node.sim.step = failing_step
-    probe.publish_matched(pub, ros_msgs.wrench_stamped([0.0, 0.0, 6.0]))
     probe.spin_until(lambda: node.solver_error != "", 5, "solver error state")
+    probe.publish_matched(pub, ros_msgs.wrench_stamped([0.0, 0.0, 6.0]))
+    probe.spin_until(lambda: "tip" in node.point_inputs and node.point_inputs["tip"][0][2] == 6.0
+                     and calls["n"] >= 2, 5, "a retry after the load change")
     t_hold = node.last_good[0]
     n0 = len(poses)
+    calls["n"] = 0
     probe.spin(0.3)
-    assert calls["n"] == 1, "same loads: no retry every tick"
+    assert calls["n"] == 0, "same loads: no retry every tick"
     assert len(poses) - n0 >= 15
     assert all(m.poses[-1].position.z == poses[n0][1].poses[-1].position.z
                for _, m in poses[n0:])
@@ -88,7 +91,7 @@ def test_solver_failure_holds_state_and_recovers(probe, inproc_node, tiny_model)
                                  for _, a in diags for st in a.status), 3, "ERROR diagnostics")
     st = latest_status(diags, "wing_node")
     assert "injected" in diag_values(st)["solver_error"]
-    assert diag_values(st)["solver_failures"] == "1"
+    assert diag_values(st)["solver_failures"] == "2"      # once per load set tried
     node.sim.step = real_step
     probe.publish_matched(pub, ros_msgs.wrench_stamped([0.0, 0.0, 4.0]))
     probe.spin_until(lambda: node.solver_error == "", 5, "recovery")

@@ -1,0 +1,31 @@
+# Example parameters of wing_node (every parameter, at its default), for
+#   wing_node --ros-args --params-file config/wing_node.yaml
+#   ros2 run strainbeam_ros wing_node --ros-args --params-file <share>/config/wing_node.yaml
+# Doubles are written as doubles (100.0, not 100): a ROS parameter declared
+# as a double refuses an integer.  The top-level key is the node name ("/**"
+# matches any name and namespace).
+/**:
+  ros__parameters:
+    model_file: ""            # empty: the shipped default wing config/hale_wing.yaml
+    rate_hz: 100.0            # Hz: ticks; each advances 1/rate_hz of simulated time
+    dt: 0.0025                # s: largest solver step (substeps per tick = ceil(1/(rate_hz dt)))
+    rho_inf: 0.9              # generalized-alpha spectral radius, 0..1
+    frame_id: base_link       # body frame; follower loads use base_link/<station|member>
+    load_timeout: 0.0         # s of wall clock; 0 holds a load until replaced
+    publish_clock: false      # true: publish /clock, lockstep at realtime_factor
+    realtime_factor: 1.0      # > 1 only with publish_clock
+    rerun_mode: "off"         # off | spawn | connect | save | serve (quoted: YAML reads off as false)
+    rerun_url: ""             # connect: viewer URL; serve: bind address host:port (default 127.0.0.1:9876)
+    rerun_path: ""            # save: .rrd path (default ./strainbeam_<date>-<time>.rrd)
+    damping: -1.0             # s: override of every section's damping alpha; < 0 keeps the model's
+    max_force: 1000000.0      # N (N/m distributed): larger wrenches are rejected
+    max_moment: 1000000.0     # N m (N m/m distributed)
+    gauge_noise: 0.0          # strain: white-noise standard deviation on every gauge
+    gauge_bias: 0.0           # strain: constant bias on every gauge
+    gauge_seed: 0             # 0: fresh random seed
+    # gauges: ["tip_upper wing 16.0 0.0 0.06"]   # extra gauges 'name member s y z'
+    markers_rate_hz: 20.0     # Hz: RViz markers; 0 disables them
+    start_static: false       # true: start and reset at the static equilibrium under gravity
+    stop_after: 0.0           # s of simulated time, then exit; 0 runs forever
+    newton_tol: 1.0e-8
+    newton_max_iter: 12

@@ -1,0 +1,80 @@
+#!/usr/bin/env bash
+# The main job on a fresh machine: install, then run wing_node on the
+# default wing (config/hale_wing.yaml), starting from its 1-g static
+# equilibrium, for 10 s of simulated time, with the
+# demo tip load of config/demo_loads.yaml (a 20 N sine at 1 rad/s) played
+# by load_player, mirrored into rerun, and print a summary.
+#   bash scripts/demo.sh                    # records out/demo.rrd
+#   RERUN_MODE=spawn bash scripts/demo.sh   # live viewer instead (needs a display)
+#   RERUN_MODE=serve bash scripts/demo.sh   # gRPC server on 127.0.0.1:9876
+# View a recording with:  rerun out/demo.rrd
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY="${PYTHON:-python3}"
+DURATION="${DURATION:-10.0}"
+RERUN_MODE="${RERUN_MODE:-save}"
+RRD="${RRD:-out/demo.rrd}"
+
+"$PY" -m pip install --disable-pip-version-check -q -r requirements.txt
+"$PY" -m pip install --disable-pip-version-check -q -e .
+
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 1 ))}"
+ROS_HOME="$(mktemp -d -t strainbeam_ros_home.XXXXXX)"
+export ROS_HOME
+export PYTHONUNBUFFERED=1
+mkdir -p out
+LOG="$(mktemp -t wing_node_demo.XXXXXX.log)"
+NODE_PID=""
+cleanup() {
+    if [ -n "$NODE_PID" ] && kill -0 "$NODE_PID" 2>/dev/null; then
+        kill -INT "$NODE_PID" 2>/dev/null || true
+        wait "$NODE_PID" 2>/dev/null || true
+    fi
+    rm -rf "$ROS_HOME"
+}
+trap cleanup EXIT
+
+echo "demo: wing_node on config/hale_wing.yaml, ${DURATION} s simulated, rerun ${RERUN_MODE}" \
+     "(ROS_DOMAIN_ID=${ROS_DOMAIN_ID})"
+"$PY" -m strainbeam_ros.wing_node --ros-args \
+    -p stop_after:="${DURATION}" \
+    -p start_static:=true \
+    -p rerun_mode:="${RERUN_MODE}" \
+    -p rerun_path:="${RRD}" >"$LOG" 2>&1 &
+NODE_PID=$!
+
+"$PY" -m strainbeam_ros.load_player --loads config/demo_loads.yaml \
+    --model config/hale_wing.yaml --duration "${DURATION}" --wait 20
+
+rc=0
+wait "$NODE_PID" || rc=$?
+NODE_PID=""
+cat "$LOG"
+if [ "$rc" -ne 0 ]; then
+    echo "demo: wing_node exited with $rc" >&2
+    exit "$rc"
+fi
+if [ "$RERUN_MODE" = "save" ]; then
+    "$PY" - "$RRD" <<'PYEOF'
+import sys
+import numpy as np
+import rerun as rr
+path = sys.argv[1]
+store = rr.chunk.RrdReader(path).stream().collect()
+tips, gauges = [], []
+for chunk in store.stream():
+    rb = chunk.to_record_batch()
+    entity = (rb.schema.metadata or {}).get(b"rerun:entity_path", b"").decode()
+    for i, name in enumerate(rb.schema.names):
+        if entity == "/world/beam" and name.endswith("LineStrips3D:strips"):
+            tips += [strips[0][-1] for strips in rb.column(i).to_pylist() if strips]
+        if entity == "/gauges" and name.endswith("Scalars:scalars"):
+            gauges += [g for g in rb.column(i).to_pylist() if g]
+tips = np.array(tips)
+print(f"demo: {path}: {len(tips)} frames; tip z from {tips[:, 2].min():+.3f} m to "
+      f"{tips[:, 2].max():+.3f} m; root gauge range "
+      f"{np.min(np.array(gauges)[:, 0]):+.2e} .. {np.max(np.array(gauges)[:, 0]):+.2e}")
+print(f"demo: view it with:  rerun {path}")
+PYEOF
+fi

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Install the requirements and run the whole test suite (CI and fresh machines).
+#   bash scripts/test.sh [pytest args...]
+# DDS stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST), on a
+# ROS_DOMAIN_ID of its own per run (random 1..100 unless set), with ROS logs
+# in a temporary ROS_HOME.  Exits non-zero on any failure, and when pytest
+# collected no test at all (pytest exit code 5).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY="${PYTHON:-python3}"
+
+"$PY" -m pip install --disable-pip-version-check -q -r requirements.txt
+"$PY" -m pip install --disable-pip-version-check -q -e .
+
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 1 ))}"
+ROS_HOME="$(mktemp -d -t strainbeam_ros_home.XXXXXX)"
+export ROS_HOME
+trap 'rm -rf "$ROS_HOME"' EXIT
+export RCUTILS_COLORIZED_OUTPUT=0
+export CI="${CI:-true}"     # also keeps rerun's analytics off
+export PYTHONUNBUFFERED=1
+echo "scripts/test.sh: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_HOME=$ROS_HOME"
+
+set +e
+"$PY" -m pytest -p no:cacheprovider -ra --durations=15 test "$@"
+rc=$?
+set -e
+if [ "$rc" -eq 5 ]; then
+    echo "scripts/test.sh: pytest collected no tests: failing" >&2
+    exit 1
+fi
+exit "$rc"

@@ -1,0 +1,74 @@
+"""``colcon build`` of this package (colcon from PyPI) and the built
+``install/strainbeam_ros/lib/strainbeam_ros/wing_node``, which is what
+``ros2 run strainbeam_ros wing_node`` starts.  The node must find the
+default wing in ``install/strainbeam_ros/share/strainbeam_ros/config``."""
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+from geometry_msgs.msg import PoseArray
+
+from conftest import REPO, child_env, wait_first
+
+PACKAGE_FILES = ["package.xml", "setup.py", "setup.cfg", "resource", "strainbeam_ros",
+                 "config", "launch"]
+
+
+@pytest.fixture(scope="module")
+def colcon_ws(tmp_path_factory):
+    if shutil.which("colcon") is None:
+        pytest.fail("colcon is not installed (pip install -r requirements.txt)")
+    ws = tmp_path_factory.mktemp("colcon_ws")
+    src = ws / "src" / "strainbeam_ros"
+    src.mkdir(parents=True)
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info", "*.rrd")
+    for name in PACKAGE_FILES:
+        p = REPO / name
+        if p.is_dir():
+            shutil.copytree(p, src / name, ignore=ignore)
+        else:
+            shutil.copy2(p, src / name)
+    env = child_env(with_repo=False)
+    env["COLCON_LOG_PATH"] = str(ws / "log")
+    r = subprocess.run(["colcon", "build", "--base-paths", "src", "--build-base", "build",
+                        "--install-base", "install", "--event-handlers", "console_cohesion+"],
+                       cwd=ws, env=env, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return ws
+
+
+def test_colcon_install_layout(colcon_ws):
+    inst = colcon_ws / "install" / "strainbeam_ros"
+    for exe in ("wing_node", "load_player", "strainbeam"):
+        assert (inst / "lib" / "strainbeam_ros" / exe).is_file(), exe
+    share = inst / "share" / "strainbeam_ros"
+    assert (share / "package.xml").is_file()
+    assert (share / "config" / "hale_wing.yaml").is_file()
+    assert (share / "config" / "wing_node.yaml").is_file()
+    assert (share / "launch" / "wing.launch.py").is_file()
+    assert (inst / "share" / "ament_index" / "resource_index" / "packages"
+            / "strainbeam_ros").is_file()
+
+
+def test_built_wing_node_runs_with_default_model(probe, start_node, colcon_ws):
+    exe = colcon_ws / "install" / "strainbeam_ros" / "lib" / "strainbeam_ros" / "wing_node"
+    setup = colcon_ws / "install" / "setup.sh"
+    env = child_env(with_repo=False)
+    env.pop("STRAINBEAM_ROS_SHARE", None)
+    node = start_node(cmd=["bash", "-c", f'. "{setup}" && exec "$0" "$@"', str(exe)], env=env)
+    poses = probe.collect("poses", PoseArray)
+    wait_first(probe, poses, node, timeout=60, what="poses from the colcon-built wing_node")
+    n_nodes = len(poses[-1][1].poses)
+    assert n_nodes > 2
+    assert node.stop() == 0, node.log()
+    log = node.log()
+    share_cfg = colcon_ws / "install" / "strainbeam_ros" / "share" / "strainbeam_ros" / "config"
+    assert str(share_cfg / "hale_wing.yaml") in log, log
+    # the built node runs the installed copy of the package, not the checkout
+    r = subprocess.run(["bash", "-c", f'. "{setup}" && python3 -c '
+                        '"import strainbeam_ros, sys; print(strainbeam_ros.__file__)"'],
+                       env=env, capture_output=True, text=True, timeout=60, cwd=colcon_ws)
+    assert str(colcon_ws / "install") in r.stdout, r.stdout + r.stderr
+    assert Path(r.stdout.strip()).is_file()

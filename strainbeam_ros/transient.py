@@ -61,6 +61,8 @@ class Transient:
     in substeps.  Initial state: ``eps`` (n_e, 4, default eps0) at rest.
     """
 
+    _STATE = ("t", "q", "v", "qdd", "a", "lam", "_st", "_qdd_prev", "_h_prev")
+
     def __init__(self, model, loads: LoadSet = None, rho_inf: float = 0.9,
                  tol: float = 1e-6, max_iter: int = 12, eps=None, eps_dot=None,
                  system: BeamSystem = None):
@@ -93,6 +95,7 @@ class Transient:
         self.qdd = self._initial_acceleration()
         self.a = self.qdd.copy()
         self._lu = None
+        self._qdd_prev = self._h_prev = None
         self._st = self.sys.kin.evaluate(self.q.reshape(-1, 4), order=1)
 
     def solve_static(self, **kw):
@@ -106,6 +109,7 @@ class Transient:
         self.qdd = self._initial_acceleration()
         self.a = self.qdd.copy()
         self._lu = None
+        self._qdd_prev = self._h_prev = None
         self._st = self.sys.kin.evaluate(self.q.reshape(-1, 4), order=1)
         return res
 
@@ -120,7 +124,14 @@ class Transient:
     @property
     def H(self):
         """(N, 4, 3): node positions H[:, 0] [m] and axes rows H[:, 1:] in B."""
-        return self._st.H.copy()
+        return self._kin_state().H.copy()
+
+    def _kin_state(self):
+        """Kinematics at the current strain (evaluated lazily: a step
+        accepted on its correction size has none yet)."""
+        if self._st is None:
+            self._st = self.sys.kin.evaluate(self.q.reshape(-1, 4), order=1)
+        return self._st
 
     def energy(self):
         """dict kinetic, strain, gravity [J] and total."""
@@ -167,8 +178,8 @@ class Transient:
         if not dt > 0 or not np.isfinite(dt):
             raise ValueError(f"dt must be a positive finite number, got {dt}")
         t0 = _time.perf_counter()
-        saved = (self.t, self.q.copy(), self.v.copy(), self.qdd.copy(), self.a.copy(),
-                 self.lam.copy(), self._st)
+        # _step rebinds (never mutates) the state arrays: references suffice
+        saved = {k: getattr(self, k) for k in self._STATE}
         last = None
         for n_sub in (1, 2, 4, 8, 16):
             iters = 0
@@ -179,13 +190,12 @@ class Transient:
                 self.stats.update(iterations=iters, substeps=n_sub,
                                   step_time_s=_time.perf_counter() - t0)
                 if self.cons.m:
-                    self.stats["constraint_violation"] = self.cons.violation(self._st)
+                    self.stats["constraint_violation"] = self.cons.violation(self._kin_state())
                 return self
             except SolverError as exc:
                 last = exc
-                (self.t, self.q, self.v, self.qdd, self.a, self.lam, self._st) = (
-                    saved[0], saved[1].copy(), saved[2].copy(), saved[3].copy(),
-                    saved[4].copy(), saved[5].copy(), saved[6])
+                for k, val in saved.items():
+                    setattr(self, k, val)
                 self._lu = None
         self.stats["failures"] += 1
         raise SolverError(f"transient step at t = {self.t:.6g} s (dt = {dt:g} s) failed "
@@ -211,8 +221,12 @@ class Transient:
         am, af, gamma, beta = self.am, self.af, self.gamma, self.beta
         ns, m = self.sys.ns, self.cons.m
         t1 = self.t + h
-        # predictor (constant acceleration)
-        qdd = self.qdd.copy()
+        # predictor: acceleration extrapolated linearly from the last two
+        # steps of the same size (constant acceleration after a change)
+        if self._qdd_prev is not None and self._h_prev == h:
+            qdd = 2.0 * self.qdd - self._qdd_prev
+        else:
+            qdd = self.qdd.copy()
         a1 = (af * self.qdd - am * self.a + (1 - af) * qdd) / (1 - am)
         q = self.q + h * self.v + h * h * ((0.5 - beta) * self.a + beta * a1)
         v = self.v + h * ((1 - gamma) * self.a + gamma * a1)
@@ -223,6 +237,7 @@ class Transient:
             self._lu = None
         fresh = False
         rel_prev = np.inf
+        accepted = False
         for it in range(1, self.max_iter + 1):
             st, r, scale = self._residual(q, v, qdd, t1)
             if m:
@@ -233,28 +248,39 @@ class Transient:
             rel = float(np.abs(r[:ns]).max() / scale)
             cviol = float(np.abs(r[ns:]).max() / bp / self.cons.span) if m else 0.0
             if rel < self.tol and cviol < 1e-10:
+                accepted = True
                 break
             # modified Newton: keep the factorization while it contracts fast
-            if self._lu is None or (it > 1 and rel > 0.25 * rel_prev and not fresh):
+            rate = rel / rel_prev
+            if self._lu is None or (rate > 0.25 and not fresh):
                 self._lu = self._tangent(q, h, bp, gp)
                 self._lu_h = h
                 fresh = True
             rel_prev = rel
             d = -sla.lu_solve(self._lu, r, check_finite=False)
             dq = d[:ns]
-            if np.abs(dq).max() <= 1e-14 * max(np.abs(q).max(), 1e-300) and it > 1:
-                # at the round-off floor: the residual cannot drop further
-                break
             q = q + dq
             v = v + gp * dq
             qdd = qdd + bp * dq
             if m:
                 lam = lam + bp * d[ns:]
-        else:
+            # Accept without another residual evaluation when the iteration
+            # contracts fast: the residual after this correction is then
+            # about rate * rel (linear convergence of modified Newton),
+            # below the tolerance.  (Or when at the round-off floor.)
+            dmax = np.abs(dq).max()
+            qmax = max(np.abs(q).max(), 1e-300)
+            if not m and it > 1 and ((rate < 0.1 and rate * rel < 0.5 * self.tol)
+                                     or dmax <= 1e-14 * qmax):
+                st = None
+                accepted = True
+                break
+        if not accepted:
             raise SolverError(f"Newton did not converge in {self.max_iter} iterations "
                               f"(relative residual {rel:.3g})", iterations=self.max_iter,
                               residual=rel)
         self.a = (af * self.qdd - am * self.a + (1 - af) * qdd) / (1 - am)
+        self._qdd_prev, self._h_prev = self.qdd, h
         self.t, self.q, self.v, self.qdd, self.lam = t1, q, v, qdd, lam
         self._st = st
         self.stats["residual"] = rel

@@ -16,20 +16,25 @@ PACKAGE_FILES = ["package.xml", "setup.py", "setup.cfg", "resource", "strainbeam
                  "config", "launch"]
 
 
+def copy_package(dest: Path) -> Path:
+    """The files a build needs (no tests, no build leftovers)."""
+    dest.mkdir(parents=True)
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info", "*.rrd")
+    for name in PACKAGE_FILES:
+        p = REPO / name
+        if p.is_dir():
+            shutil.copytree(p, dest / name, ignore=ignore)
+        else:
+            shutil.copy2(p, dest / name)
+    return dest
+
+
 @pytest.fixture(scope="module")
 def colcon_ws(tmp_path_factory):
     if shutil.which("colcon") is None:
         pytest.fail("colcon is not installed (pip install -r requirements.txt)")
     ws = tmp_path_factory.mktemp("colcon_ws")
-    src = ws / "src" / "strainbeam_ros"
-    src.mkdir(parents=True)
-    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info", "*.rrd")
-    for name in PACKAGE_FILES:
-        p = REPO / name
-        if p.is_dir():
-            shutil.copytree(p, src / name, ignore=ignore)
-        else:
-            shutil.copy2(p, src / name)
+    copy_package(ws / "src" / "strainbeam_ros")
     env = child_env(with_repo=False)
     env["COLCON_LOG_PATH"] = str(ws / "log")
     r = subprocess.run(["colcon", "build", "--base-paths", "src", "--build-base", "build",
@@ -72,3 +77,28 @@ def test_built_wing_node_runs_with_default_model(probe, start_node, colcon_ws):
                        env=env, capture_output=True, text=True, timeout=60, cwd=colcon_ws)
     assert str(colcon_ws / "install") in r.stdout, r.stdout + r.stderr
     assert Path(r.stdout.strip()).is_file()
+
+
+def test_pip_install_finds_share_config(tmp_path):
+    """``pip install .`` (here into a --prefix) puts config/ under
+    <prefix>/share/strainbeam_ros; resources.default_model() finds it there
+    when the package runs from that prefix."""
+    import sys
+    prefix = tmp_path / "prefix"
+    src = copy_package(tmp_path / "src")
+    r = subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps",
+                        "--disable-pip-version-check", "-q", "--prefix", str(prefix), str(src)],
+                       capture_output=True, text=True, env=child_env(with_repo=False),
+                       timeout=600, cwd=tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    site = next(prefix.glob("lib/python3*/site-packages"))
+    env = child_env(with_repo=False)
+    env["PYTHONPATH"] = str(site)
+    r = subprocess.run([sys.executable, "-c",
+                        "import strainbeam_ros, strainbeam_ros.resources as r; "
+                        "print(strainbeam_ros.__file__); print(r.default_model())"],
+                       capture_output=True, text=True, env=env, timeout=60, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    mod, model = r.stdout.split()
+    assert mod.startswith(str(site))
+    assert model == str(prefix / "share" / "strainbeam_ros" / "config" / "hale_wing.yaml")

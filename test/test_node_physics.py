@@ -149,3 +149,36 @@ def test_gauges_follow_strain_with_bias(probe, inproc_node, tiny_model):
     np.testing.assert_allclose(g[:2], expect + 1.0e-4, rtol=1e-9, atol=1e-12)
     assert g[0] < 1.0e-4 < g[1] or g[1] < 1.0e-4 < g[0]   # upper and lower opposite
     assert node.gauge_names == ["root_upper", "root_lower", "tip_top"]
+
+
+def test_markers_and_load_timeout(probe, inproc_node, tiny_model):
+    """markers: a beam strip, node frames and one arrow per load; a load not
+    renewed within load_timeout is dropped (its arrow deleted)."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from visualization_msgs.msg import Marker, MarkerArray
+    node = inproc_node(model_file=str(tiny_model), load_timeout=0.3, markers_rate_hz=20.0)
+    markers = probe.collect("markers", MarkerArray,
+                            qos=QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE))
+    probe.spin_until(lambda: len(markers) > 0, 10, "markers")
+    _send(probe, node, "loads/tip", _wrench([0.0, 0.0, 5.0]))
+    probe.spin_until(lambda: any(m.ns == "loads" and m.action == Marker.ADD
+                                 for m in markers[-1][1].markers), 3, "a load arrow")
+    ma = markers[-1][1].markers
+    by_ns = {}
+    for m in ma:
+        by_ns.setdefault(m.ns, []).append(m)
+    assert by_ns["beam"][0].type == Marker.LINE_STRIP
+    assert len(by_ns["beam"][0].points) == load_model(tiny_model).n_nodes
+    assert by_ns["frames"][0].type == Marker.LINE_LIST
+    assert len(by_ns["frames"][0].points) == 6 * load_model(tiny_model).n_nodes
+    (arrow,) = by_ns["loads"]
+    assert arrow.type == Marker.ARROW and arrow.header.frame_id == "base_link"
+    assert arrow.points[1].z > arrow.points[0].z          # pointing up
+    # no renewal: dropped after 0.3 s, the arrow is deleted
+    probe.spin_until(lambda: "tip" not in node.point_inputs, 3, "load timeout")
+    probe.spin_until(lambda: any(m.ns == "loads" and m.action == Marker.DELETE
+                                 for _, a in markers for m in a.markers), 2, "arrow deleted")
+    # 20 Hz markers while the node ticks at 100 Hz
+    n0 = len(markers)
+    probe.spin(1.0)
+    assert 14 <= len(markers) - n0 <= 22

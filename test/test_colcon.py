@@ -86,7 +86,8 @@ def test_pip_install_finds_share_config(tmp_path):
     import sys
     prefix = tmp_path / "prefix"
     src = copy_package(tmp_path / "src")
-    r = subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps",
+    # -I: without it pip uninstalls the package from the running environment
+    r = subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-I",
                         "--disable-pip-version-check", "-q", "--prefix", str(prefix), str(src)],
                        capture_output=True, text=True, env=child_env(with_repo=False),
                        timeout=600, cwd=tmp_path)

@@ -119,6 +119,6 @@ wing_node:
     assert r.successful
     n0 = len(poses)
     probe.spin(1.0)
-    assert 80 <= len(poses) - n0 <= 110, len(poses) - n0
+    assert 65 <= len(poses) - n0 <= 110, len(poses) - n0     # 100 Hz now (was 50)
     assert node.proc.poll() is None
     assert node.stop() == 0

@@ -251,6 +251,27 @@ def test_relative_weld_between_differently_oriented_frames():
     np.testing.assert_allclose(Wa @ Wb.T, np.array(I3) @ np.array(turned).T, atol=1e-10)
 
 
+def test_symmetric_joined_beam_halves_a_vertical_tip_load():
+    """The joined beam is mirror-symmetric about the x-z plane; a vertical
+    force F at the common tip (applied to the front member's tip node) is
+    carried half by each member.  Reference: the symmetry -- the rear
+    member's share is the mirror image of the front's and both add up to
+    F, so the weld passes exactly F_z / 2 and no x force to the rear
+    member, at any deflection (here 15 % of the span).  Both tips, and
+    every pair of mirror nodes, stay mirror images."""
+    m = joined(8)
+    F = 60.0
+    res = solve_static(m, LoadSet(point=[point(m, "front_tip", (0, 0, F))]))
+    assert_static_violation(res)
+    r = res.reactions[0]
+    assert res.H[m.stations["front_tip"].node, 0, 2] > 0.1
+    assert r["force"][2] == pytest.approx(-F / 2, rel=1e-9)
+    assert abs(r["force"][0]) < 1e-8 * F
+    pf = res.H[m.member_nodes("front"), 0]
+    pr = res.H[m.member_nodes("rear"), 0]
+    np.testing.assert_allclose(pf * [1, -1, 1], pr, atol=1e-10)
+
+
 # ------------------------------------------------------------- equilibrium
 def test_absolute_weld_reaction_balances_overhang_load():
     """Absolute weld at mid-span of a cantilever, large tip force and
@@ -545,6 +566,11 @@ def test_joined_beam_large_free_vibration_conserves_energy_at_rho_1():
     assert viol < TRANSIENT_VIOLATION
 
 
+def H0_rel(m):
+    """Initial relative rotation W_front W_rear^T of the two tip frames."""
+    return np.array(FRONT_AXES) @ np.array(REAR_AXES).T
+
+
 def test_joined_beam_forced_tips_stay_together():
     """Paper Sec. 3.3 load, 60 sin(20 t) N at the common tip, on a 6 + 6
     element joined beam, 0.4 s at the paper's step 0.002 s, rho_inf = 0.9.
@@ -569,8 +595,3 @@ def test_joined_beam_forced_tips_stay_together():
     assert gap < TRANSIENT_VIOLATION * L
     assert sim.stats["constraint_violation"] < TRANSIENT_VIOLATION
     assert rot < 1e-8
-
-
-def H0_rel(m):
-    """Initial relative rotation W_front W_rear^T of the two tip frames."""
-    return np.array(FRONT_AXES) @ np.array(REAR_AXES).T

@@ -201,8 +201,52 @@ class RerunMirror:
         if gauges is not None and self.gauge_names:
             rec.log("/gauges", rr.Scalars(np.asarray(gauges, float)))
 
+    # ---------------------------------------------------------------- threaded
+    def start_worker(self, max_queue=200):
+        """Log from a worker thread: :meth:`submit` only enqueues, so the
+        caller's tick is not slowed by the logging (which then runs while
+        the caller waits for its next tick).  Frames beyond ``max_queue``
+        waiting ones are dropped and counted in ``dropped``."""
+        import queue
+        import threading
+        self.dropped = 0
+        self.errors = []
+        self._queue = queue.Queue(maxsize=max_queue)
+        self._worker = threading.Thread(target=self._work, name="rerun_mirror", daemon=True)
+        self._worker.start()
+
+    def _work(self):
+        while True:
+            item = self._queue.get()
+            if item is None:
+                return
+            try:
+                self.log(*item)
+            except Exception as exc:  # report once, keep draining
+                if not self.errors:
+                    self.errors.append(f"{type(exc).__name__}: {exc}")
+
+    def submit(self, t, H, eps, gauges=None, point_loads=(), distributed_loads=()):
+        """Queue one tick for the worker (or log it now without one).  The
+        arrays must not be modified afterwards."""
+        q = getattr(self, "_queue", None)
+        if q is None:
+            self.log(t, H, eps, gauges, point_loads, distributed_loads)
+            return
+        try:
+            q.put_nowait((t, H, eps, gauges, list(point_loads), list(distributed_loads)))
+        except Exception:
+            self.dropped += 1
+
     def close(self):
-        """Flush everything (the .rrd file is complete afterwards)."""
+        """Drain the worker, flush everything (the .rrd file is complete
+        afterwards)."""
+        worker = getattr(self, "_worker", None)
+        if worker is not None:
+            self._queue.put(None)
+            worker.join(timeout=30.0)
+            self._worker = None
+            self._queue = None
         try:
             self.rec.flush(timeout_sec=10.0)
         except TypeError:  # pragma: no cover - older signature

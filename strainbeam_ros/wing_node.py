@@ -369,6 +369,7 @@ def _make_node_class():
                     raise StartupError(f"rerun_mode {p['rerun_mode']}: {exc}") from exc
                 except Exception as exc:  # rerun raises its own error types
                     raise StartupError(f"rerun_mode {p['rerun_mode']}: {exc}") from exc
+                self.mirror.start_worker(max_queue=max(10, int(2 * p["rate_hz"])))
             # state
             self.frame_id = p["frame_id"]
             self.point_inputs = {}      # station -> (force, moment, follower, t_wall)
@@ -702,11 +703,13 @@ def _make_node_class():
                 self.n_prev_load_markers = len(v)
                 self.pub_markers.publish(ma)
             if self.mirror is not None:
-                try:
-                    self.mirror.log(t, H, eps, g if self.gauges else None, pl, dl)
-                except Exception as exc:  # never let the viewer stop the simulation
-                    self.get_logger().error(f"rerun logging failed, mirror off: {exc}")
+                if self.mirror.errors:   # never let the viewer stop the simulation
+                    self.get_logger().error(f"rerun logging failed, mirror off: "
+                                            f"{self.mirror.errors[0]}")
+                    self.mirror.close()
                     self.mirror = None
+                else:
+                    self.mirror.submit(t, H, eps, g if self.gauges else None, pl, dl)
 
         # ---------------------------------------------------------- diagnostics
         def diagnostics_values(self):
@@ -736,6 +739,7 @@ def _make_node_class():
                 "active_point_loads": len(self.point_inputs),
                 "active_distributed_loads": len(self.dist_inputs),
                 "solver_error": self.solver_error,
+                "rerun_dropped": self.mirror.dropped if self.mirror is not None else 0,
                 "model_file": self.model_file,
             }
             window = dict(w)

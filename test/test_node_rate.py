@@ -103,9 +103,10 @@ def test_overrunning_ticks_are_counted_not_queued(probe, start_node, tiny_model)
 
 def test_publish_clock_lockstep_faster_than_real_time(probe, start_node, tiny_model):
     """publish_clock with realtime_factor 2: /clock runs at twice wall
-    speed and the outputs are stamped with it."""
+    speed and the outputs are stamped with it (50 Hz of simulated ticks,
+    100 Hz of wall ticks, one 0.02 s solver step each)."""
     node = start_node({"model_file": str(tiny_model), "publish_clock": True,
-                       "realtime_factor": 2.0})
+                       "realtime_factor": 2.0, "rate_hz": 50.0, "dt": 0.02})
     clock = []
     probe.node.create_subscription(Clock, "/clock",
                                    lambda m: clock.append((time.monotonic(), m)), 10)
@@ -116,7 +117,7 @@ def test_publish_clock_lockstep_faster_than_real_time(probe, start_node, tiny_mo
     probe.spin(2.0)
     c1, w1 = clock[-1][1].clock, time.monotonic()
     speed = ((c1.sec - c0.sec) + 1e-9 * (c1.nanosec - c0.nanosec)) / (w1 - w0)
-    assert 1.8 <= speed <= 2.1, speed
+    assert 1.7 <= speed <= 2.05, speed
     # /clock starts at 0 and poses carry the same time base
     assert c1.sec < 60
     assert abs(_stamp(poses[-1][1]) - (c1.sec + 1e-9 * c1.nanosec)) < 0.5

@@ -216,6 +216,14 @@ was chosen); the section properties are the paper's Tables 1 and 2.  All
 loads are dead (body-frame) forces, time integration is generalized-alpha
 with rho_inf = {RHO_INF}, no structural damping, no gravity.  Displacements
 are relative to the undeformed configuration (x along the span, z up).
+Wall times are from a shared 2-core machine and only indicative.
+
+rho_inf = 1 (no numerical dissipation) is not used for the constrained
+case: at the time of writing, large-amplitude motion of the welded joined
+beam at rho_inf = 1 makes the index-3 multipliers and accelerations grow
+until Newton fails (`test/test_constraints.py`, strict xfail
+`test_joined_beam_large_free_vibration_conserves_energy_at_rho_1`); small
+amplitudes conserve energy to 1e-4 there, and rho_inf = 0.9 is stable.
 
 ## Split beam (Sec. 3.2, Fig. 9)
 
@@ -247,7 +255,9 @@ tip; dt = {j['dt']} s (the paper's), {j['duration']:g} s.
   **{j['max_diff']:.2g} of the span** (1 m; the paper reports ~1e-7), largest
   orientation mismatch of the two tip frames {j['max_rot']:.2g}, largest
   constraint violation reported by the solver {j['max_viol']:.2g} of the
-  span (requirement: < 1e-6 in long transients).
+  span (requirement: < 1e-6 in long transients).  The floor is the
+  solver's convergence test on the constraint equations (1e-10 of the
+  span per step), not an accumulated drift.
 * {j['steps']} steps, {j['iters']:.1f} Newton iterations per step on average,
   {j['wall']:.1f} s wall time.
 
@@ -261,8 +271,10 @@ paper's), {c['duration']:g} s.
 ![composite tip](composite_tip.png)
 
 * peak tip displacement |u_x|, |u_y|, |u_z| = {c['peak'][0] * 1e3:.1f}, {c['peak'][1] * 1e3:.1f},
-  {c['peak'][2] * 1e3:.1f} mm (the in-plane motion comes from the
-  couplings k13, k14, k34 and the centre-of-mass offset).
+  {c['peak'][2] * 1e3:.1f} mm: u_x is the shortening of the span's
+  projection at large deflection, the small sideways u_y comes from the
+  bending-bending coupling k34 and the centre-of-mass offset (an uncoupled
+  beam under a vertical load would have none).
 * {c['steps']} steps, {c['iters']:.1f} Newton iterations per step on average,
   {c['wall']:.1f} s wall time.
 

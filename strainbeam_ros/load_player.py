@@ -200,8 +200,15 @@ def main(argv=None) -> int:
 
     from . import ros_msgs
 
+    from .wing_node import _first_line
+
     argv = list(sys.argv if argv is None else argv)
-    a = build_parser().parse_args(remove_ros_args(argv)[1:])
+    try:
+        rest = remove_ros_args(argv)[1:]
+    except Exception as exc:
+        print(f"load_player: error: bad --ros-args: {_first_line(exc)}", file=sys.stderr)
+        return 2
+    a = build_parser().parse_args(rest)
     try:
         if not (a.rate > 0 and math.isfinite(a.rate)):
             raise PlayerError("--rate must be > 0")
@@ -220,7 +227,11 @@ def main(argv=None) -> int:
         print(f"load_player: error: {exc}", file=sys.stderr)
         return 2
 
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:
+        print(f"load_player: error: cannot initialise ROS: {_first_line(exc)}", file=sys.stderr)
+        return 2
     stop = {"flag": False}
 
     def on_signal(signum, frame):

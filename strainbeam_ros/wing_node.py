@@ -927,13 +927,26 @@ def run(node, executor=None) -> int:
     return 0
 
 
+def _first_line(exc) -> str:
+    text = str(exc).strip()
+    if not text:
+        return type(exc).__name__
+    line = text.splitlines()[0]
+    # rcl appends ", at /path/file.c:123" source locations: drop them
+    return re.sub(r", at /\S+:\d+", "", line)
+
+
 def main(argv=None) -> int:
     """Console entry point ``wing_node [--ros-args ...]``."""
     import rclpy
     from rclpy.utilities import remove_ros_args
 
     args = list(sys.argv if argv is None else argv)
-    extra = remove_ros_args(args)[1:]
+    try:
+        extra = remove_ros_args(args)[1:]
+    except Exception as exc:   # unreadable params file, bad remap, ...
+        print(f"wing_node: error: bad --ros-args: {_first_line(exc)}", file=sys.stderr)
+        return 2
     if extra:
         if extra[0] in ("-h", "--help"):
             print(__doc__.strip().splitlines()[0])
@@ -951,8 +964,7 @@ def main(argv=None) -> int:
         rclpy.init(args=args)
     except Exception as exc:
         print(f"wing_node: error: cannot initialise ROS (bad --ros-args or params file?): "
-              f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}",
-              file=sys.stderr)
+              f"{_first_line(exc)}", file=sys.stderr)
         return 2
     node = None
     rc = 0

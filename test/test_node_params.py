@@ -66,6 +66,16 @@ def test_bad_start_parameter_exits_with_one_line(ros_args, fragment):
     assert "Traceback" not in r.stderr
 
 
+def test_unreadable_params_file_exits_with_one_line(tmp_path):
+    bad = tmp_path / "mixed.yaml"
+    bad.write_text("wing_node:\n  ros__parameters:\n    gauges: [1, 2.5]\n")
+    for path in (bad, tmp_path / "missing.yaml"):
+        r = _run(["--ros-args", "--params-file", str(path)])
+        assert r.returncode == 2
+        lines = [ln for ln in (r.stdout + r.stderr).splitlines() if ln.strip()]
+        assert len(lines) == 1 and lines[0].startswith("wing_node: error:"), lines
+
+
 def test_bad_model_file_exits_with_one_line(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("members: [{name: w, length: -1}]\n")

@@ -219,11 +219,13 @@ are relative to the undeformed configuration (x along the span, z up).
 Wall times are from a shared 2-core machine and only indicative.
 
 rho_inf = 1 (no numerical dissipation) is not used for the constrained
-case: at the time of writing, large-amplitude motion of the welded joined
-beam at rho_inf = 1 makes the index-3 multipliers and accelerations grow
-until Newton fails (`test/test_constraints.py`, strict xfail
-`test_joined_beam_large_free_vibration_conserves_energy_at_rho_1`); small
-amplitudes conserve energy to 1e-4 there, and rho_inf = 0.9 is stable.
+cases: large-amplitude motion of the welded joined beam at rho_inf = 1
+makes the index-3 multipliers and accelerations grow until Newton fails
+(the known weak instability of undissipated index-3 integration, Cardona &
+Geradin 1989), so `Transient` warns for constrained models above
+rho_inf = 0.95.  Small amplitudes conserve energy to 1e-4 at rho_inf = 1,
+and rho_inf = 0.9 is stable at large amplitude
+(`test/test_constraints.py`).
 
 ## Split beam (Sec. 3.2, Fig. 9)
 

@@ -111,7 +111,7 @@ def solve_static(model, loads=None, method: str = "newton", t: float = 0.0,
 
 def _finish(prob, eps, lam, converged, iters, rel, steps):
     st = prob.sys.kin.evaluate(eps.reshape(-1, 4), order=1)
-    reactions = prob.cons.reactions(st, lam) if prob.cons.m else []
+    reactions = prob.cons.reactions(st, lam) if prob.cons.items else []
     return StaticResult(converged, iters, eps.reshape(-1, 4).copy(), st.H.copy(), rel,
                         lam.copy(), reactions, steps, prob.cons.violation(st))
 

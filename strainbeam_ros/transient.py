@@ -29,6 +29,7 @@ is left at the last good step.
 from __future__ import annotations
 
 import time as _time
+import warnings
 
 import numpy as np
 import scipy.linalg as sla
@@ -37,6 +38,12 @@ from .errors import SolverError
 from .loads import LoadSet
 from .static import StaticProblem, solve_static
 from .system import BeamSystem
+
+
+#: largest rho_inf without a warning for constrained models: at rho_inf = 1
+#: the index-3 scheme was seen to blow up on a joined beam released from a
+#: 12%-of-span deflection (0.99: after 2 s; 0.95 and 0.9: stable)
+RHO_INF_CONSTRAINED_MAX = 0.95
 
 
 def alpha_parameters(rho_inf: float):
@@ -75,6 +82,12 @@ class Transient:
         self.max_iter = int(max_iter)
         self._prob = StaticProblem(self.sys, None)
         self.cons = self._prob.cons
+        if self.cons.m and self.rho_inf > RHO_INF_CONSTRAINED_MAX:
+            warnings.warn(
+                f"rho_inf = {self.rho_inf:g} with constraints: index-3 generalized-alpha "
+                f"without numerical dissipation can go unstable at large amplitude "
+                f"(multipliers grow until Newton fails; Cardona & Geradin 1989); use "
+                f"rho_inf <= {RHO_INF_CONSTRAINED_MAX:g}", RuntimeWarning, stacklevel=2)
         self._init_eps = (self.sys.eps0.copy() if eps is None
                           else np.array(eps, float).ravel())
         self._init_epsd = (np.zeros(self.sys.ns) if eps_dot is None

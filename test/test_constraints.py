@@ -523,6 +523,7 @@ def _run(sim, m, duration, dt):
     return E0, np.array(E), viol, gap
 
 
+@pytest.mark.filterwarnings("ignore:rho_inf = 1 with constraints:RuntimeWarning")
 def test_joined_beam_small_free_vibration_conserves_energy_at_rho_1():
     """Undamped joined beam (weld) in free vibration at rho_inf = 1 (no
     numerical dissipation), released from a 3 mm (0.3 % span) static
@@ -550,20 +551,27 @@ def test_joined_beam_large_free_vibration_rho_09_bounded():
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
-@pytest.mark.xfail(strict=True, raises=(SolverError, AssertionError),
-                   reason="index-3 generalized-alpha at rho_inf = 1 is unstable for this "
-                          "nonlinear constrained case: multipliers and accelerations grow "
-                          "(|lam| 14 -> 160 N in 0.2 s) until Newton fails at t = 0.27 s "
-                          "(Cardona & Geradin 1989 found the same for the trapezoidal rule "
-                          "on index-3 systems); reported to the lead")
-def test_joined_beam_large_free_vibration_conserves_energy_at_rho_1():
-    """Released from a 12 % span deflection (40 N) at rho_inf = 1 for 0.5 s:
-    the energy should stay within 1 % of its initial value (an undamped
-    unconstrained cantilever of the same amplitude stays within 1e-3)."""
-    m, sim = _released(6, 40.0, 1.0)
+def test_joined_beam_large_free_vibration_is_stable_with_dissipation():
+    """Released from a 12 % span deflection (40 N), undamped structure,
+    rho_inf = 0.9, 0.5 s.  Reference: energy conservation of the
+    structure; generalized alpha removes energy from the unresolved high
+    modes and otherwise keeps it to its O(h^2) error (2e-4 observed at
+    this step).  Asserted: energy never above E0 by more than 1e-3, lower
+    at the end than at the start, at least 90 % kept, constraint
+    violation < 1e-6 of the span.  (At
+    rho_inf = 1 this case blows up: index-3 constraints need some
+    dissipation, so Transient warns above rho_inf = 0.95.)"""
+    m, sim = _released(6, 40.0, 0.9)
     E0, E, viol, gap = _run(sim, m, 0.5, 0.0025)
-    assert np.abs(E / E0 - 1).max() < 1e-2
+    assert E.max() < E0 * (1 + 1e-3)
+    assert E[-1] < E0 and E.min() > 0.9 * E0
     assert viol < TRANSIENT_VIOLATION
+
+
+def test_constrained_transient_warns_without_dissipation():
+    m = joined(2)
+    with pytest.warns(RuntimeWarning, match="rho_inf"):
+        Transient(m, LoadSet(), rho_inf=1.0)
 
 
 def H0_rel(m):

@@ -11,6 +11,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY="${PYTHON:-python3}"
+export PIP_ROOT_USER_ACTION=ignore
 DURATION="${DURATION:-10.0}"
 RERUN_MODE="${RERUN_MODE:-save}"
 RRD="${RRD:-out/demo.rrd}"

@@ -56,6 +56,7 @@ def solve_modes(model, loads=None, count: int = 6, system: BeamSystem = None,
                                1.0 if (has_load or static is not None) else 0.0)
     ns = sys.ns
     Kt = T[:ns, :ns]
+    sys.check_mass(st)
     M = sys.M_FF(st)
     if prob.cons.m:
         _, A = prob.cons.evaluate(st)

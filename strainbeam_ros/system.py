@@ -90,12 +90,35 @@ class BeamSystem:
         self._dist_cache = {}
 
     # ------------------------------------------------------------------
-    def mass_check(self) -> float:
-        """Smallest eigenvalue of M_FF at the initial state (for refusing a
-        model whose mass matrix is singular)."""
-        st = self.kin.evaluate(self.eps0.reshape(-1, 4), order=1)
+    def check_mass(self, st=None, rtol: float = 1e-12):
+        """Refuse a singular generalized mass M_FF (at ``st``, default the
+        stress-free state) with a ModelError naming the member and the
+        strain that no inertia resists, e.g. a twist with zero rotary
+        inertia and no offset lumped mass.  Returns the smallest and
+        largest eigenvalues."""
+        from .errors import ModelError
+        if st is None:
+            st = self.kin.evaluate(self.eps0.reshape(-1, 4), order=1)
+        # scale per strain component so that units do not hide a null mode
         MFF = self.M_FF(st)
-        return float(np.linalg.eigvalsh(0.5 * (MFF + MFF.T))[0]), float(np.abs(MFF).max())
+        d = np.sqrt(np.maximum(np.abs(np.diag(MFF)), 1e-300))
+        w, V = np.linalg.eigh(0.5 * (MFF + MFF.T) / np.outer(d, d))
+        if w[0] > rtol * w[-1]:
+            return float(w[0]), float(w[-1])
+        k = int(np.argmax(np.abs(V[:, 0])))
+        e, j = divmod(k, 4)
+        model = self.model
+        i = int(model.elem_member[e])
+        mem = model.members[i]
+        what = ("extension", "twist", "flat (k_y) bending", "edge (k_z) bending")[j]
+        raise ModelError(model.source, f"members[{i}]",
+                         f"the mass matrix is singular: nothing resists the {what} of element "
+                         f"{e - model.elem_first[i]} of member '{mem.name}' (give its sections "
+                         f"mass and inertia, or add lumped masses outboard)")
+
+    def mass_check(self):
+        """(smallest, largest) eigenvalue of the scaled M_FF; see check_mass."""
+        return self.check_mass()
 
     def M_FF(self, st) -> np.ndarray:
         """Generalized mass J_he^T M J_he (n_s, n_s)."""

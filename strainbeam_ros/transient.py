@@ -80,6 +80,7 @@ class Transient:
         self.am, self.af, self.gamma, self.beta = alpha_parameters(rho_inf)
         self.tol = float(tol)
         self.max_iter = int(max_iter)
+        self.sys.check_mass()
         self._prob = StaticProblem(self.sys, None)
         self.cons = self._prob.cons
         if self.cons.m and self.rho_inf > RHO_INF_CONSTRAINED_MAX:

@@ -87,3 +87,25 @@ def test_modes_about_a_loaded_state_buckling():
     # Galef's approximation omega^2 ~ omega_0^2 (1 - P/P_cr) holds to a few % for a cantilever
     half = solve_modes(model, loads=tip_load(model, force=(-0.5 * pcr, 0, 0)), count=3).omega[0]
     assert (half / om0) ** 2 == pytest.approx(0.5, abs=0.03)
+
+
+def test_mass_carried_by_lumped_masses_only():
+    """mass_per_length may be 0 when lumped masses carry the inertia (models
+    condensed from a finite-element model): point masses m L / 40 at the
+    element end nodes (half of it at the tip; rotary inertia lumped the
+    same way) approximate the distributed beam; the first flap frequency
+    is within the O(1/n^2) lumping error of the 40-mass chain (0.3 %).  A model whose mass matrix
+    is singular (one point mass on a massless 4-element beam) is refused
+    with a ModelError naming the member and the unresisted strain."""
+    from strainbeam_ros.errors import ModelError
+    n = 40
+    w = np.where(np.arange(1, n + 1) == n, 0.5, 1.0) / n
+    lm = [LumpedMass("wing", (i + 1) / n, m * w[i], np.zeros(3),
+                     np.diag([IXX, 5e-6, 1.25e-4]) * w[i]) for i in range(n)]
+    model = cantilever(n, sec=section(m=0.0, inertia=(0, 0, 0)), lumped=lm)
+    om = flap_omegas(solve_modes(model, count=4))[0]
+    assert om == pytest.approx(BETA[0] ** 2 * np.sqrt(EI / m), rel=3e-3)
+    bad = cantilever(4, sec=section(m=0.0, inertia=(0, 0, 0)),
+                     lumped=[LumpedMass("wing", 1.0, 1.0, np.zeros(3), np.eye(3) * 1e-3)])
+    with pytest.raises(ModelError, match=r"members\[0\].*singular.*member 'wing'"):
+        solve_modes(bad, count=2)

@@ -38,15 +38,18 @@ trap cleanup EXIT
 
 echo "demo: wing_node on config/hale_wing.yaml, ${DURATION} s simulated, rerun ${RERUN_MODE}" \
      "(ROS_DOMAIN_ID=${ROS_DOMAIN_ID})"
+# lockstep: the node publishes /clock and load_player follows it, so the
+# load's 1 rad/s is in simulated time whatever the machine's speed
 "$PY" -m strainbeam_ros.wing_node --ros-args \
-    -p stop_after:="${DURATION}" \
+    -p publish_clock:=true \
+    -p stop_after:="$("$PY" -c "print(float('${DURATION}') + 0.2)")" \
     -p start_static:=true \
     -p rerun_mode:="${RERUN_MODE}" \
     -p rerun_path:="${RRD}" >"$LOG" 2>&1 &
 NODE_PID=$!
 
 "$PY" -m strainbeam_ros.load_player --loads config/demo_loads.yaml \
-    --model config/hale_wing.yaml --duration "${DURATION}" --wait 20
+    --model config/hale_wing.yaml --duration "${DURATION}" --wait 20 --use-sim-time
 
 rc=0
 wait "$NODE_PID" || rc=$?

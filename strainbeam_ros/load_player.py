@@ -17,7 +17,9 @@ on ``loads/<station>`` (point loads) and ``distributed_loads/<member>``
 After ``--duration`` seconds, or on Ctrl-C / SIGTERM, it publishes zero
 wrenches on every topic (which removes the loads from the node), waits for
 them to be acknowledged and exits.  With ``--use-sim-time`` the time base
-is /clock (e.g. ``wing_node`` with ``publish_clock: true``).
+is /clock (e.g. ``wing_node`` with ``publish_clock: true``): signals and
+``--duration`` are then in simulated time, and the player stops when /clock
+stands still for 5 s (its node has gone).
 """
 
 from __future__ import annotations
@@ -31,6 +33,9 @@ import time
 import numpy as np
 
 from .loads import DistributedLoad, LoadSet, PointLoad, Signal
+
+
+CLOCK_STALL_S = 5.0      # --use-sim-time: give up when /clock stops this long
 
 
 class PlayerError(Exception):
@@ -76,6 +81,9 @@ def build_parser():
     run.add_argument("--wait", type=float, default=5.0,
                      help="seconds to wait for wing_node to subscribe before starting "
                      "(default 5)")
+    run.add_argument("--subscribers", type=int, default=1, metavar="N",
+                     help="subscribers per topic to wait for (default 1: wing_node; more "
+                     "when a recorder listens too)")
     run.add_argument("--use-sim-time", action="store_true",
                      help="time base /clock instead of the wall clock")
     run.add_argument("--quiet", action="store_true", help="no summary line")
@@ -256,18 +264,26 @@ def main(argv=None) -> int:
         # wait for the node to subscribe (so the first messages are not lost)
         t_end = time.monotonic() + a.wait
         while time.monotonic() < t_end and not stop["flag"]:
-            if all(ch.pub.get_subscription_count() > 0 for ch in chans):
+            if all(ch.pub.get_subscription_count() >= a.subscribers for ch in chans):
                 break
             ex.spin_once(timeout_sec=0.02)
         missing = [node.resolve_topic_name(ch.topic) for ch in chans
-                   if ch.pub.get_subscription_count() == 0]
+                   if ch.pub.get_subscription_count() < a.subscribers]
         if missing:
-            log.warning(f"no subscriber on {', '.join(missing)} after {a.wait:g} s; "
+            log.warning(f"fewer than {a.subscribers} subscriber(s) on {', '.join(missing)} "
+                        f"after {a.wait:g} s; "
                         "publishing anyway (is wing_node running in this namespace and "
                         "ROS_DOMAIN_ID?)")
         clock = node.get_clock() if a.use_sim_time else Clock(clock_type=ClockType.STEADY_TIME)
+        stalled = False
         if a.use_sim_time:
+            t_end = time.monotonic() + max(a.wait, 1.0)
             while clock.now().nanoseconds == 0 and not stop["flag"]:
+                if time.monotonic() > t_end:
+                    log.error(f"no /clock after {max(a.wait, 1.0):g} s (--use-sim-time needs a "
+                              "node with publish_clock: true)")
+                    stalled = True
+                    break
                 ex.spin_once(timeout_sec=0.05)
         start = clock.now().nanoseconds
         state = {"sent": 0, "t": 0.0, "done": False}
@@ -290,9 +306,18 @@ def main(argv=None) -> int:
             publish_all(t)
 
         timer = node.create_timer(1.0 / a.rate, tick, clock=clock)
-        tick()
-        while not state["done"] and not stop["flag"] and rclpy.ok():
+        if not stalled:
+            tick()
+        last = (clock.now().nanoseconds, time.monotonic())
+        while not state["done"] and not stop["flag"] and not stalled and rclpy.ok():
             ex.spin_once(timeout_sec=0.05)
+            if a.use_sim_time:       # the clock's owner may have gone: do not hang
+                now_ns = clock.now().nanoseconds
+                if now_ns != last[0]:
+                    last = (now_ns, time.monotonic())
+                elif time.monotonic() - last[1] > CLOCK_STALL_S:
+                    log.warning(f"/clock has not moved for {CLOCK_STALL_S:g} s; stopping")
+                    stalled = True
         node.destroy_timer(timer)
         publish_all(0.0, zero=True)
         for ch in chans:
@@ -301,7 +326,8 @@ def main(argv=None) -> int:
             print(f"load_player: {state['sent']} messages on "
                   f"{', '.join(node.resolve_topic_name(c.topic) for c in chans)} over "
                   f"{state['t']:.2f} s; zero wrenches sent"
-                  + (" (interrupted)" if stop["flag"] else ""), flush=True)
+                  + (" (interrupted)" if stop["flag"] else "")
+                  + (" (clock stalled)" if stalled else ""), flush=True)
         ex.shutdown()
     except (KeyboardInterrupt, ExternalShutdownException):
         rc = 130

@@ -77,7 +77,8 @@ def test_sine_load_end_to_end(probe, start_node, tiny_model):
     n0 = len(poses)
     player = subprocess.Popen(
         [sys.executable, "-m", "strainbeam_ros.load_player", "--station", "tip",
-         "--force", "0", "0", "10", "--sine", "10", "--duration", "2.0", "--rate", "100"],
+         "--force", "0", "0", "10", "--sine", "10", "--duration", "2.0", "--rate", "100",
+         "--subscribers", "2"],                  # wing_node and this probe
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=child_env())
     probe.spin_until(lambda: player.poll() is not None, 30, "load_player to finish")
     out = player.stdout.read()
@@ -89,10 +90,44 @@ def test_sine_load_end_to_end(probe, start_node, tiny_model):
     assert abs(z[-1]) < 1e-3                               # load removed, settled
     assert np.allclose([w.wrench.force.z for _, w in wrenches[-1:]], 0.0)
     fz = np.array([w.wrench.force.z for _, w in wrenches[:-1]])
-    # ~200 at 100 Hz; the probe may be discovered by the player a little
-    # after the node, so only a lower bound
-    assert 50 <= len(fz) <= 210 and fz.max() > 9.5 and fz.min() < -9.5
+    assert 150 <= len(fz) <= 210 and fz.max() > 9.5 and fz.min() < -9.5   # ~200 at 100 Hz
     probe.spin_until(lambda: latest_status(diags, "wing_node") is not None and
                      diag_values(latest_status(diags, "wing_node"))["active_point_loads"]
                      == "0", 5, "no active loads after the player")
     assert node.stop() == 0
+
+
+def test_use_sim_time_follows_lockstep_clock(probe, start_node, tiny_model):
+    """--use-sim-time against wing_node with publish_clock at realtime_factor
+    0.5: --duration 1.0 is simulated time, so the player runs ~2 s of wall
+    time and its messages are stamped with /clock."""
+    node = start_node({"model_file": str(tiny_model), "publish_clock": True,
+                       "realtime_factor": 0.5})
+    poses = probe.collect("poses", PoseArray)
+    wrenches = probe.collect("loads/tip", WrenchStamped, qos=10)
+    wait_first(probe, poses, node)
+    player = subprocess.Popen(
+        [sys.executable, "-m", "strainbeam_ros.load_player", "--station", "tip",
+         "--force", "0", "0", "5", "--duration", "1.0", "--use-sim-time",
+         "--subscribers", "2"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=child_env())
+    probe.spin_until(lambda: player.poll() is not None, 30, "load_player to finish")
+    out = player.stdout.read()
+    assert player.returncode == 0 and "clock stalled" not in out, out
+    loads = [(tw, w) for tw, w in wrenches if w.wrench.force.z != 0.0]
+    assert len(loads) > 20
+    stamps = [w.header.stamp.sec + 1e-9 * w.header.stamp.nanosec for _, w in loads]
+    assert stamps[-1] < 100              # /clock time (from 0), not the wall clock
+    sim_span = stamps[-1] - stamps[0]
+    wall_span = loads[-1][0] - loads[0][0]
+    assert 0.9 <= sim_span <= 1.0, sim_span            # --duration in simulated time
+    assert 1.6 <= wall_span <= 2.6, wall_span          # at half speed
+    assert node.stop() == 0
+
+
+def test_use_sim_time_without_clock_gives_up(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "strainbeam_ros.load_player", "--station", "tip",
+                        "--force", "0", "0", "5", "--use-sim-time", "--wait", "1"],
+                       capture_output=True, text=True, env=child_env(), timeout=60)
+    assert r.returncode == 0
+    assert "no /clock" in r.stderr + r.stdout

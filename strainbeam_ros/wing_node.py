@@ -125,7 +125,7 @@ def _frame(v):
 
 def _rerun_mode(v):
     from .rerun_mirror import MODES
-    if v not in MODES:
+    if not isinstance(v, str) or v not in MODES:
         return f"must be one of {', '.join(MODES)}, got '{v}'"
     return None
 
@@ -276,6 +276,9 @@ def _make_node_class():
             values = {}
             for name, default, desc, runtime in PARAMS:
                 d = ParameterDescriptor(description=desc, read_only=not runtime)
+                if name == "rerun_mode":
+                    # `-p rerun_mode:=off` arrives as the YAML boolean false
+                    d.dynamic_typing = True
                 lo_hi = {"rate_hz": (1.0, 2000.0), "rho_inf": (0.0, 1.0)}.get(name)
                 if lo_hi:
                     d.floating_point_range = [FloatingPointRange(
@@ -301,6 +304,8 @@ def _make_node_class():
                         from exc
                 except rclpy.exceptions.InvalidParameterValueException as exc:
                     raise StartupError(f"parameter '{name}': {exc}") from exc
+            if values.get("rerun_mode") is False:
+                values["rerun_mode"] = "off"
             values["use_sim_time"] = bool(self.get_parameter("use_sim_time").value)
             known = set(PARAM_NAMES) | {"use_sim_time"}
             for name in self._parameter_overrides:

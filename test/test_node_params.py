@@ -76,6 +76,12 @@ def test_unreadable_params_file_exits_with_one_line(tmp_path):
         assert len(lines) == 1 and lines[0].startswith("wing_node: error:"), lines
 
 
+def test_rerun_mode_off_unquoted_is_off(probe, inproc_node, tiny_model):
+    """``-p rerun_mode:=off`` is the YAML boolean false: read as 'off'."""
+    node = inproc_node(model_file=str(tiny_model), rerun_mode=False)
+    assert node.p["rerun_mode"] == "off" and node.mirror is None
+
+
 def test_bad_model_file_exits_with_one_line(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("members: [{name: w, length: -1}]\n")

@@ -262,11 +262,7 @@ def _make_node_class():
             self.mirror = None
             try:
                 self._setup()
-            except StartupError:
-                self.close()
-                self.destroy_node()
-                raise
-            except Exception:
+            except BaseException:      # nothing half-started: no node is left behind
                 self.close()
                 self.destroy_node()
                 raise
@@ -581,7 +577,8 @@ def _make_node_class():
         def _tick(self):
             t_start = time.perf_counter()
             now = time.monotonic()
-            if self.last_tick_wall is not None:
+            timed = not self.p["use_sim_time"]   # an external clock sets its own pace
+            if self.last_tick_wall is not None and timed:
                 gap = now - self.last_tick_wall
                 missed = int(gap / self.wall_period + 0.5) - 1
                 if missed > 0:
@@ -627,7 +624,7 @@ def _make_node_class():
             w["ticks"] += 1
             w["step_sum"] += step_time
             w["step_max"] = max(w["step_max"], step_time)
-            if time.perf_counter() - t_start > self.wall_period:
+            if timed and time.perf_counter() - t_start > self.wall_period:
                 self.overruns += 1
                 w["overruns"] += 1
             stop = self.p["stop_after"]
@@ -868,8 +865,6 @@ def _make_node_class():
                     if prm.name in ("rate_hz", "realtime_factor", "use_sim_time") \
                             and old != prm.value:
                         retime = True
-                    if prm.name in ("max_force", "max_moment", "load_timeout"):
-                        pass
                     self.get_logger().info(f"parameter {prm.name} = {prm.value}")
             if retime:
                 self._make_timer()

@@ -6,7 +6,6 @@ import sys
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: F401
 from geometry_msgs.msg import PoseArray, WrenchStamped
 
 from conftest import child_env, diag_values, latest_status, wait_first

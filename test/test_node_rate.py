@@ -122,3 +122,34 @@ def test_publish_clock_lockstep_faster_than_real_time(probe, start_node, tiny_mo
     assert c1.sec < 60
     assert abs(_stamp(poses[-1][1]) - (c1.sec + 1e-9 * c1.nanosec)) < 0.5
     assert node.stop() == 0
+
+
+def test_use_sim_time_ticks_follow_external_clock(probe, start_node, tiny_model):
+    """use_sim_time: the ticks follow /clock from another node; when that
+    clock stops, so does the simulation."""
+    from builtin_interfaces.msg import Time
+    node = start_node({"model_file": str(tiny_model), "use_sim_time": True})
+    poses = probe.collect("poses", PoseArray)
+    pub = probe.node.create_publisher(Clock, "/clock", 10)
+    probe.spin_until(lambda: pub.get_subscription_count() > 0, 20, "wing_node on /clock")
+    ns = 1_000_000_000
+
+    def clock_at(t):
+        c = Clock()
+        k = int(round(t * ns))
+        c.clock = Time(sec=k // ns, nanosec=k % ns)
+        pub.publish(c)
+
+    t = 1.0
+    for _ in range(150):                 # 1.5 s of external time at ~2x wall speed
+        clock_at(t)
+        t += 0.01
+        probe.spin(0.005)
+    probe.spin(0.3)
+    n_running = len(poses)
+    assert n_running >= 50, n_running
+    probe.spin(0.5)                      # clock stopped: no ticks
+    assert len(poses) == n_running
+    stamps = [_stamp(m) for _, m in poses]
+    assert stamps[-1] <= t + 1e-6 and stamps[-1] > t - 0.6
+    assert node.stop() == 0

@@ -27,5 +27,5 @@
     markers_rate_hz: 20.0     # Hz: RViz markers; 0 disables them
     start_static: false       # true: start and reset at the static equilibrium under gravity
     stop_after: 0.0           # s of simulated time, then exit; 0 runs forever
-    newton_tol: 1.0e-8
+    newton_tol: 1.0e-6
     newton_max_iter: 12

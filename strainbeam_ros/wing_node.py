@@ -95,7 +95,8 @@ PARAMS = [
     ("stop_after", 0.0,
      "Exit cleanly once simulated time reaches this many seconds; 0 runs forever.",
      True),
-    ("newton_tol", 1.0e-8, "Newton convergence tolerance of the transient solver.", False),
+    ("newton_tol", 1.0e-6, "Relative residual tolerance of the transient solver's Newton "
+     "iterations (see Transient).", False),
     ("newton_max_iter", 12, "Newton iterations per step before the solver retries "
      "with substeps.", False),
 ]

@@ -42,7 +42,6 @@ A_J[1, 2, 3], A_J[1, 3, 2] = 1.0, -1.0
 A_J[2, 1, 3], A_J[2, 3, 1] = -1.0, 1.0
 A_J[3, 1, 2], A_J[3, 2, 1] = 1.0, -1.0
 OMEGA_J = A_J[1:, 1:, 1:]           # (3, 3, 3): dOmega/dk_j, j = x, y, z
-_I3 = np.eye(3)
 
 
 def a_matrix(eps: np.ndarray) -> np.ndarray:
@@ -54,33 +53,116 @@ def a_matrix(eps: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------
-# f_n(x) = sum_k (-x)^k / (2k+n)!  with x = phi^2:  f_1 = sin(phi)/phi,
-# f_2 = (1 - cos phi)/phi^2, f_3 = (phi - sin phi)/phi^3, and
-# f_n = 1/n! - x f_{n+2},  f_n' = (n f_{n+2} - f_{n+1}) / 2.
-_NSER = 11
-_XSER = 0.25     # series below (phi < 0.5): truncation < 0.25^11 / 22! ~ 1e-28
+# f_n(x) = sum_k (-x)^k / (2k+n)!  with x = phi^2:  f_0 = cos(phi),
+# f_1 = sin(phi)/phi, f_2 = (1 - cos phi)/phi^2, f_3 = (phi - sin phi)/phi^3,
+# and f_n = 1/n! - x f_{n+2},  f_n' = (n f_{n+2} - f_{n+1}) / 2.
+_NSER = 8
+_XSER = 0.25     # series below (phi < 0.5): truncation < 0.25^8 / 16! ~ 1e-18
 _SER = np.array([[(-1.0) ** k / math.factorial(2 * k + n) for n in range(8)]
                  for k in range(_NSER)])                      # (k, n)
+_SER_T = np.ascontiguousarray(_SER.T)                         # (n, k)
+_KPOW = np.arange(_NSER, dtype=float)[:, None]
+_INVF = np.array([1.0 / math.factorial(n) for n in range(8)])
 
 
-def _f_series(x: np.ndarray, nmax: int) -> np.ndarray:
-    """f_0..f_nmax at x (n,) -> (nmax+1, n) (row 0 unused).  Above the
-    series range the recursion from sin and cos loses at most ~1e-11
-    relative accuracy in f_7 (only used in second derivatives)."""
-    x = np.asarray(x, float)
-    out = (x[:, None] ** np.arange(_NSER)) @ _SER[:, :nmax + 1]
+def _f_big(xb: np.ndarray, nf: int) -> np.ndarray:
+    """f_0..f_{nf-1} (nf even) from sin and cos (x >= _XSER): the recursion
+    loses at most ~1e-11 relative accuracy in f_7 (only used in second
+    derivatives)."""
+    phi = np.sqrt(xb)
+    fb = np.empty((nf, xb.size))
+    fb[0] = np.cos(phi)
+    fb[1] = np.sin(phi) / phi
+    for m in range(2, nf, 2):                # f_m = (1/(m-2)! - f_{m-2}) / x
+        np.divide(_INVF[m - 2:m, None] - fb[m - 2:m], xb, out=fb[m:m + 2])
+    return fb
+
+
+def _f_lin(x: np.ndarray, M: np.ndarray, MS: np.ndarray) -> np.ndarray:
+    """``M @ [f_0 .. f_{nf-1}](x)`` (m, n) for a constant (m, nf) matrix M,
+    nf even, ``MS = M @ _SER_T[:nf]`` (the series in powers of x)."""
+    if x.size == 0 or x.max() < _XSER:
+        return MS @ (x ** _KPOW)
     big = x >= _XSER
-    if big.any():
-        xb = x[big]
-        phi = np.sqrt(xb)
-        fb = np.empty((xb.size, nmax + 1))
-        fb[:, 0] = np.cos(phi)
-        fb[:, 1] = np.sin(phi) / phi
-        fb[:, 2] = (1.0 - fb[:, 0]) / xb
-        for n in range(3, nmax + 1):
-            fb[:, n] = (1.0 / math.factorial(n - 2) - fb[:, n - 2]) / xb
-        out[big] = fb
-    return out.T
+    if big.all():
+        return M @ _f_big(x, M.shape[1])
+    out = MS @ (x ** _KPOW)
+    out[:, big] = M @ _f_big(x[big], M.shape[1])
+    return out
+
+
+# The exponential in 4-row form.  With theta = s k, x = |theta|^2,
+# W = s Omega = -[theta]x and T = theta theta^T,
+#     R = f0 I + f1 W + f2 T,     t = (1 + eps_x) s (f1 e1 + f2 W[0] + f3 T[0])
+# (t is row 0 of (1 + eps_x) Phi, Phi = s (f1 I + f2 W + f3 T); no other
+# row of Phi is needed).  Both are rows of the 4 x 3 block
+#     G[r, b] = c0[r] I[rho, b] + c1[r] W[rho, b] + c2[r] T[rho, b],
+#     rho = rho(r) = (0, 0, 1, 2),  c_i[r] = f_{i + o_r}(x),  o = (1, 0, 0, 0),
+# so that E[:, 1:] = G with row 0 scaled by (1 + eps_x) s.  Derivatives of
+# G act on the coefficients ("level" l: 2^l d^l f / dx^l, as dx/dtheta_j =
+# 2 theta_j; G', G'' = G at levels 1, 2) and on the monomials at fixed
+# coefficients (K_j = c1 dW/dtheta_j + c2 dT/dtheta_j), e.g.
+# dE/dk_j = s (theta_j G' + K_j) (row 0 times (1 + eps_x) s).
+# All arrays have the element axis last and G flattened to 12 rows
+# k = 3 r + b, so that every numpy call runs over whole contiguous rows of
+# length n (broadcasting over short trailing axes is slow in numpy); every
+# entry of W is +-theta_c or 0, so all monomials are gathered rows of theta.
+# The results are transposed once into the (n, ...) outputs.
+_ROW = np.array([0, 0, 1, 2])
+_OFF = np.array([1, 0, 0, 0])
+_KR = np.repeat(np.arange(4), 3)                # r of row k
+_KB = np.tile(np.arange(3), 4)                  # b of row k
+_KRHO = _ROW[_KR]                               # rho(r) of row k
+_OM4T = OMEGA_J[:, _KRHO, _KB].T                # (12, 3): W[rho, b] = _OM4T @ theta
+_KSGN = _OM4T.sum(1)                            # W[rho, b] = _KSGN[k] theta[_KC[k]]
+_KC = np.abs(_OM4T).argmax(1)
+# gathered monomial rows (12 each): theta_rho, theta_c, theta_b | dtheta_c, dtheta_b, dtheta_rho
+_BIDX = np.concatenate([_KRHO, _KC, _KB, 3 + _KC, 3 + _KB, 3 + _KRHO])
+
+
+def _coef_matrix(L: int) -> np.ndarray:
+    """(L*4*12, 2L+2): row (l, q, k) of ``M @ f`` is 2^l d^l c / dx^l for
+    c = c0 (on the diagonal b = rho(r) only), sgn_k c1, c2, c2 at row k."""
+    nf = 2 * L + 2
+    D = np.zeros((nf, nf))                      # 2 f' = D f
+    for m in range(nf - 2):
+        D[m, m + 2] = m
+        D[m, m + 1] = -1.0
+    out = np.zeros((L, 4, 12, nf))
+    Dl = np.eye(nf)
+    for lev in range(L):
+        for q, i in enumerate((0, 1, 2, 2)):
+            out[lev, q] = Dl[i + _OFF[_KR]]
+        out[lev, 0, _KB != _KRHO] = 0.0
+        out[lev, 1] *= _KSGN[:, None]
+        Dl = D @ Dl
+    return out.reshape(L * 48, nf)
+
+
+_COEF = {L: _coef_matrix(L) for L in (1, 2, 3)}
+_COEF_S = {L: _COEF[L] @ _SER_T[:2 * L + 2] for L in (1, 2, 3)}
+# K[(j, k)] = delta_{j c(k)} (sgn c1)[k] + delta_{j b(k)} (c2 theta_rho)[k]
+#             + delta_{j rho(k)} (c2 theta_b)[k]
+_MK = np.zeros((3, 12, 3, 12))
+for _j in range(3):
+    for _k in range(12):
+        _MK[_j, _k, 0, _k] = float(_KC[_k] == _j and _KSGN[_k] != 0)
+        _MK[_j, _k, 1, _k] = float(_KB[_k] == _j)
+        _MK[_j, _k, 2, _k] = float(_KRHO[_k] == _j)
+_MK = _MK.reshape(36, 36)
+_E_ROWS = np.array([4 * (1 + r) + 1 + b for r in range(3) for b in range(3)])  # E[1+r, 1+b]
+# Second derivatives for the pairs (i, j), i <= j: d2 T[rho, b] / dtheta_i dtheta_j
+# = delta_{i rho} delta_{j b} + delta_{j rho} delta_{i b}, and the rows of
+# d2E (flattened to (i, j, a, b)) that they and the mixed eps_x-k_j blocks fill.
+_PI, _PJ = np.triu_indices(3)
+_PDIAG = np.flatnonzero(_PI == _PJ)
+_D2T = np.array([[float(_KRHO[k] == i and _KB[k] == j) + float(_KRHO[k] == j and _KB[k] == i)
+                  for k in range(12)] for i, j in zip(_PI, _PJ)])[:, :, None]    # (6, 12, 1)
+_K_AB = np.concatenate([[1, 2, 3], _E_ROWS])   # (a, b) of row k in a 4x4 block
+_D2_IJ = (64 * (1 + _PI) + 16 * (1 + _PJ))[:, None] + _K_AB
+_D2_JI = (64 * (1 + _PJ) + 16 * (1 + _PI))[:, None] + _K_AB
+_D2_0J = (16 * (1 + np.arange(3)))[:, None] + np.array([1, 2, 3])        # d2E[0, j, 0, 1:]
+_D2_J0 = (64 * (1 + np.arange(3)))[:, None] + np.array([1, 2, 3])        # d2E[j, 0, 0, 1:]
 
 
 def exp_strain(eps: np.ndarray, s: np.ndarray, order: int = 1, direction=None):
@@ -97,101 +179,86 @@ def exp_strain(eps: np.ndarray, s: np.ndarray, order: int = 1, direction=None):
     eps = np.asarray(eps, float)
     s = np.asarray(s, float)
     n = eps.shape[0]
-    k = eps[:, 1:]
-    sk = s[:, None] * k
-    x = np.einsum("ni,ni->n", sk, sk)
-    f = _f_series(x, 7 if (order >= 2 or direction is not None) else (5 if order >= 1 else 3))
-    Wm = (sk @ OMEGA_J.reshape(3, 9)).reshape(n, 3, 3)       # W = s Omega
-    W2 = Wm @ Wm
-    one = 1.0 + eps[:, 0]
-    R = _I3 + f[1][:, None, None] * Wm + f[2][:, None, None] * W2
-    Phi = s[:, None, None] * (_I3 + f[2][:, None, None] * Wm + f[3][:, None, None] * W2)
-    E = np.zeros((n, 4, 4))
-    E[:, 0, 0] = 1.0
-    E[:, 0, 1:] = one[:, None] * Phi[:, 0, :]
-    E[:, 1:, 1:] = R
-    out = dict(E=E)
+    eT = eps.T
+    directional = direction is not None and order >= 1
+    L = 3 if (order >= 2 or directional) else (2 if order >= 1 else 1)
+    if directional:
+        vT = np.asarray(direction, float).T
+        TH = np.empty((2, 3, n))                        # theta, d theta along v
+        np.multiply(eT[1:], s, out=TH[0])
+        np.multiply(vT[1:], s, out=TH[1])
+        gram = np.einsum("pin,qin->pqn", TH, TH)
+        x, xd, xdd = gram[0, 0], gram[0, 1], gram[1, 1]  # x, dx/2, d2x/2 along v
+        B = TH.reshape(6, n)[_BIDX].reshape(6, 12, n)
+    else:
+        TH = eT[1:] * s
+        x = (TH * TH).sum(0)
+        B = TH[_BIDX[:36]].reshape(3, 12, n)
+    th = TH[0] if directional else TH
+    CE = _f_lin(x, _COEF[L], _COEF_S[L]).reshape(L, 4, 12, n)   # [c0, sgn c1, c2, c2]
+    if L == 3:
+        c2x2 = 2.0 * CE[0, 2]                           # 2 c2 (level 0)
+    CE[:, 2:] *= B[0:3:2]                               # -> c2 theta_rho, c2 theta_b
+    G = np.einsum("lqkn,qkn->lkn", CE[:, 1:3], B[1:3])
+    G += CE[:, 0]                                       # G at levels 0..L-1 (L, 12, n)
+    one_s = (1.0 + eT[0]) * s
+    Eb = np.zeros((4, 4, n))
+    Eb[0, 0] = 1.0
+    np.multiply(G[0, :3], one_s, out=Eb[0, 1:])
+    Eb[1:, 1:] = G[0, 3:].reshape(3, 3, n)
+    out = dict(E=Eb.reshape(16, n).T.reshape(n, 4, 4).copy())
     if order < 1:
         return out
-    df = np.zeros_like(f)
-    for m in range(1, f.shape[0] - 2):
-        df[m] = 0.5 * (m * f[m + 2] - f[m + 1])
-    Wj = s[:, None, None, None] * OMEGA_J[None]        # (n, 3, 3, 3)
-    xj = 2.0 * s[:, None] ** 2 * k                     # dx/dk_j (n, 3)
-    WjW = Wj @ Wm[:, None] + Wm[:, None] @ Wj          # d(W^2)/dk_j
-
-    def d_gen(fa, fb, dfa, dfb):
-        return (dfa[:, None, None, None] * xj[:, :, None, None] * Wm[:, None]
-                + fa[:, None, None, None] * Wj
-                + dfb[:, None, None, None] * xj[:, :, None, None] * W2[:, None]
-                + fb[:, None, None, None] * WjW)
-
-    dR = d_gen(f[1], f[2], df[1], df[2])                # (n, 3, 3, 3)
-    dPhi = s[:, None, None, None] * d_gen(f[2], f[3], df[2], df[3])
-    dE = np.zeros((n, 4, 4, 4))
-    dE[:, 0, 0, 1:] = Phi[:, 0, :]
-    dE[:, 1:, 0, 1:] = one[:, None, None] * dPhi[:, :, 0, :]
-    dE[:, 1:, 1:, 1:] = dR
-    out["dE"] = dE
-    d2f = np.zeros_like(f)
-    if order >= 2 or direction is not None:
-        for m in range(1, f.shape[0] - 4):
-            d2f[m] = 0.5 * (m * df[m + 2] - df[m + 1])
-    if direction is not None:
-        v = np.asarray(direction, float)
-        v0, vk = v[:, 0], v[:, 1:]
-        Wv = ((s[:, None] * vk) @ OMEGA_J.reshape(3, 9)).reshape(n, 3, 3)
-        xv = 2.0 * s ** 2 * np.einsum("ni,ni->n", k, vk)
-        xvv = 2.0 * s ** 2 * np.einsum("ni,ni->n", vk, vk)
-        WvW = Wv @ Wm + Wm @ Wv
-        Wv2 = Wv @ Wv
-        c = lambda a: a[:, None, None]   # noqa: E731
-
-        def dv(fa, fb, dfa, dfb):
-            return c(dfa * xv) * Wm + c(fa) * Wv + c(dfb * xv) * W2 + c(fb) * WvW
-
-        def d2v(fa, fb, dfa, dfb, d2fa, d2fb):
-            return (c(d2fa * xv ** 2 + dfa * xvv) * Wm + c(2 * dfa * xv) * Wv
-                    + c(d2fb * xv ** 2 + dfb * xvv) * W2 + c(2 * dfb * xv) * WvW
-                    + c(2 * fb) * Wv2)
-
-        dPv = s[:, None, None] * dv(f[2], f[3], df[2], df[3])
-        d2Pv = s[:, None, None] * d2v(f[2], f[3], df[2], df[3], d2f[2], d2f[3])
-        dEv = np.zeros((n, 4, 4))
-        dEv[:, 0, 1:] = v0[:, None] * Phi[:, 0, :] + one[:, None] * dPv[:, 0, :]
-        dEv[:, 1:, 1:] = dv(f[1], f[2], df[1], df[2])
-        d2Ev = np.zeros((n, 4, 4))
-        d2Ev[:, 0, 1:] = one[:, None] * d2Pv[:, 0, :] + 2.0 * v0[:, None] * dPv[:, 0, :]
-        d2Ev[:, 1:, 1:] = d2v(f[1], f[2], df[1], df[2], d2f[1], d2f[2])
-        out["dEv"], out["d2Ev"] = dEv, d2Ev
+    K0 = _MK @ CE[0, 1:].reshape(36, n)                 # K_j at level 0
+    D = th[:, None] * G[1]                              # dG/dk_j / s = theta_j G' + K_j
+    D += K0.reshape(3, 12, n)
+    dEb = np.zeros((4, 4, 4, n))
+    np.multiply(G[0, :3], s, out=dEb[0, 0, 1:])
+    np.multiply(D[:, 3:].reshape(3, 3, 3, n), s, out=dEb[1:, 1:, 1:])
+    np.multiply(D[:, :3], one_s * s, out=dEb[1:, 0, 1:])
+    out["dE"] = dEb.reshape(64, n).T.reshape(n, 4, 4, 4).copy()
+    if directional:
+        # along v (xd = theta . dtheta = dx/2, xdd = |dtheta|^2): with
+        # Gk = c1 W(dtheta) + c2 (dtheta theta^T + theta dtheta^T)[rho] at levels 0, 1:
+        # G. = xd G' + Gk,  G.. = xdd G' + xd^2 G'' + 2 xd Gk' + 2 c2 (dtheta dtheta^T)[rho]
+        Gk = np.einsum("lqkn,qkn->lkn", CE[:2, 1:], B[3:])
+        Gd = xd * G[1]
+        Gd += Gk[0]
+        Gdd = xd * G[2]
+        Gdd += 2.0 * Gk[1]
+        Gdd *= xd
+        Gdd += xdd * G[1]
+        Gdd += c2x2 * B[4] * B[5]
+        b = np.zeros((2, 4, 4, n))
+        np.multiply(Gd[:3], one_s, out=b[0, 0, 1:])
+        np.multiply(Gdd[:3], one_s, out=b[1, 0, 1:])
+        v0s = vT[0] * s
+        b[0, 0, 1:] += v0s * G[0, :3]
+        b[1, 0, 1:] += (2.0 * v0s) * Gd[:3]
+        b[0, 1:, 1:] = Gd[3:].reshape(3, 3, n)
+        b[1, 1:, 1:] = Gdd[3:].reshape(3, 3, n)
+        b = b.reshape(2, 16, n).transpose(0, 2, 1).reshape(2, n, 4, 4).copy()
+        out["dEv"], out["d2Ev"] = b[0], b[1]
     if order < 2:
         return out
-    xij = 2.0 * s[:, None, None] ** 2 * _I3[None]      # (n, 3, 3)
-    xixj = xj[:, :, None] * xj[:, None, :]
-    WiWj = np.einsum("niab,njbc->nijac", Wj, Wj)
-    WiWj = WiWj + WiWj.transpose(0, 2, 1, 3, 4)
-
-    def d2_gen(fa, fb, dfa, dfb, d2fa, d2fb):
-        c = lambda v: v[:, None, None, None, None]     # noqa: E731
-        xx = (c(d2fa) * xixj[..., None, None] + c(dfa) * xij[..., None, None])
-        o = xx * Wm[:, None, None]
-        o = o + c(dfa) * (xj[:, None, :, None, None] * Wj[:, :, None]
-                          + xj[:, :, None, None, None] * Wj[:, None, :])
-        xx2 = (c(d2fb) * xixj[..., None, None] + c(dfb) * xij[..., None, None])
-        o = o + xx2 * W2[:, None, None]
-        o = o + c(dfb) * (xj[:, None, :, None, None] * WjW[:, :, None]
-                          + xj[:, :, None, None, None] * WjW[:, None, :])
-        o = o + c(fb) * WiWj
-        return o
-
-    d2R = d2_gen(f[1], f[2], df[1], df[2], d2f[1], d2f[2])
-    d2Phi = s[:, None, None, None, None] * d2_gen(f[2], f[3], df[2], df[3], d2f[2], d2f[3])
-    d2E = np.zeros((n, 4, 4, 4, 4))
-    d2E[:, 1:, 1:, 0, 1:] = one[:, None, None, None] * d2Phi[:, :, :, 0, :]
-    d2E[:, 0, 1:, 0, 1:] = dPhi[:, :, 0, :]
-    d2E[:, 1:, 0, 0, 1:] = dPhi[:, :, 0, :]
-    d2E[:, 1:, 1:, 1:, 1:] = d2R
-    out["d2E"] = d2E
+    # H_ij = d2G / dtheta_i dtheta_j = d_ij G' + th_i th_j G'' + th_i K_j' + th_j K_i'
+    #        + c2 d2T[rho]_ij, for the pairs i <= j; d2E_ij = s^2 H_ij (row 0 times
+    #        (1 + eps_x) s), d2E_0j = d2E_j0 = dE_j / (1 + eps_x) in row 0
+    K1 = (_MK @ CE[1, 1:].reshape(36, n)).reshape(3, 12, n)   # K_j at level 1
+    thi, thj = th[_PI], th[_PJ]
+    H = (thi * thj)[:, None] * G[2]                     # (6, 12, n)
+    H += thi[:, None] * K1[_PJ]
+    H += thj[:, None] * K1[_PI]
+    H += _D2T * (0.5 * c2x2)
+    H[_PDIAG] += G[1]
+    H *= s * s
+    H[:, :3] *= one_s
+    d2Eb = np.zeros((256, n))
+    d2Eb[_D2_IJ] = H
+    d2Eb[_D2_JI] = H
+    d2Eb[_D2_0J] = (s * s) * D[:, :3]
+    d2Eb[_D2_J0] = d2Eb[_D2_0J]
+    out["d2E"] = d2Eb.T.reshape(n, 4, 4, 4, 4).copy()
     return out
 
 
@@ -243,6 +310,12 @@ class Kinematics:
             root = nxt
         self.group_root = root
         self.n_jumps = max(1, int(math.ceil(math.log2(depth.max() + 1))) if depth.max() > 0 else 1)
+        # ancestors 2^i levels up for the pointer-jumping rounds, and the
+        # clamped root H of every node's tree (both state independent)
+        self._jump_anc = [parent]
+        for _ in range(self.n_jumps - 1):
+            self._jump_anc.append(self._jump_anc[-1][self._jump_anc[-1]])
+        self._H_root = self.H_clamp[root]
         # Joints: every element has two, its end node (k = e) and its mid
         # node (k = n_e + e), both hanging off its start node.
         # D[n, k] = 1 when node n is joint k's node or downstream of it.
@@ -282,27 +355,29 @@ class Kinematics:
         """
         eps = np.asarray(eps, float).reshape(-1, 4)
         ne = self.n_elements
-        vk = None if direction is None else np.tile(np.asarray(direction, float).reshape(-1, 4), (2, 1))
+        if direction is not None:
+            v = np.asarray(direction, float).reshape(-1, 4)
+            direction = np.concatenate([v, v])
         res = exp_strain(np.concatenate([eps, eps]), self.s_joint, order=max(order, 0),
-                         direction=vk)
+                         direction=direction)
         T = self.T_static.copy()
         T[self.joint_node] = res["E"]
         G = T
-        anc = self.parent
-        for _ in range(self.n_jumps):
+        for anc in self._jump_anc:
             G = G @ G[anc]
-            anc = anc[anc]
-        H = G @ self.H_clamp[self.group_root]
+        H = G @ self._H_root
         st = KinState(self, eps, H, G)
         st.E = res["E"]
         if order >= 1:
             st.dE = res["dE"]
             st.Ginv = inv_transfer(G[self.joint_node])
             st.Hs = H[self.joint_start]
-            # W[k, j] = G_k^-1 dE_k,j H_start(k)   (4x3)
-            st.W = (st.Ginv[:, None] @ st.dE) @ st.Hs[:, None]
+            # W[k, j] = G_k^-1 dE_k,j H_start(k)   (4x3); dE H_start first, as
+            # one (16x4)(4x3) product per joint instead of four (4x4)(4x4)
+            K = st.dE.shape[0]
+            st.W = st.Ginv[:, None] @ (st.dE.reshape(K, 16, 4) @ st.Hs).reshape(K, 4, 4, 3)
         if direction is not None:
-            st.direction = np.asarray(direction, float).reshape(-1, 4)
+            st.direction = v
             st.dEv, st.d2Ev = res["dEv"], res["d2Ev"]
         if order >= 2:
             st.d2E = res["d2E"]

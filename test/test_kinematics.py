@@ -53,6 +53,58 @@ def test_second_derivatives_of_exp():
     assert np.allclose(out["d2Ev"], np.einsum("ni,nj,nijab->nab", v, v, out["d2E"]), atol=1e-12)
 
 
+@pytest.mark.parametrize("case", ["large", "mixed"])
+def test_directional_and_second_derivatives_vs_finite_differences(case):
+    """dEv, d2Ev and the full d2E against central differences of E and dE,
+    at large element angles phi = s |k| > 0.5 (sin/cos branch of the f_n)
+    and on a batch mixing both branches."""
+    rng = np.random.default_rng(11)
+    n = 12
+    k = rng.normal(size=(n, 3))
+    k /= np.linalg.norm(k, axis=1)[:, None]
+    phi = rng.uniform(0.6, 3.0, n)
+    if case == "mixed":
+        phi[::2] = rng.uniform(0.01, 0.45, n // 2)
+    s = rng.uniform(0.2, 1.0, n)
+    eps = np.column_stack([rng.normal(size=n) * 0.05, k * (phi / s)[:, None]])
+    assert (np.linalg.norm(s[:, None] * eps[:, 1:], axis=1) > 0.5).sum() >= n // 2
+    v = rng.normal(size=(n, 4))
+    out = exp_strain(eps, s, order=2, direction=v)
+    h = 1e-6
+    scale = max(1.0, np.abs(out["d2E"]).max())
+    for j in range(4):
+        ep, em = eps.copy(), eps.copy()
+        ep[:, j] += h
+        em[:, j] -= h
+        fd = (exp_strain(ep, s)["dE"] - exp_strain(em, s)["dE"]) / (2 * h)
+        assert np.abs(out["d2E"][:, j] - fd).max() < 1e-7 * scale
+    assert np.allclose(out["d2E"], out["d2E"].transpose(0, 2, 1, 3, 4), rtol=0, atol=1e-13 * scale)
+    # first directional derivative: central difference of E along v
+    fd1 = (exp_strain(eps + h * v, s, order=0)["E"]
+           - exp_strain(eps - h * v, s, order=0)["E"]) / (2 * h)
+    assert np.abs(out["dEv"] - fd1).max() < 1e-7 * max(1.0, np.abs(out["dEv"]).max())
+    # second: central difference of dEv along v, and second difference of E
+    dp = exp_strain(eps + h * v, s, order=1, direction=v)["dEv"]
+    dm = exp_strain(eps - h * v, s, order=1, direction=v)["dEv"]
+    sc2 = max(1.0, np.abs(out["d2Ev"]).max())
+    assert np.abs(out["d2Ev"] - (dp - dm) / (2 * h)).max() < 1e-7 * sc2
+    t = 1e-4
+    fd2 = (exp_strain(eps + t * v, s, order=0)["E"] - 2 * out["E"]
+           + exp_strain(eps - t * v, s, order=0)["E"]) / t ** 2
+    assert np.abs(out["d2Ev"] - fd2).max() < 1e-5 * sc2
+    # the cheaper calls agree with the full one, and a batch with element-wise calls
+    o1 = exp_strain(eps, s, order=1, direction=v)
+    o1["dE1"] = exp_strain(eps, s, order=1)["dE"]
+    for key in ("E", "dE", "dEv", "d2Ev", "dE1"):
+        ref = out[key[:2]] if key == "dE1" else out[key]
+        assert np.allclose(o1[key], ref, rtol=0, atol=1e-14 * max(1.0, np.abs(ref).max()))
+    for i in (0, 1, n - 1):
+        one = exp_strain(eps[i:i + 1], s[i:i + 1], order=2, direction=v[i:i + 1])
+        for key in ("E", "dE", "dEv", "d2Ev", "d2E"):
+            tol = 1e-14 * max(1.0, np.abs(out[key][i]).max())
+            assert np.allclose(one[key][0], out[key][i], rtol=0, atol=tol)
+
+
 def test_constant_curvature_is_a_circle():
     """k_y = -2 pi / L bends the beam into a full circle in the x-z plane
     (radius L / 2 pi, centre at (0, 0, L / 2 pi)), exact for any mesh."""

@@ -195,11 +195,18 @@ class BeamSystem:
         Fd, Md, Ff, Mf = self.node_loads(loads, t)
         W = st.H[:, 1:]                                  # rows w_x, w_y, w_z
         f = self.f_gravity.copy()
-        f[:, 0] += Fd + np.einsum("ni,nic->nc", Ff, W)
-        mu = Mf + np.einsum("nic,nc->ni", W, Md)         # local moment components
-        f[:, 1] += mu[:, 2:3] * W[:, 1]
-        f[:, 2] += mu[:, 0:1] * W[:, 2]
-        f[:, 3] += mu[:, 1:2] * W[:, 0]
+        f[:, 0] += Fd
+        # the follower and moment terms are skipped when absent (the common
+        # dead-force case of the real-time loop)
+        if Ff.any():
+            f[:, 0] += (Ff[:, :, None] * W).sum(axis=1)
+        if Md.any() or Mf.any():
+            mu = Mf + (W * Md[:, None, :]).sum(axis=2)   # local moment components
+            f[:, 1] += mu[:, 2:3] * W[:, 1]
+            f[:, 2] += mu[:, 0:1] * W[:, 2]
+            f[:, 3] += mu[:, 1:2] * W[:, 0]
+        else:
+            mu = Mf
         return f, (Fd, Md, Ff, Mf, mu)
 
     def external_force(self, st, loads: LoadSet, t: float, tangent: bool = False):

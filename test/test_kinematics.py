@@ -17,7 +17,7 @@ import scipy.linalg as sla
 
 from beams import cantilever, member, rot_z, Model, Station
 from strainbeam_ros.kinematics import A_J, Kinematics, a_matrix, exp_strain
-from strainbeam_ros.sensors import rotation_to_quaternion
+from strainbeam_ros.viz_geometry import quaternions_from_axes
 
 
 @pytest.mark.parametrize("scale", [1e-6, 0.3, 3.0, 12.0])
@@ -191,5 +191,5 @@ def test_quaternions_of_node_frames():
         R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
                       [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                       [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-        q2 = rotation_to_quaternion(R)
+        q2 = quaternions_from_axes(R.T[None])[0]      # rows of R.T = axes
         assert np.allclose(q2, q * np.sign(w), atol=1e-12)

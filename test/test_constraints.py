@@ -550,25 +550,10 @@ def test_joined_beam_large_free_vibration_rho_09_bounded():
     assert viol < TRANSIENT_VIOLATION and gap < TRANSIENT_VIOLATION * L
 
 
-@pytest.mark.filterwarnings("ignore::RuntimeWarning")
-def test_joined_beam_large_free_vibration_is_stable_with_dissipation():
-    """Released from a 12 % span deflection (40 N), undamped structure,
-    rho_inf = 0.9, 0.5 s.  Reference: energy conservation of the
-    structure; generalized alpha removes energy from the unresolved high
-    modes and otherwise keeps it to its O(h^2) error (2e-4 observed at
-    this step).  Asserted: energy never above E0 by more than 1e-3, lower
-    at the end than at the start, at least 90 % kept, constraint
-    violation < 1e-6 of the span.  (At
-    rho_inf = 1 this case blows up: index-3 constraints need some
-    dissipation, so Transient warns above rho_inf = 0.95.)"""
-    m, sim = _released(6, 40.0, 0.9)
-    E0, E, viol, gap = _run(sim, m, 0.5, 0.0025)
-    assert E.max() < E0 * (1 + 1e-3)
-    assert E[-1] < E0 and E.min() > 0.9 * E0
-    assert viol < TRANSIENT_VIOLATION
-
-
 def test_constrained_transient_warns_without_dissipation():
+    """rho_inf = 1 released the large-amplitude joined beam above into
+    growing multipliers until Newton failed (index-3 integration needs some
+    dissipation); a constrained Transient warns above 0.95."""
     m = joined(2)
     with pytest.warns(RuntimeWarning, match="rho_inf"):
         Transient(m, LoadSet(), rho_inf=1.0)

@@ -6,6 +6,9 @@ For the paper's Table 1 cantilever with 10, 20, 40 and 80 elements:
 * transient step time, Newton residual evaluations per step and the
   real-time factor (simulated / wall time) at dt = 1 ms and 2.5 ms, under
   the paper's sine load (Eq. 71, 30 sin 20t N at the tip), rho_inf = 0.9;
+* the same transient figures for the default wing (config/hale_wing.yaml,
+  gravity on, from its 1 g equilibrium, demo tip load) with 16 and 20
+  elements: what wing_node runs at 100 Hz;
 * a baseline in the same process: the closed-form element exponentials
   and derivatives against scipy.linalg.expm / expm_frechet (the reference
   the tests compare them with), as a speed ratio.
@@ -77,6 +80,39 @@ def bench_transient(model, dt, duration, repeat):
     return step, its, dt / step
 
 
+def hale(n):
+    import yaml
+    from strainbeam_ros.model_file import model_from_dict
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "config", "hale_wing.yaml")
+    with open(path) as fh:
+        data = yaml.safe_load(fh)
+    data["members"][0]["elements"] = n
+    data.pop("gauges", None)
+    data["stations"] = {"tip": {"member": "wing", "s": 16.0}}
+    return model_from_dict(data, f"hale_wing.yaml ({n} elements)")
+
+
+def bench_hale(n, dt, duration, repeat):
+    model = hale(n)
+    loads = LoadSet([PointLoad(model.stations["tip"].node, np.array([0, 0, 20.0]), np.zeros(3),
+                               signal=Signal("sine", omega=1.0))])
+    e0 = solve_static(model).eps
+
+    def run():
+        sim = Transient(model, loads, rho_inf=0.9, eps=e0)
+        its = []
+        n_steps = int(round(duration / dt))
+        t0 = time.perf_counter()
+        for _ in range(n_steps):
+            sim.step(dt)
+            its.append(sim.stats["iterations"])
+        return (time.perf_counter() - t0) / n_steps, float(np.mean(its))
+
+    times = [run() for _ in range(repeat)]
+    step = statistics.median(t[0] for t in times)
+    return step, statistics.median(t[1] for t in times), dt / step
+
+
 def bench_exp(n_el, repeat):
     rng = np.random.default_rng(0)
     eps = rng.normal(size=(2 * n_el, 4)) * 0.5
@@ -125,6 +161,18 @@ def main(argv=None):
               f"{s2 * 1e3:>15.2f} {i2:>5.2f} {r2:>9.2f} | {tc * 1e3:>8.3f} {tsp / tc:>12.0f}")
     print("RTF = simulated time / wall time (>= 1: faster than real time). "
           "evals = Newton residual evaluations per step.")
+    print()
+    print("default wing (hale_wing.yaml, gravity, 1 g start, 20 N sin(t) tip load), "
+          "per 100 Hz tick = step time x substeps")
+    hdr = (f"{'elements':>8} | {'step 1ms [ms]':>13} {'evals':>5} {'tick [ms]':>9} {'RTF':>5} | "
+           f"{'step 2.5ms [ms]':>15} {'evals':>5} {'tick [ms]':>9} {'RTF':>5}")
+    print(hdr)
+    print("-" * len(hdr))
+    for n in (16, 20):
+        s1, i1, r1 = bench_hale(n, 1e-3, max(args.duration, 1.0), args.repeat)
+        s2, i2, r2 = bench_hale(n, 2.5e-3, max(args.duration, 1.0), args.repeat)
+        print(f"{n:>8} | {s1 * 1e3:>13.2f} {i1:>5.2f} {s1 * 1e4:>9.2f} {r1:>5.2f} | "
+              f"{s2 * 1e3:>15.2f} {i2:>5.2f} {s2 * 4e3:>9.2f} {r2:>5.2f}")
 
 
 if __name__ == "__main__":

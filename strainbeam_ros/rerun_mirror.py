@@ -186,6 +186,56 @@ class RerunMirror:
         if self._station_nodes.size:
             rec.log("/world/stations", rr.Points3D.from_fields(
                 positions=pos[self._station_nodes]))
+        self._log_loads(H, point_loads, distributed_loads)
+        eps = np.asarray(eps, float)
+        for j, c in enumerate(STRAIN_COMPONENTS):
+            rec.log(f"/strain/{c}", rr.Scalars(eps[:, j]))
+        if gauges is not None and self.gauge_names:
+            rec.log("/gauges", rr.Scalars(np.asarray(gauges, float)))
+
+    def log_batch(self, items):
+        """Log several ticks at once as columns (``send_columns``): the
+        same entities and values as :meth:`log` per tick, for about a third
+        of its cost.  ``items``: tuples of :meth:`log`'s arguments."""
+        if len(items) == 1:
+            self.log(*items[0])
+            return
+        rr, rec = self.rr, self.rec
+        K = len(items)
+        ts = np.array([float(it[0]) for it in items])
+        # whole nanoseconds, rounded (float seconds would be truncated: 0.1 s
+        # would become 99999999 ns)
+        idx = [rr.TimeColumn("sim_time", duration=np.round(ts * 1e9).astype("timedelta64[ns]"))]
+        pos = np.stack([np.asarray(it[1])[:, 0] for it in items])          # (K, N, 3)
+        axes = np.stack([np.asarray(it[1])[:, 1:4] for it in items])       # (K, N, 3, 3)
+        n = pos.shape[1]
+        rec.send_columns("/world/beam", indexes=idx, columns=rr.LineStrips3D.columns(
+            strips=[pos[k][s] for k in range(K) for s in self._strips]).partition(
+            [len(self._strips)] * K))
+        rec.send_columns("/world/frames", indexes=idx, columns=rr.Arrows3D.columns(
+            origins=np.repeat(pos, 3, axis=1).reshape(-1, 3),
+            vectors=(axes * self.frame_len).reshape(-1, 3)).partition([3 * n] * K))
+        if self._station_nodes.size:
+            ns = self._station_nodes.size
+            rec.send_columns("/world/stations", indexes=idx, columns=rr.Points3D.columns(
+                positions=pos[:, self._station_nodes].reshape(-1, 3)).partition([ns] * K))
+        eps = np.stack([np.asarray(it[2], float) for it in items])         # (K, n_e, 4)
+        ne = eps.shape[1]
+        for j, c in enumerate(STRAIN_COMPONENTS):
+            rec.send_columns(f"/strain/{c}", indexes=idx, columns=rr.Scalars.columns(
+                scalars=eps[:, :, j].ravel()).partition([ne] * K))
+        if self.gauge_names and all(it[3] is not None for it in items):
+            g = np.stack([np.asarray(it[3], float) for it in items])
+            rec.send_columns("/gauges", indexes=idx, columns=rr.Scalars.columns(
+                scalars=g.ravel()).partition([g.shape[1]] * K))
+        # load arrows change in number only when loads come and go: per tick
+        for it in items:
+            if it[4] or it[5] or self._had_loads:
+                rec.set_time("sim_time", duration=float(it[0]))
+                self._log_loads(it[1], it[4], it[5])
+
+    def _log_loads(self, H, point_loads, distributed_loads):
+        rr, rec = self.rr, self.rec
         o, v, kinds = load_arrows(self.model, H, point_loads, distributed_loads)
         if len(v):
             k = arrow_scale(v, self.extent)
@@ -195,33 +245,45 @@ class RerunMirror:
         elif self._had_loads:
             rec.log("/world/loads", rr.Clear(recursive=False))
             self._had_loads = False
-        eps = np.asarray(eps, float)
-        for j, c in enumerate(STRAIN_COMPONENTS):
-            rec.log(f"/strain/{c}", rr.Scalars(eps[:, j]))
-        if gauges is not None and self.gauge_names:
-            rec.log("/gauges", rr.Scalars(np.asarray(gauges, float)))
 
     # ---------------------------------------------------------------- threaded
-    def start_worker(self, max_queue=200):
-        """Log from a worker thread: :meth:`submit` only enqueues, so the
-        caller's tick is not slowed by the logging (which then runs while
-        the caller waits for its next tick).  Frames beyond ``max_queue``
-        waiting ones are dropped and counted in ``dropped``."""
+    def start_worker(self, max_queue=200, batch=20):
+        """Log from a worker thread: :meth:`submit` only enqueues; the
+        worker sends whatever has queued up (up to ``batch`` ticks) as
+        columns in one go, so the caller's tick is not slowed by the
+        logging.  Frames beyond ``max_queue`` waiting ones are dropped and
+        counted in ``dropped``."""
         import queue
         import threading
         self.dropped = 0
         self.errors = []
+        self._batch = int(batch)
         self._queue = queue.Queue(maxsize=max_queue)
         self._worker = threading.Thread(target=self._work, name="rerun_mirror", daemon=True)
         self._worker.start()
 
     def _work(self):
-        while True:
+        import queue
+        import time
+        done = False
+        while not done:
             item = self._queue.get()
             if item is None:
                 return
+            items = [item]
+            # gather a batch: what is queued now, else wait a little for more
+            deadline = time.monotonic() + 0.1
+            while len(items) < self._batch:
+                try:
+                    nxt = self._queue.get(timeout=max(0.0, deadline - time.monotonic()))
+                except queue.Empty:
+                    break
+                if nxt is None:
+                    done = True
+                    break
+                items.append(nxt)
             try:
-                self.log(*item)
+                self.log_batch(items)
             except Exception as exc:  # report once, keep draining
                 if not self.errors:
                     self.errors.append(f"{type(exc).__name__}: {exc}")

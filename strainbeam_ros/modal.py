@@ -68,8 +68,10 @@ def solve_modes(model, loads=None, count: int = 6, system: BeamSystem = None,
     count = int(min(count, Kr.shape[0]))
     symmetric = np.allclose(Kr, Kr.T, rtol=1e-9, atol=1e-12 * np.abs(Kr).max())
     if symmetric:
-        w2, vec = sla.eigh(0.5 * (Kr + Kr.T), 0.5 * (Mr + Mr.T),
-                           subset_by_index=[0, count - 1])
+        # all eigenpairs, then the lowest: the subset driver loses accuracy
+        # when M_FF is badly conditioned (nearly massless sections)
+        w2, vec = sla.eigh(0.5 * (Kr + Kr.T), 0.5 * (Mr + Mr.T))
+        w2, vec = w2[:count], vec[:, :count]
     else:
         w2, vec = sla.eig(Kr, Mr)
         order = np.argsort(np.abs(w2))

@@ -156,7 +156,7 @@ def _newton_at(prob, eps, lam, lf, tol, max_iter, max_rot=None):
         rel_prev = min(rel, rel_prev)
     r, _, _, scale = prob.residual(eps, lam, lf, tangent=False)
     rel = np.linalg.norm(r[:ns]) / scale
-    return rel < 1e3 * tol, eps, lam, max_iter, rel, rot
+    return rel < tol, eps, lam, max_iter, rel, rot
 
 
 #: largest rotation [rad] the first Newton correction of a load step may

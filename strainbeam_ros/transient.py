@@ -46,6 +46,12 @@ from .system import BeamSystem
 RHO_INF_CONSTRAINED_MAX = 0.95
 
 
+def _same_step(h1, h2) -> bool:
+    """Step sizes equal up to round-off (a caller stepping to a target time
+    produces steps that differ in the last bits)."""
+    return h1 is not None and abs(h1 - h2) <= 1e-9 * abs(h2)
+
+
 def alpha_parameters(rho_inf: float):
     """(alpha_m, alpha_f, gamma, beta) of Chung & Hulbert (1993)."""
     r = float(rho_inf)
@@ -103,29 +109,29 @@ class Transient:
     def reset(self, eps=None, eps_dot=None):
         """Back to the initial state (or the given one) at t = 0."""
         self.t = 0.0
-        self.q = self._init_eps.copy() if eps is None else np.array(eps, float).ravel()
-        self.v = self._init_epsd.copy() if eps_dot is None else np.array(eps_dot, float).ravel()
-        self.lam = np.zeros(self.cons.m)
-        self.qdd = self._initial_acceleration()
-        self.a = self.qdd.copy()
-        self._lu = None
-        self._qdd_prev = self._h_prev = None
-        self._st = self.sys.kin.evaluate(self.q.reshape(-1, 4), order=1)
+        self._set_state(self._init_eps if eps is None else eps,
+                        self._init_epsd if eps_dot is None else eps_dot,
+                        np.zeros(self.cons.m))
 
     def solve_static(self, **kw):
         """Jump to the static equilibrium under the current loads at the
         current time, at rest.  Returns the StaticResult."""
         res = solve_static(self.model, self.loads, t=self.t, eps_start=self.q.reshape(-1, 4),
                            system=self.sys, **kw)
-        self.q = res.eps.ravel().copy()
-        self.v = np.zeros_like(self.q)
-        self.lam = res.lam.copy()
+        self._set_state(res.eps, np.zeros(self.sys.ns), res.lam)
+        return res
+
+    def _set_state(self, eps, eps_dot, lam):
+        """Strain, rate and multipliers; a consistent acceleration; no
+        integrator history."""
+        self.q = np.array(eps, float).ravel()
+        self.v = np.array(eps_dot, float).ravel()
+        self.lam = np.array(lam, float)
         self.qdd = self._initial_acceleration()
         self.a = self.qdd.copy()
         self._lu = None
         self._qdd_prev = self._h_prev = None
         self._st = self.sys.kin.evaluate(self.q.reshape(-1, 4), order=1)
-        return res
 
     @property
     def eps(self):
@@ -237,7 +243,7 @@ class Transient:
         t1 = self.t + h
         # predictor: acceleration extrapolated linearly from the last two
         # steps of the same size (constant acceleration after a change)
-        if self._qdd_prev is not None and self._h_prev == h:
+        if self._qdd_prev is not None and _same_step(self._h_prev, h):
             qdd = 2.0 * self.qdd - self._qdd_prev
         else:
             qdd = self.qdd.copy()
@@ -247,7 +253,7 @@ class Transient:
         lam = self.lam.copy()
         bp = (1 - am) / (beta * h * h * (1 - af))
         gp = gamma / (beta * h)
-        if self._lu is not None and self._lu_h != h:
+        if self._lu is not None and not _same_step(self._lu_h, h):
             self._lu = None
         fresh = False
         rel_prev = np.inf

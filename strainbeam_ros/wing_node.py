@@ -29,6 +29,8 @@ import traceback
 import numpy as np
 
 NODE_NAME = "wing_node"
+#: wall seconds between solver retries while a failure is held
+RETRY_INTERVAL_S = 1.0
 TOKEN_RE = re.compile(r"[^A-Za-z0-9_]")
 
 
@@ -379,6 +381,7 @@ def _make_node_class():
             self.loads_dirty = False
             self.loads_version = 0
             self.failed_version = None
+            self.failed_wall = -math.inf
             self.solver_error = ""
             self.solver_failures = 0
             self.paused = False
@@ -589,7 +592,13 @@ def _make_node_class():
             self._apply_loads()
             step_time = 0.0
             advanced = 0.0
-            blocked = self.solver_error and self.failed_version == self.loads_version
+            # after a failure: retry only with new loads, and at most once per
+            # RETRY_INTERVAL_S of wall time (a failing retry costs up to 31
+            # substeps; a load stream changing every tick must not turn the
+            # node into one long retry)
+            blocked = self.solver_error and (
+                self.failed_version == self.loads_version
+                or now - self.failed_wall < RETRY_INTERVAL_S)
             if not self.paused and not blocked:
                 period = 1.0 / self.p["rate_hz"]
                 n = max(1, math.ceil(period / self.p["dt"] - 1e-9))
@@ -648,6 +657,7 @@ def _make_node_class():
             self.solver_failures += 1
             self.solver_error = text
             self.failed_version = self.loads_version
+            self.failed_wall = time.monotonic()
             self.get_logger().error(f"solver failure at t = {self.sim.t:.4f} s, holding the "
                                     f"last good state until the loads change: {text}",
                                     throttle_duration_sec=1.0)

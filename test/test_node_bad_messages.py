@@ -59,7 +59,7 @@ def test_bad_messages_rejected_counted_node_alive(probe, start_node, tiny_model)
 def test_solver_failure_holds_state_and_recovers(probe, inproc_node, tiny_model):
     """A SolverError from sim.step (injected: the engine itself is trusted
     to raise it) holds the last good state, diagnostics says ERROR; the
-    next load change lets it run again."""
+    next load change lets it run again (retries at most once a second)."""
     node = inproc_node(model_file=str(tiny_model))
     poses = probe.collect("poses", PoseArray)
     diags = probe.diagnostics()
@@ -87,11 +87,21 @@ def test_solver_failure_holds_state_and_recovers(probe, inproc_node, tiny_model)
     assert len(poses) - n0 >= 15
     assert all(m.poses[-1].position.z == poses[n0][1].poses[-1].position.z
                for _, m in poses[n0:])
+    # retries wait for new loads and at least RETRY_INTERVAL_S: two failures
+    # (once per load set tried), reported at the next 1 Hz diagnostics
     probe.spin_until(lambda: any(st.level == DiagnosticStatus.ERROR and "wing_node" in st.name
+                                 and diag_values(st).get("solver_failures") == "2"
                                  for _, a in diags for st in a.status), 3, "ERROR diagnostics")
     st = latest_status(diags, "wing_node")
     assert "injected" in diag_values(st)["solver_error"]
-    assert diag_values(st)["solver_failures"] == "2"      # once per load set tried
+    assert diag_values(st)["solver_failures"] == "2"
+    # a stream of new loads (one per tick, as load_player sends) while the
+    # failure persists: retried at most once per second, not every tick
+    calls["n"] = 0
+    for k in range(30):
+        pub.publish(ros_msgs.wrench_stamped([0.0, 0.0, 7.0 + 0.01 * k]))
+        probe.spin(0.02)
+    assert calls["n"] <= 2
     node.sim.step = real_step
     probe.publish_matched(pub, ros_msgs.wrench_stamped([0.0, 0.0, 4.0]))
     probe.spin_until(lambda: node.solver_error == "", 5, "recovery")

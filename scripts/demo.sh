@@ -39,10 +39,11 @@ trap cleanup EXIT
 echo "demo: wing_node on config/hale_wing.yaml, ${DURATION} s simulated, rerun ${RERUN_MODE}" \
      "(ROS_DOMAIN_ID=${ROS_DOMAIN_ID})"
 # lockstep: the node publishes /clock and load_player follows it, so the
-# load's 1 rad/s is in simulated time whatever the machine's speed
+# load's 1 rad/s is in simulated time whatever the machine's speed; the
+# player starts after discovery, so the node runs 3 s longer than the load
 "$PY" -m strainbeam_ros.wing_node --ros-args \
     -p publish_clock:=true \
-    -p stop_after:="$("$PY" -c "print(float('${DURATION}') + 0.2)")" \
+    -p stop_after:="$("$PY" -c "print(float('${DURATION}') + 3.0)")" \
     -p start_static:=true \
     -p rerun_mode:="${RERUN_MODE}" \
     -p rerun_path:="${RRD}" >"$LOG" 2>&1 &

@@ -47,6 +47,10 @@ from typing import Optional
 import numpy as np
 import yaml
 
+#: largest number of elements in a model: the tangent, mass and Jacobian
+#: are dense (n_s = 4 n_e), 1000 elements already mean 4000 x 4000 matrices
+MAX_ELEMENTS = 1000
+
 from .errors import ModelError
 from .model import Constraint, Gauge, LumpedMass, Member, Model, NodeRef, Section, Station
 
@@ -487,6 +491,10 @@ def _parse_member(raw, path, ck: Checker, names: dict, members: dict,
                        + (" (both given)" if has_n else ""))
     if has_n:
         n = ck.integer(raw["elements"], path + ".elements", 1)
+        if n > MAX_ELEMENTS:
+            raise ck.error(path + ".elements", f"{n} elements is more than this solver's "
+                                               f"dense matrices are meant for (at most "
+                                               f"{MAX_ELEMENTS} in a member)")
         if raw.get("length") is None:
             raise ck.error(path + ".length", "missing required key 'length' (needed with "
                                              "'elements')")
@@ -495,6 +503,9 @@ def _parse_member(raw, path, ck: Checker, names: dict, members: dict,
     else:
         lp = path + ".element_lengths"
         seq = ck.sequence(raw["element_lengths"], lp, "a list of element lengths", 1)
+        if len(seq) > MAX_ELEMENTS:
+            raise ck.error(lp, f"{len(seq)} elements is more than this solver's dense "
+                               f"matrices are meant for (at most {MAX_ELEMENTS} in a member)")
         lengths = np.array([ck.number(v, f"{lp}[{j}]", 0.0, strict=True)
                             for j, v in enumerate(seq)])
         if raw.get("length") is not None:

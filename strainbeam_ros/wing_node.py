@@ -29,6 +29,8 @@ import traceback
 import numpy as np
 
 NODE_NAME = "wing_node"
+#: most solver steps one tick may take (rate_hz * dt >= 1 / MAX_SUBSTEPS)
+MAX_SUBSTEPS = 100
 #: wall seconds between solver retries while a failure is held
 RETRY_INTERVAL_S = 1.0
 TOKEN_RE = re.compile(r"[^A-Za-z0-9_]")
@@ -203,6 +205,10 @@ def validate(values: dict) -> list:
             parse_serve_address(values["rerun_url"])
         except ValueError as exc:
             errors.append(f"rerun_url: {exc}")
+    rate, dt = values.get("rate_hz"), values.get("dt")
+    if _finite(rate) and _finite(dt) and rate > 0 and dt > 0 and 1.0 / (rate * dt) > MAX_SUBSTEPS:
+        errors.append(f"dt: {dt:g} s makes {math.ceil(1.0 / (rate * dt))} solver steps per "
+                      f"tick at rate_hz {rate:g}; at most {MAX_SUBSTEPS} (raise dt or rate_hz)")
     rtf = values.get("realtime_factor", 1.0)
     if _finite(rtf) and rtf > 1.0 and not values.get("publish_clock"):
         errors.append(f"realtime_factor: {rtf:g} > 1 needs publish_clock: true "

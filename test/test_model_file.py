@@ -926,3 +926,19 @@ def test_docs_worked_example_loads(tmp_path):
         assert ls.point
         if "station: mid" in b:
             assert ls.point[1].follower is True
+
+
+def test_too_many_elements_refused(tmp_path):
+    """The dense solver has a size limit; past it the file, key and reason
+    are named instead of hanging (or failing on an absurd integer)."""
+    from strainbeam_ros.model_file import MAX_ELEMENTS, load_model
+    for n in (MAX_ELEMENTS + 1, 10 ** 20):
+        p = tmp_path / "big.yaml"
+        p.write_text(
+            "members:\n  - name: wing\n    length: 1.0\n    elements: %d\n"
+            "    section: {mass_per_length: 0.1, inertia: {xx: 1.0e-4, yy: 5.0e-5, zz: 5.0e-5},\n"
+            "              stiffness: {EA: 1.0e6, GJ: 80.0, EIy: 50.0, EIz: 1250.0}}\n" % n)
+        with pytest.raises(ModelError) as e:
+            load_model(p)
+        assert "big.yaml" in str(e.value) and "members[0].elements" in str(e.value)
+        assert "at most" in str(e.value)

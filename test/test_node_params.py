@@ -39,6 +39,7 @@ def test_defaults_are_valid_and_documented():
     ({"rerun_mode": "serve", "rerun_url": "host:99999"}, "rerun_url"),
     ({"max_force": 0.0}, "max_force"),
     ({"gauges": ["only three words"]}, "gauges"),
+    ({"rate_hz": 1.0, "dt": 1e-5}, "steps per tick"),
 ])
 def test_validate_refuses(change, fragment):
     errs = validate({**DEFAULTS, "use_sim_time": False, **change})

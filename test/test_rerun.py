@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-rr = pytest.importorskip("rerun")
+import rerun as rr  # noqa: E402  (a requirement: a broken install must fail, not skip)
 
 from strainbeam_ros.model_file import load_model  # noqa: E402
 from strainbeam_ros.rerun_mirror import RerunMirror, parse_serve_address  # noqa: E402

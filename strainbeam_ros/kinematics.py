@@ -354,7 +354,6 @@ class Kinematics:
         :meth:`KinState.accel_quadratic` (its directional derivatives only).
         """
         eps = np.asarray(eps, float).reshape(-1, 4)
-        ne = self.n_elements
         if direction is not None:
             v = np.asarray(direction, float).reshape(-1, 4)
             direction = np.concatenate([v, v])
@@ -415,17 +414,6 @@ class KinState:
     def J_flat(self) -> np.ndarray:
         """J_he as (N*4*3, n_strains) with row order (node, row, column)."""
         return self.J.reshape(self.kin.n_nodes * 12, -1)
-
-    def J_p(self, node: int) -> np.ndarray:
-        """J_pe of one node: (3, n_strains), body frame [m per strain unit]."""
-        return self.J[node, 0].reshape(3, -1)
-
-    def J_theta_local(self, node: int) -> np.ndarray:
-        """J_te of one node in local components (dtheta_x, dtheta_y,
-        dtheta_z) = (w_z.dw_y, w_x.dw_z, w_y.dw_x): (3, n_strains)."""
-        w = self.H[node, 1:]
-        Jn = self.J[node].reshape(4, 3, -1)
-        return np.stack([w[2] @ Jn[2], w[0] @ Jn[3], w[1] @ Jn[1]])
 
     def forward(self, eps_dot: np.ndarray) -> np.ndarray:
         """J eps' (N, 4, 3) without forming J: H_n' = G_n sum_k D[n,k] W_k[v]."""

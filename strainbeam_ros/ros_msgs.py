@@ -17,12 +17,6 @@ from visualization_msgs.msg import Marker
 from .viz_geometry import quaternions_from_axes
 
 
-def time_msg(seconds: float) -> Time:
-    """Seconds (>= 0) -> builtin_interfaces/Time."""
-    ns = int(round(max(float(seconds), 0.0) * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
 def time_from_ns(ns: int) -> Time:
     ns = max(int(ns), 0)
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)

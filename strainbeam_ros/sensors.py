@@ -39,9 +39,3 @@ def _elements_at_node(model, node):
 def gauge_strains(model, eps, gauges=None) -> np.ndarray:
     """Surface strains [-] read by the gauges for strains eps (n_e, 4)."""
     return gauge_matrix(model, gauges) @ np.ravel(eps)
-
-
-def surface_strain(eps, y, z) -> np.ndarray:
-    """eps_x - y k_z + z k_y for strains (..., 4) at section point (y, z) [m]."""
-    eps = np.asarray(eps, float)
-    return eps[..., 0] - y * eps[..., 3] + z * eps[..., 2]

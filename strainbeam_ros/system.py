@@ -116,19 +116,11 @@ class BeamSystem:
                          f"{e - model.elem_first[i]} of member '{mem.name}' (give its sections "
                          f"mass and inertia, or add lumped masses outboard)")
 
-    def mass_check(self):
-        """(smallest, largest) eigenvalue of the scaled M_FF; see check_mass."""
-        return self.check_mass()
-
     def M_FF(self, st) -> np.ndarray:
         """Generalized mass J_he^T M J_he (n_s, n_s)."""
         Jf = st.J_flat()
         MJ = (self.M4 @ st.J.reshape(4 * self.N, -1)).reshape(Jf.shape)
         return Jf.T @ MJ
-
-    def inertia_force(self, st, acc_nodes: np.ndarray) -> np.ndarray:
-        """J_he^T M H'' for node accelerations H'' (N, 4, 3)."""
-        return st.adjoint(self.mass_times(acc_nodes))
 
     def mass_times(self, acc_nodes: np.ndarray) -> np.ndarray:
         """M H'' as node loads (N, 4, 3)."""

@@ -365,7 +365,6 @@ def _make_node_class():
             from .sensors import gauge_matrix
             # readings = G @ eps (linear): the matrix is built once
             self._G = gauge_matrix(model, self.gauges) if self.gauges else None
-            self._check_state_shapes()
             # rerun
             if p["rerun_mode"] != "off":
                 from .rerun_mirror import RerunMirror, RerunUnavailable
@@ -475,12 +474,6 @@ def _make_node_class():
                     raise StartupError(f"parameter 'gauges' entry '{g}': {exc.reason}") from exc
                 out.append(Gauge(name, member, float(s), float(y), float(z), node))
             return out
-
-        def _check_state_shapes(self):
-            H, eps = self.sim.H, self.sim.eps
-            if H.shape != (self.model.n_nodes, 4, 3) or eps.shape != (self.model.n_elements, 4):
-                raise StartupError(f"solver state has shapes {H.shape}, {eps.shape}; expected "
-                                   f"({self.model.n_nodes}, 4, 3), ({self.model.n_elements}, 4)")
 
         def _make_timer(self):
             if self.timer is not None:

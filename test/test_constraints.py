@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from strainbeam_ros.constraints import ConstraintSet
-from strainbeam_ros.errors import ModelError, SolverError
+from strainbeam_ros.errors import ModelError
 from strainbeam_ros.loads import DistributedLoad, LoadSet, PointLoad
 from strainbeam_ros.modal import solve_modes
 from strainbeam_ros.model_file import model_from_dict

@@ -12,7 +12,7 @@ from scipy.integrate import solve_bvp
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
 
-from beams import (DistributedLoad, LoadSet, LumpedMass, PointLoad, cantilever, member, rot_z,
+from beams import (DistributedLoad, LoadSet, LumpedMass, cantilever, member, rot_z,
                    section, tip_load, Model, Station)
 from strainbeam_ros.errors import SolverError
 from strainbeam_ros.static import solve_static

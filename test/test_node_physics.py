@@ -37,7 +37,7 @@ def _send(probe, node, topic, msg):
 
 
 def test_held_tip_load_settles_to_static_solution(probe, inproc_node, tiny_model):
-    """Constant dead tip load, damping 20 % of critical in mode 1: after
+    """Constant dead tip load, damping 50 % of critical in mode 1: after
     1.5 s of simulated time the published poses equal solve_static's
     (residual motion e^-(zeta w t) ~ 1e-10 of the deflection)."""
     node = inproc_node(model_file=str(tiny_model), rate_hz=100.0, dt=0.0025)

@@ -102,7 +102,7 @@ def test_energy_is_conserved_at_rho_inf_one():
     e1 = energy_error(model, large, 1e-3)
     e2 = energy_error(model, large, 5e-4)
     assert e1 < 4e-3
-    assert 2.5 < e1 / e2 < 6
+    assert 3.0 < e1 / e2 < 4.8          # measured 3.6: second order (4), pre-asymptotic
 
 
 def test_numerical_dissipation_below_one():
@@ -168,7 +168,7 @@ def test_paper_sine_case_converges_with_mesh():
         run(sim, 0.5, 2.5e-3, m.stations["tip"].node)
         z.append(sim.H[m.stations["tip"].node, 0, 2])
     e1, e2 = z[0] - z[1], z[1] - z[2]
-    assert 2.5 < e1 / e2 < 6
+    assert 3.3 < e1 / e2 < 5.3          # measured 4.6: second order in the mesh
     extrap = z[2] - e2 / 3
     assert abs(z[2] - extrap) < 5e-3 * abs(z[2])
 

@@ -18,7 +18,12 @@ unconditionally stable, energy conserving at rho_inf = 1).
 Newton iterations use the tangent ``beta' M_FF + gamma' C + K - dR_ext/d
 eps`` evaluated at the predictor (modified Newton; refactored when the
 convergence slows); the residual itself is exact, including the ``C_FF``
-term ``J_he^T M J_he' eps'`` (formulation.md Sec. 4).  Constraints are
+term ``J_he^T M J_he' eps'`` (formulation.md Sec. 4).  A step converges
+when the relative residual is below ``tol``, or (unconstrained models)
+when the measured contraction rate of the last two residuals is below 0.1
+and predicts the residual after the current correction below tol/2: the
+usual a-posteriori test of a linearly converging iteration, which saves
+the confirming evaluation.  Constraints are
 enforced at position level (index 3) every step, with the multiplier rows
 scaled by ``beta'`` so that the saddle-point matrix stays well conditioned
 for any step size.  A step that does not converge is retried in 2, 4, 8 and

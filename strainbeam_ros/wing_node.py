@@ -699,14 +699,16 @@ def _make_node_class():
             self.pub_gauges.publish(ros_msgs.multiarray(g, ("gauge",)))
             need_arrows = self.mirror is not None
             mrate = self.p["markers_rate_hz"]
-            need_markers = mrate > 0.0 and (t >= self.markers_next or t < self.markers_next
-                                            - 2.0 / mrate)
+            # scheduled on ticks, not simulated time: markers keep coming while
+            # paused or held after a solver failure, like the other outputs
+            every = max(1, int(round(self.p["rate_hz"] / mrate))) if mrate > 0.0 else 0
+            need_markers = every > 0 and self.ticks >= self.markers_next
             if need_arrows or need_markers:
                 pl = [(self.model.stations[k].node, v[0], v[2])
                       for k, v in self.point_inputs.items()]
                 dl = [(k, v[0], v[2]) for k, v in self.dist_inputs.items()]
             if need_markers:
-                self.markers_next = t + 1.0 / mrate
+                self.markers_next = self.ticks + every
                 o, v, kinds = load_arrows(self.model, H, pl, dl)
                 ma = MarkerArray()
                 ma.markers = ros_msgs.beam_markers(H, self.member_nodes, self.frame_id, stamp,

@@ -137,11 +137,15 @@ class ConstraintSet:
                     What, dWhat = it["W0"], None
                 else:
                     What = it["Q0"] @ H[b, 1:]
-                    dWhat = np.einsum("ik,kcs->ics", it["Q0"], J[b, 1:])
-                Phi[r + 3:r + 6] = np.einsum("iab,ac,bc->i", _A_ROT, Wa, What)
-                Ar = np.einsum("iab,acs,bc->is", _A_ROT, J[a, 1:], What)
+                    dWhat = np.tensordot(it["Q0"], J[b, 1:], axes=(1, 0))
+                # phi_i = <W_a, A_i W_hat>: contract pairwise (BLAS), not as
+                # one three-operand einsum (10x slower at n_s ~ 160)
+                Phi[r + 3:r + 6] = _A_ROT.reshape(3, 9) @ (Wa @ What.T).ravel()
+                Ja = J[a, 1:]                                   # (3, 3, n_s)
+                Ar = _A_ROT.reshape(3, 9) @ np.einsum("acs,bc->abs", Ja, What).reshape(9, -1)
                 if dWhat is not None:
-                    Ar = Ar + np.einsum("iab,ac,bcs->is", _A_ROT, Wa, dWhat)
+                    Ar = Ar + _A_ROT.reshape(3, 9) @ np.einsum(
+                        "ac,bcs->abs", Wa, dWhat).reshape(9, -1)
                 A[r + 3:r + 6] = Ar
         return Phi, A
 
@@ -170,7 +174,8 @@ class ConstraintSet:
                     f[a, 1:] += Al @ Q0 @ st.H[b, 1:]
                     f[b, 1:] += Q0.T @ Al.T @ st.H[a, 1:]
                     B = Al @ Q0
-                    c = np.einsum("acs,ab,bct->st", J[a, 1:], B, J[b, 1:])
+                    c = np.einsum("acs,act->st", J[a, 1:],
+                                  np.tensordot(B, J[b, 1:], axes=(1, 0)), optimize=True)
                     cross += c + c.T
         return st.hessian_contract(f) + cross
 

@@ -26,7 +26,14 @@ import sys
 import time
 import traceback
 
-import numpy as np
+# One BLAS thread unless the user says otherwise (set before numpy loads):
+# the solver's matrices are small (a few hundred rows), and OpenBLAS's
+# second thread only spins against the executor and DDS threads. Measured
+# here: a joined-beam step 13 ms with one thread against 23-35 ms with two;
+# no difference on the default wing.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 
 NODE_NAME = "wing_node"
 #: most solver steps one tick may take (rate_hz * dt >= 1 / MAX_SUBSTEPS)

@@ -59,20 +59,22 @@ def bench_static(model, repeat):
     return dt, res.iterations
 
 
-def bench_transient(model, dt, duration, repeat):
-    loads = LoadSet([PointLoad(model.stations["tip"].node, np.array([0, 0, 30.0]), np.zeros(3),
-                               signal=Signal("sine", omega=20.0))])
+def tip_sine(model, amplitude, omega):
+    return LoadSet([PointLoad(model.stations["tip"].node, np.array([0, 0, amplitude]),
+                              np.zeros(3), signal=Signal("sine", omega=omega))])
 
+
+def bench_transient(model, loads, dt, duration, repeat, eps=None):
+    """Median step time [s], residual evaluations per step, real-time factor."""
     def run():
-        sim = Transient(model, loads, rho_inf=0.9)
+        sim = Transient(model, loads, rho_inf=0.9, eps=eps)
         its = []
         n = int(round(duration / dt))
         t0 = time.perf_counter()
         for _ in range(n):
             sim.step(dt)
             its.append(sim.stats["iterations"])
-        wall = time.perf_counter() - t0
-        return wall / n, float(np.mean(its))
+        return (time.perf_counter() - t0) / n, float(np.mean(its))
 
     times = [run() for _ in range(repeat)]
     step = statistics.median(t[0] for t in times)
@@ -94,23 +96,8 @@ def hale(n):
 
 def bench_hale(n, dt, duration, repeat):
     model = hale(n)
-    loads = LoadSet([PointLoad(model.stations["tip"].node, np.array([0, 0, 20.0]), np.zeros(3),
-                               signal=Signal("sine", omega=1.0))])
-    e0 = solve_static(model).eps
-
-    def run():
-        sim = Transient(model, loads, rho_inf=0.9, eps=e0)
-        its = []
-        n_steps = int(round(duration / dt))
-        t0 = time.perf_counter()
-        for _ in range(n_steps):
-            sim.step(dt)
-            its.append(sim.stats["iterations"])
-        return (time.perf_counter() - t0) / n_steps, float(np.mean(its))
-
-    times = [run() for _ in range(repeat)]
-    step = statistics.median(t[0] for t in times)
-    return step, statistics.median(t[1] for t in times), dt / step
+    return bench_transient(model, tip_sine(model, 20.0, 1.0), dt, duration, repeat,
+                           eps=solve_static(model).eps)
 
 
 def bench_exp(n_el, repeat):
@@ -154,8 +141,9 @@ def main(argv=None):
     for n in args.elements:
         model = table1(n)
         ts, sit = bench_static(model, args.repeat)
-        s1, i1, r1 = bench_transient(model, 1e-3, args.duration, args.repeat)
-        s2, i2, r2 = bench_transient(model, 2.5e-3, args.duration, args.repeat)
+        loads = tip_sine(model, 30.0, 20.0)
+        s1, i1, r1 = bench_transient(model, loads, 1e-3, args.duration, args.repeat)
+        s2, i2, r2 = bench_transient(model, loads, 2.5e-3, args.duration, args.repeat)
         tc, tsp = bench_exp(n, args.repeat)
         print(f"{n:>8} {ts * 1e3:>12.1f} {sit:>9d} | {s1 * 1e3:>13.2f} {i1:>5.2f} {r1:>8.2f} | "
               f"{s2 * 1e3:>15.2f} {i2:>5.2f} {r2:>9.2f} | {tc * 1e3:>8.3f} {tsp / tc:>12.0f}")

@@ -412,6 +412,7 @@ def _make_node_class():
             self.markers_next = 0.0
             self.last_iterations = 0
             self.last_residual = 0.0
+            self.last_violation = 0.0
             self.last_substeps = 0
             self.window = dict(t0=time.monotonic(), sim0=self.sim.t, ticks=0, step_sum=0.0,
                                step_max=0.0, overruns=0, skipped=0)
@@ -631,6 +632,7 @@ def _make_node_class():
                 st = getattr(self.sim, "stats", {}) or {}
                 self.last_iterations = st.get("iterations", 0)
                 self.last_residual = st.get("residual", 0.0)
+                self.last_violation = st.get("constraint_violation", 0.0)
                 self.last_substeps = n * max(1, int(st.get("substeps", 1) or 1))
                 self._take_state()
                 advanced = self.last_good[0] - t_before
@@ -751,6 +753,7 @@ def _make_node_class():
                 "step_time_max_ms": 1e3 * w["step_max"],
                 "newton_iterations": self.last_iterations,
                 "residual": self.last_residual,
+                "constraint_violation": self.last_violation,
                 "substeps_per_tick": self.last_substeps,
                 "tick_overruns": self.overruns,
                 "ticks_skipped": self.skipped,

@@ -51,3 +51,4 @@ def test_joined_beam_in_the_node(probe, inproc_node, tmp_path):
     assert np.linalg.norm(P[a] - P[b]) < 1e-6
     np.testing.assert_allclose(P, ref.H[:, 0], atol=1e-5 * abs(ref.H[a, 0, 2]))
     assert node.sim.stats["constraint_violation"] < 1e-8
+    assert node.last_violation == node.sim.stats["constraint_violation"]   # in /diagnostics

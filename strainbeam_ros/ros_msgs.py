@@ -114,6 +114,21 @@ def _color(r, g, b, a=1.0) -> ColorRGBA:
 _AXIS_COLORS = (_color(0.9, 0.15, 0.15), _color(0.15, 0.8, 0.15), _color(0.25, 0.35, 1.0))
 
 
+def _marker(frame_id, stamp, ns, mid, mtype):
+    """A Marker with header, namespace, id, type (None: left default),
+    ADD action and identity orientation."""
+    mk = Marker()
+    mk.header.frame_id = frame_id
+    mk.header.stamp = stamp
+    mk.ns = ns
+    mk.id = mid
+    if mtype is not None:
+        mk.type = mtype
+    mk.action = Marker.ADD
+    mk.pose.orientation.w = 1.0
+    return mk
+
+
 def beam_markers(H, member_nodes, frame_id, stamp, extent, load_origins=(),
                  load_vectors=(), load_kinds=(), n_previous_loads=0) -> list:
     """Markers for RViz: ``beam`` (one LINE_STRIP per member), ``frames``
@@ -123,26 +138,12 @@ def beam_markers(H, member_nodes, frame_id, stamp, extent, load_origins=(),
     markers = []
     width = 0.006 * extent
     for i, nodes in enumerate(member_nodes):
-        mk = Marker()
-        mk.header.frame_id = frame_id
-        mk.header.stamp = stamp
-        mk.ns = "beam"
-        mk.id = i
-        mk.type = Marker.LINE_STRIP
-        mk.action = Marker.ADD
-        mk.pose.orientation.w = 1.0
+        mk = _marker(frame_id, stamp, "beam", i, Marker.LINE_STRIP)
         mk.scale.x = width
         mk.color = _color(0.8, 0.8, 0.85)
         mk.points = _points(H[nodes, 0])
         markers.append(mk)
-    mk = Marker()
-    mk.header.frame_id = frame_id
-    mk.header.stamp = stamp
-    mk.ns = "frames"
-    mk.id = 0
-    mk.type = Marker.LINE_LIST
-    mk.action = Marker.ADD
-    mk.pose.orientation.w = 1.0
+    mk = _marker(frame_id, stamp, "frames", 0, Marker.LINE_LIST)
     mk.scale.x = 0.4 * width
     L = 0.04 * extent
     pos = H[:, 0]
@@ -158,14 +159,7 @@ def beam_markers(H, member_nodes, frame_id, stamp, extent, load_origins=(),
         from .viz_geometry import arrow_scale
         scale = arrow_scale(load_vectors, extent)
     for j in range(k):
-        mk = Marker()
-        mk.header.frame_id = frame_id
-        mk.header.stamp = stamp
-        mk.ns = "loads"
-        mk.id = j
-        mk.type = Marker.ARROW
-        mk.action = Marker.ADD
-        mk.pose.orientation.w = 1.0
+        mk = _marker(frame_id, stamp, "loads", j, Marker.ARROW)
         o = np.asarray(load_origins[j], float)
         mk.points = _points([o, o + scale * np.asarray(load_vectors[j], float)])
         mk.scale.x = 1.5 * width     # shaft diameter
@@ -177,11 +171,7 @@ def beam_markers(H, member_nodes, frame_id, stamp, extent, load_origins=(),
             mk.color = _color(1.0, 0.65, 0.0)
         markers.append(mk)
     for j in range(k, n_previous_loads):
-        mk = Marker()
-        mk.header.frame_id = frame_id
-        mk.header.stamp = stamp
-        mk.ns = "loads"
-        mk.id = j
+        mk = _marker(frame_id, stamp, "loads", j, None)
         mk.action = Marker.DELETE
         markers.append(mk)
     return markers

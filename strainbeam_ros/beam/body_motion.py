@@ -42,6 +42,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _eom_kernels as _eom
+
 __all__ = ["BodyMotion", "BodyState", "skew", "body_accel", "body_force", "body_tangent",
            "gyroscopic"]
 
@@ -169,10 +171,11 @@ class BodyMotion:
 def body_accel(bs: BodyState, H, Hdot=None) -> np.ndarray:
     """H_b (N, 4, 3) [m/s^2]: the body-motion part of the inertial
     acceleration of every node row (positions and frame vectors)."""
-    out = H @ bs.P.T
-    if Hdot is not None and bs.rotating:
-        out += 2.0 * (Hdot @ bs.Omega.T)
-    out[:, 0] += bs.a
+    H = np.ascontiguousarray(H, float)
+    Hd = H if Hdot is None else np.ascontiguousarray(Hdot, float)
+    Om = bs.Omega if Hdot is not None else np.zeros((3, 3))
+    out = np.empty_like(H)
+    _eom.body_acc_kernel(H, Hd, np.ascontiguousarray(bs.P), Om, np.asarray(bs.a, float), out)
     return out
 
 

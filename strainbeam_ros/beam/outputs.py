@@ -146,21 +146,12 @@ class FlightOutputs:
 
     def transient(self, sim) -> Readings:
         """Readings of a :class:`~strainbeam_ros.beam.transient.Transient` at
-        its current time (one kinematics evaluation along the strain rate)."""
-        sys = self.sys
-        st = sys.kin.evaluate(sim.q.reshape(-1, 4), order=1, direction=sim.v.reshape(-1, 4))
-        Hd = st.forward(sim.v)
-        acc = acc_rel = st.forward(sim.qdd) + st.accel_quadratic(Hdot=Hd)
+        its current time (the terms of its last residual evaluation,
+        :meth:`~strainbeam_ros.beam.transient.Transient.balance`)."""
+        st, Hd, acc, f, inert = sim.balance()
         body = sim.body_state(sim.t)
-        if body is not None:
-            acc = acc + body_accel(body, st.H, Hd)
-        f, _ = sys.node_load_matrix(st, sim.loads, sim.t)
-        if getattr(sim, "aero", None) is not None:
-            # the air loads are applied loads of the free-body balance
-            f = f + sim._aero_eval(st, sim.q, sim.v, sim.qdd, sim.mu, sim.t, Hd,
-                                   acc_rel)[0]
-        f_total = f - sys.mass_times(acc)
+        f_total = f - inert
         if sim.cons.m:
             f_total = f_total + constraint_loads(sim.cons, st, sim.lam)
         w = np.zeros(3) if body is None else body.w
-        return self._readings(st.H, Hd, acc, f_total, sys.g, w)
+        return self._readings(st.H, Hd, acc, f_total, self.sys.g, w)

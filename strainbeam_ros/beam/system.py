@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from . import _eom_kernels as _eom
 from . import _kernels as _k
 from .kinematics import Kinematics
 from .loads import LoadSet
@@ -46,11 +47,15 @@ class BeamSystem:
         self.nodes3 = nodes3
         # stiffness and damping (Eq. 14)
         kblocks = np.stack([sec.stiffness for sec in model.sections]) * ds[:, None, None]
-        self.K = _block_diag(kblocks)
         alpha = np.array([sec.damping for sec in model.sections])
-        self.C = _block_diag(kblocks * alpha[:, None, None])
+        # the element blocks for the compiled residual; the dense matrices
+        # for the tangents and the linear analyses
+        self.Kb = np.ascontiguousarray(kblocks)
+        self.Cb = np.ascontiguousarray(kblocks * alpha[:, None, None])
+        self.K = _block_diag(self.Kb)
+        self.C = _block_diag(self.Cb)
         self.has_damping = bool(np.any(alpha > 0))
-        self.eps0 = np.asarray(model.eps0, float).ravel()
+        self.eps0 = np.ascontiguousarray(model.eps0, float).ravel()
         # mass (Eq. 15) and gravity (Eq. 20): node-level 4x4 blocks
         Mcs = np.stack([sec.mass_matrix() for sec in model.sections])         # (ne,4,4)
         Ncs = np.stack([sec.gravity_matrix() for sec in model.sections])      # (ne,4)
@@ -179,8 +184,7 @@ class BeamSystem:
         """Per-node load intensities at time t: dead force (N,3), dead
         moment (N,3) in B and follower force and moment (N,3) in the local
         frame.  Distributed loads become consistent nodal loads."""
-        N = self.N
-        Fd, Md, Ff, Mf = (np.zeros((N, 3)) for _ in range(4))
+        Fd, Md, Ff, Mf = np.zeros((4, self.N, 3))
         if loads is None:
             return Fd, Md, Ff, Mf
         for pl in loads.point:
@@ -221,20 +225,10 @@ class BeamSystem:
         conjugate to H at the state ``st`` (follower components turned with
         the nodes), plus the per-node intensities (Fd, Md, Ff, Mf, mu)."""
         Fd, Md, Ff, Mf = self.node_loads(loads, t)
-        W = st.H[:, 1:]                                  # rows w_x, w_y, w_z
-        f = self.f_gravity.copy()
-        f[:, 0] += Fd
-        # the follower and moment terms are skipped when absent (the common
-        # dead-force case of the real-time loop)
-        if Ff.any():
-            f[:, 0] += (Ff[:, :, None] * W).sum(axis=1)
-        if Md.any() or Mf.any():
-            mu = Mf + (W * Md[:, None, :]).sum(axis=2)   # local moment components
-            f[:, 1] += mu[:, 2:3] * W[:, 1]
-            f[:, 2] += mu[:, 0:1] * W[:, 2]
-            f[:, 3] += mu[:, 1:2] * W[:, 0]
-        else:
-            mu = Mf
+        f = np.empty((self.N, 4, 3))
+        _eom.applied_loads(np.ascontiguousarray(st.H), self.f_gravity, Fd, Md, Ff, Mf, f)
+        # the local moment components (for the load stiffness)
+        mu = Mf + (st.H[:, 1:] * Md[:, None, :]).sum(axis=2) if Md.any() else Mf
         return f, (Fd, Md, Ff, Mf, mu)
 
     def external_force(self, st, loads: LoadSet, t: float, tangent: bool = False):
@@ -266,11 +260,14 @@ class BeamSystem:
         return R, dR, f
 
     def internal_force(self, eps, eps_dot=None) -> np.ndarray:
-        """K (eps - eps0) + C eps' (n_s,)."""
-        r = self.K @ (np.ravel(eps) - self.eps0)
-        if eps_dot is not None and self.has_damping:
-            r = r + self.C @ np.ravel(eps_dot)
-        return r
+        """K (eps - eps0) + C eps' (n_s,) (the compiled element-block
+        product: the dense K is block diagonal)."""
+        q = np.ascontiguousarray(eps, float).ravel()
+        damped = eps_dot is not None and self.has_damping
+        v = np.ascontiguousarray(eps_dot, float).ravel() if damped else q
+        out = np.empty(self.ns)
+        _eom.elastic_force(self.Kb, self.Cb, damped, self.eps0, q, v, out)
+        return out
 
 
 def _block_diag(blocks: np.ndarray) -> np.ndarray:

@@ -70,9 +70,11 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import ModelError, SolverError
-from .body_motion import BodyMotion, body_accel, body_tangent, gyroscopic
+from . import _eom_kernels as _eom
+from .body_motion import BodyMotion, body_tangent, gyroscopic
 from .loads import LoadSet
 from .static import StaticProblem, solve_static
+from .kinematics import KinState
 from .system import BeamSystem
 
 
@@ -100,6 +102,75 @@ def alpha_parameters(rho_inf: float):
     return am, af, gamma, beta
 
 
+
+_NO_LU = (np.zeros((1, 1), order="F"), np.zeros(1, np.int32))
+_EMPTY_F = np.zeros((0, 4, 3))
+
+
+class _Eom:
+    """The compiled residual of one system (beam/_eom_kernels.py): the
+    kernels' constant arguments, fresh state buffers, the load terms at a
+    time, and a KinState wrapping the buffers of an evaluation."""
+
+    def __init__(self, sys):
+        kin = sys.kin
+        self.sys, self.kin = sys, kin
+        self.rates_topo = (kin.order, kin.parent64, kin.joint_of, kin.joint_start,
+                           kin.joint_elem, kin.T_static, kin.H_clamp, kin.s_joint)
+        self.loads_topo = (kin.order, kin.parent64, kin.joint_node, kin.joint_start,
+                           kin.joint_elem)
+        self.newton_topo = (kin.order, kin.parent64, kin.joint_of, kin.joint_node,
+                            kin.joint_start, kin.joint_elem, kin.T_static, kin.H_clamp,
+                            kin.s_joint)
+        self.mass = (*sys._M4_csr, sys.Kb, sys.Cb, bool(sys.has_damping), sys.eps0)
+        self._zero33 = np.zeros((3, 3))
+        self._zero3 = np.zeros(3)
+
+    def buffers(self):
+        """E, dE, dEv, d2Ev (joints), T, G, H, Hd, acc, tmp, acct, f,
+        inert, Y (nodes), r (n_s,): new arrays every time, so that a
+        KinState may keep them."""
+        K, N = self.kin.joint_node.shape[0], self.sys.N
+        e = np.empty
+        return (e((K, 4, 4)), e((K, 4, 4, 4)), e((K, 4, 4)), e((K, 4, 4)),
+                e((N, 4, 4)), e((N, 4, 4)), e((N, 4, 3)), e((N, 4, 3)), e((N, 4, 3)),
+                e((N, 4, 3)), e((N, 4, 3)), e((N, 4, 3)), e((N, 4, 3)), e((N, 4, 3)),
+                e(self.sys.ns))
+
+    def load_terms(self, loads, t, body):
+        """(f_gravity, Fd, Md, Ff, Mf, body_on, P, Omega, a0) at time t [s]
+        for the kernels (body: a BodyState or None)."""
+        Fd, Md, Ff, Mf = self.sys.node_loads(loads, t)
+        if body is None:
+            return (self.sys.f_gravity, Fd, Md, Ff, Mf, False, self._zero33, self._zero33,
+                    self._zero3)
+        return (self.sys.f_gravity, Fd, Md, Ff, Mf, True, np.ascontiguousarray(body.P),
+                np.ascontiguousarray(body.Omega), np.asarray(body.a, float))
+
+    def state(self, q, v, bufs):
+        """KinState (order 1 along v) on the buffers of an evaluation at q."""
+        E, dE, dEv, d2Ev, T, G, H = bufs[:7]
+        st = KinState(self.kin, q.reshape(-1, 4), H, G)
+        st.T, st.E, st.dE = T, E, dE
+        st.direction, st.dEv, st.d2Ev = v.reshape(-1, 4), dEv, d2Ev
+        return st
+
+    def rates(self, q, v, qdd, bufs):
+        """Kinematics and node rates at (q, v, qdd) into bufs; returns
+        (st, Hd, acc relative to B)."""
+        _eom.rates_kernel(*self.rates_topo, q, v, qdd, *bufs[:10])
+        return self.state(q, v, bufs), bufs[7], bufs[8]
+
+    def finish(self, q, v, terms, bufs, f_extra=_EMPTY_F):
+        """The residual's second stage (after rates): returns (r, scale);
+        bufs then hold acct (with the body motion), f (applied loads incl.
+        f_extra) and inert = M acct."""
+        E, dE, dEv, d2Ev, T, G, H, Hd, acc, tmp, acct, f, inert, Y, r = bufs
+        scale = _eom.loads_kernel(*self.loads_topo, T, dE, H, Hd, acc, *terms[:5], f_extra,
+                                  *terms[5:], *self.mass, q, v, acct, f, inert, Y, r)
+        return r, scale
+
+
 class Transient:
     """Time stepper for one model.  See docs/api.md.
 
@@ -124,6 +195,7 @@ class Transient:
                  system: BeamSystem = None, speed: float = None, mu=None, gust=None):
         self.model = model
         self.sys = system or BeamSystem(model)
+        self._eom = _Eom(self.sys)
         self.aero = self.sys.aero
         if self.aero is None:
             for name, val in (("speed", speed), ("mu", mu), ("gust", gust)):
@@ -214,6 +286,28 @@ class Transient:
             self._outputs = FlightOutputs(self.sys)
         return self._outputs.transient(self)
 
+    def _balance_key(self):
+        return (self.t, id(self.loads), id(self.body_motion), id(self.q))
+
+    def balance(self):
+        """The terms of Eq. 68 at the current state as node loads: (st,
+        Hd, acc, f, inert) with st the kinematics, Hd = H' [m/s], acc the
+        node accelerations relative to the inertial frame (with the body
+        motion) [m/s^2], f the applied loads with gravity (and the air
+        loads) and inert = M acc (N, 4, 3) in B.  The last step's final
+        residual evaluation when it was made at this state (the step
+        accepted on its residual, same loads and body motion), else one
+        compiled evaluation."""
+        cache = self._balance_cache
+        if cache is not None and cache[0] == self._balance_key():
+            bufs = cache[1]
+        else:
+            self._residual(self.q, self.v, self.qdd, self.t)
+            bufs = self._last_bufs
+            self._balance_cache = (self._balance_key(), bufs)
+        st = self._eom.state(self.q, self.v, bufs)
+        return st, bufs[7], bufs[10], bufs[11], bufs[12]
+
     def solve_static(self, **kw):
         """Jump to the static equilibrium under the current loads (and the
         body motion) at the current time, at rest.  Returns the StaticResult."""
@@ -249,6 +343,7 @@ class Transient:
         self.a = self.qdd.copy()
         self._lu = None
         self._qdd_prev = self._h_prev = None
+        self._balance_cache = None
         self._st = self.sys.kin.evaluate(self.q.reshape(-1, 4), order=1)
         if aero is not None:
             self.mud = self._aero_eval(self._st, self.q, self.v, self.qdd, self.mu, self.t)[1]
@@ -364,24 +459,19 @@ class Transient:
         ones) of an aero model, whose model rates mu' are left in
         ``self._mud_model``.  Returns (st, r, scale) where scale measures
         the force level."""
-        sys = self.sys
-        st = sys.kin.evaluate(q.reshape(-1, 4), order=1, direction=v.reshape(-1, 4))
-        Hd = st.forward(v)
-        acc = st.forward(qdd) + st.accel_quadratic(Hdot=Hd)
-        f, _ = sys.node_load_matrix(st, self.loads, t)
+        eom = self._eom
+        q = np.ascontiguousarray(q, float)
+        v = np.ascontiguousarray(v, float)
+        bufs = eom.buffers()
+        st, Hd, acc = eom.rates(q, v, np.ascontiguousarray(qdd, float), bufs)
+        terms = eom.load_terms(self.loads, t, self.body_state(t))
+        fa = _EMPTY_F
         if self.aero is not None:
             fa, self._mud_model = self._aero_eval(st, q, v, qdd, self.mu if mu is None else mu,
                                                   t, Hd, acc)
-            f = f + fa
             self._last_rates = (Hd, acc)
-        body = self.body_state(t)
-        if body is not None:            # moving body frame (beam/body_motion.py)
-            acc = acc + body_accel(body, st.H, Hd)      # (a new array: the air's acc stays)
-        inert = sys.mass_times(acc)
-        fint = sys.internal_force(q, v)
-        r = st.adjoint(inert - f) + fint
-        scale = max(float(np.abs(inert).max()), float(np.abs(f).max()),
-                    float(np.abs(fint).max()), 1e-300)
+        r, scale = eom.finish(q, v, terms, bufs, fa)
+        self._last_bufs = bufs
         return st, r, scale
 
     def _initial_acceleration(self):
@@ -475,7 +565,8 @@ class Transient:
             _, A = self.cons.evaluate(st)
             S = S + self.cons.hessian(st, self.lam)
             S = np.block([[S, bp * A.T], [bp * A, np.zeros((m, m))]])
-        return sla.lu_factor(S, check_finite=False)
+        lu, piv = sla.lu_factor(S, check_finite=False)
+        return np.asfortranarray(lu), piv
 
     def _tangent_aero(self, q, v, qdd, mu, h, bp, gp, cmu):
         """LU of the coupled iteration matrix of an aero model at the iterate
@@ -510,13 +601,11 @@ class Transient:
         t1 = self.t + h
         # predictor: acceleration extrapolated linearly from the last two
         # steps of the same size (constant acceleration after a change)
-        if self._qdd_prev is not None and _same_step(self._h_prev, h):
-            qdd = 2.0 * self.qdd - self._qdd_prev
-        else:
-            qdd = self.qdd.copy()
-        a1 = (af * self.qdd - am * self.a + (1 - af) * qdd) / (1 - am)
-        q = self.q + h * self.v + h * h * ((0.5 - beta) * self.a + beta * a1)
-        v = self.v + h * ((1 - gamma) * self.a + gamma * a1)
+        extrapolate = self._qdd_prev is not None and _same_step(self._h_prev, h)
+        q, v, qdd = np.empty(ns), np.empty(ns), np.empty(ns)
+        _eom.predict_kernel(self.q, self.v, self.a, self.qdd,
+                            self._qdd_prev if extrapolate else self.qdd, extrapolate, h,
+                            am, af, gamma, beta, q, v, qdd)
         lam = self.lam.copy()
         bp = (1 - am) / (beta * h * h * (1 - af))
         gp = gamma / (beta * h)
@@ -524,19 +613,24 @@ class Transient:
             # inflow states: constant-rate predictor, first-order alpha form
             ss = aero.state_strips
             mud = self.mud.copy()
-            b1 = (af * self.mud - am * self.bmu + (1 - af) * mud) / (1 - am)
-            mu = self.mu + h * ((1 - gamma) * self.bmu + gamma * b1)
+            b1 = np.empty(mud.size)
+            _eom.alpha_rate_kernel(af, am, self.mud.ravel(), self.bmu.ravel(), mud.ravel(), b1)
+            mu = self.mu + h * ((1 - gamma) * self.bmu + gamma * b1.reshape(mud.shape))
             cmu = h * gamma * (1 - af) / (1 - am)
             # inflow residual floor: a wing at rest at zero incidence
             vb = aero.speed / aero.b.min()
             smu_floor = 1e-12 * vb * aero.speed
         else:
             mu = None
-        # a-posteriori acceptance (below) only where the residual is the
-        # whole story: unconstrained structural models
-        shortcut = not m and aero is None
         if self._lu is not None and not _same_step(self._lu_h, h):
             self._lu = None
+        if not m and aero is None:
+            it, rel, st, bufs, q, v, qdd = self._iterate_compiled(q, v, qdd, h, bp, gp)
+            self._accept(h, it, rel, st, q, v, qdd, lam, bufs)
+            return it
+        # a-posteriori acceptance (below) only where the residual is the
+        # whole story: unconstrained structural models (the compiled loop)
+        shortcut = False
         fresh = False
         rel_prev = np.inf
         accepted = False
@@ -559,6 +653,7 @@ class Transient:
             cviol = float(np.abs(r[ns:]).max() / bp / self.cons.span) if m else 0.0
             if rel < self.tol and cviol < 1e-10:
                 accepted = True
+                bufs = self._last_bufs
                 break
             # modified Newton: keep the factorization while it contracts fast
             rate = rel / rel_prev
@@ -593,15 +688,66 @@ class Transient:
                     accepted = True
                     break
         if not accepted:
-            raise SolverError(f"Newton did not converge in {self.max_iter} iterations "
-                              f"(relative residual {rel:.3g})", iterations=self.max_iter,
-                              residual=rel)
-        self.a = (af * self.qdd - am * self.a + (1 - af) * qdd) / (1 - am)
+            self._not_converged(rel)
+        if st is None:
+            bufs = None
         if aero is not None:
-            self.bmu = (af * self.mud - am * self.bmu + (1 - af) * mud) / (1 - am)
+            bmu = np.empty(mud.size)
+            _eom.alpha_rate_kernel(self.af, self.am, self.mud.ravel(), self.bmu.ravel(),
+                                   mud.ravel(), bmu)
+            self.bmu = bmu.reshape(mud.shape)
             self.mu, self.mud = mu, mud
-        self._qdd_prev, self._h_prev = self.qdd, h
-        self.t, self.q, self.v, self.qdd, self.lam = t1, q, v, qdd, lam
-        self._st = st
-        self.stats["residual"] = rel
+        self._accept(h, it, rel, st, q, v, qdd, lam, bufs)
         return it
+
+    def _not_converged(self, rel):
+        raise SolverError(f"Newton did not converge in {self.max_iter} iterations "
+                          f"(relative residual {rel:.3g})", iterations=self.max_iter,
+                          residual=rel)
+
+    def _accept(self, h, it, rel, st, q, v, qdd, lam, bufs):
+        """The converged iterate becomes the state at t + h (st: its
+        kinematics and bufs the residual's buffers there, or None when
+        accepted without a residual there)."""
+        a = np.empty_like(qdd)
+        _eom.alpha_rate_kernel(self.af, self.am, self.qdd, self.a, qdd, a)
+        self.a = a
+        self._qdd_prev, self._h_prev = self.qdd, h
+        self.t, self.q, self.v, self.qdd, self.lam = self.t + h, q, v, qdd, lam
+        self._st = st
+        self._balance_cache = None if bufs is None else (self._balance_key(), bufs)
+        self.stats["residual"] = rel
+
+    def _iterate_compiled(self, q, v, qdd, h, bp, gp):
+        """The Newton loop of _step for an unconstrained structural model
+        in compiled code (_eom_kernels.newton_kernel: the same iteration,
+        tangent refresh and acceptance rules); the iteration matrix is
+        refactored here in Python when the kernel asks.  Returns (it, rel,
+        st or None, q, v, qdd)."""
+        eom = self._eom
+        t1 = self.t + h
+        terms = eom.load_terms(self.loads, t1, self.body_state(t1))
+        bufs = eom.buffers()
+        # (q, v, qdd: the predictor's new arrays, updated in place)
+        info = np.array([1.0, 0.0, np.inf, 0.0, 0.0, 0.0])
+        d = np.empty_like(q)
+        resume = False
+        while True:
+            has_lu = self._lu is not None
+            lu, piv = self._lu if has_lu else _NO_LU
+            status = _eom.newton_kernel(*eom.newton_topo, *terms, *eom.mass, q, v, qdd, lu, piv,
+                                        has_lu, bp, gp, self.tol, self.max_iter, info, resume,
+                                        *bufs, d)
+            if status != _eom.NEED_TANGENT:
+                break
+            self._lu = self._tangent(q, h, bp, gp)
+            self._lu_h = h
+            resume = True
+        it, rel = int(info[0]), float(info[1])
+        if status == _eom.NON_FINITE:
+            raise SolverError("non-finite residual", iterations=it)
+        if status == _eom.NOT_CONVERGED:
+            self._not_converged(rel)
+        if status == _eom.ACCEPTED:
+            return it, rel, eom.state(q, v, bufs), bufs, q, v, qdd
+        return it, rel, None, None, q, v, qdd

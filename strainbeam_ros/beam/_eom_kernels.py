@@ -1,0 +1,307 @@
+"""Compiled (numba) kernels of the equation of motion (Eq. 68).
+
+The only implementation of the residual of one state,
+
+    r = J^T (M (J qdd + J' qd + H_b) - f(H)) + K (q - eps0) + C qd,
+
+(formulation.md Sec. 4; H_b the body-motion acceleration of
+beam/body_motion.py, f the applied loads of ``BeamSystem.node_load_matrix``)
+and of the Newton iterations of one generalized-alpha step of an
+unconstrained structural model (beam/transient.py).  Both are built from
+the kinematics kernels of :mod:`._kernels`; compiling the whole chain
+makes a residual evaluation one call (a few microseconds of dispatch)
+instead of a dozen, and a whole step one or two calls.
+
+The residual is split in two stages so that the aeroelastic path can put
+the air loads (computed in Python from the node rates) between them:
+``rates_kernel`` (kinematics, H', relative H'') and ``loads_kernel`` (body
+acceleration, applied loads, inertia, the adjoint pass and the elastic
+forces).  ``residual_kernel`` is the two in sequence.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _kernels as _k
+
+_jit = _k._jit
+
+#: status codes of newton_kernel
+ACCEPTED = 0          # residual below tol at the iterate (buffers hold it)
+ACCEPTED_RATE = 1     # accepted a posteriori (contraction); buffers are stale
+NEED_TANGENT = 2      # refactor the iteration matrix at the iterate, then resume
+NON_FINITE = 3
+NOT_CONVERGED = 4
+
+
+@_jit
+def rates_kernel(order, parent, joint_of, joint_start, emap, Tstat, H_clamp, s_joint,
+                 q, v, qdd, E, dE, dEv, d2Ev, T, G, H, Hd, acc, tmp):
+    """Kinematics along the rate and node rates at strains q, rates v and
+    accelerations qdd (flat (n_s,)): E, dE, dEv, d2Ev (joints), T, G, H
+    (nodes), Hd = J v and acc = J qdd + J' v (N, 4, 3) [m/s, m/s^2, B];
+    ``tmp`` (N, 4, 3) scratch."""
+    ne = q.shape[0] // 4
+    q2 = q.reshape((ne, 4))
+    v2 = v.reshape((ne, 4))
+    a2 = qdd.reshape((ne, 4))
+    e44 = np.zeros((0, 4, 4))
+    e3 = np.zeros((0, 4, 3))
+    _k.exp_kernel(q2, s_joint, emap, 1, v2, E, dE, np.zeros((0, 4, 4, 4, 4)), dEv, d2Ev)
+    _k.tree_kernel(order, parent, joint_of, Tstat, H_clamp, E, T, G, H)
+    _k.forward_kernel(order, parent, joint_of, joint_start, emap, T, dE, H, v2, e44, e44, e3, Hd)
+    _k.forward_kernel(order, parent, joint_of, joint_start, emap, T, dE, H, a2, e44, e44, e3, acc)
+    _k.forward_kernel(order, parent, joint_of, joint_start, emap, T, dE, H, v2, dEv, d2Ev, Hd,
+                      tmp)
+    N = H.shape[0]
+    for n in range(N):
+        for a in range(4):
+            for c in range(3):
+                acc[n, a, c] += tmp[n, a, c]
+
+
+@_jit
+def applied_loads(H, f_grav, Fd, Md, Ff, Mf, f):
+    """f (N, 4, 3): gravity, dead force and moment (B) and follower force
+    and moment (node frame) as loads conjugate to H (the same sums as
+    ``BeamSystem.node_load_matrix``)."""
+    for n in range(H.shape[0]):
+        mu0 = Mf[n, 0]
+        mu1 = Mf[n, 1]
+        mu2 = Mf[n, 2]
+        m0 = 0.0
+        m1 = 0.0
+        m2 = 0.0
+        for c in range(3):
+            m0 += H[n, 1, c] * Md[n, c]
+            m1 += H[n, 2, c] * Md[n, c]
+            m2 += H[n, 3, c] * Md[n, c]
+        mu0 += m0
+        mu1 += m1
+        mu2 += m2
+        for c in range(3):
+            fol = Ff[n, 0] * H[n, 1, c] + Ff[n, 1] * H[n, 2, c] + Ff[n, 2] * H[n, 3, c]
+            f[n, 0, c] = f_grav[n, 0, c] + Fd[n, c] + fol
+            f[n, 1, c] = f_grav[n, 1, c] + mu2 * H[n, 2, c]
+            f[n, 2, c] = f_grav[n, 2, c] + mu0 * H[n, 3, c]
+            f[n, 3, c] = f_grav[n, 3, c] + mu1 * H[n, 1, c]
+
+
+@_jit
+def body_acc_kernel(H, Hd, P, Om, a0, out):
+    """H_b (N, 4, 3) [m/s^2]: the body-motion part of the inertial
+    acceleration of every node row, H P^T + 2 H' Omega^T plus a0 on the
+    position rows (beam/body_motion.py; Om = 0 without rotation)."""
+    for n in range(H.shape[0]):
+        for a in range(4):
+            for b in range(3):
+                hb = 0.0
+                for c in range(3):
+                    hb += H[n, a, c] * P[b, c]
+                cor = 0.0
+                for c in range(3):
+                    cor += Hd[n, a, c] * Om[b, c]
+                hb += 2.0 * cor
+                if a == 0:
+                    hb += a0[b]
+                out[n, a, b] = hb
+
+
+@_jit
+def elastic_force(Kb, Cb, damped, eps0, q, v, out):
+    """K (q - eps0) + C v (n_s,) with the element blocks Kb, Cb (n_e, 4, 4)."""
+    for e in range(Kb.shape[0]):
+        for i in range(4):
+            fi = 0.0
+            for j in range(4):
+                fi += Kb[e, i, j] * (q[4 * e + j] - eps0[4 * e + j])
+            if damped:
+                for j in range(4):
+                    fi += Cb[e, i, j] * v[4 * e + j]
+            out[4 * e + i] = fi
+
+
+@_jit
+def loads_kernel(order, parent, joint_node, joint_start, emap, T, dE, H, Hd, acc,
+                 f_grav, Fd, Md, Ff, Mf, f_extra, body_on, P, Om, a0,
+                 m_indptr, m_indices, m_data, Kb, Cb, damped, eps0, q, v,
+                 acct, f, inert, Y, r):
+    """Second stage of the residual: acct = acc + H_b (body motion: H P^T +
+    2 H' Omega^T, plus a0 on the position rows), f = applied loads (+
+    f_extra, (N, 4, 3) or empty: the air loads), inert = M acct, and r =
+    J^T (inert - f) + K (q - eps0) + C v.  Returns the force scale max(|inert|,
+    |f|, |K (q - eps0) + C v|)."""
+    N = H.shape[0]
+    applied_loads(H, f_grav, Fd, Md, Ff, Mf, f)
+    if f_extra.shape[0] > 0:
+        for n in range(N):
+            for a in range(4):
+                for c in range(3):
+                    f[n, a, c] += f_extra[n, a, c]
+    if body_on:
+        body_acc_kernel(H, Hd, P, Om, a0, acct)
+        for n in range(N):
+            for a in range(4):
+                for c in range(3):
+                    acct[n, a, c] += acc[n, a, c]
+    else:
+        for n in range(N):
+            for a in range(4):
+                for c in range(3):
+                    acct[n, a, c] = acc[n, a, c]
+    _k.csr_matmul(m_indptr, m_indices, m_data, acct.reshape((4 * N, 3)),
+                  inert.reshape((4 * N, 3)))
+    big = 1e-300
+    for n in range(N):
+        for a in range(4):
+            for c in range(3):
+                x = inert[n, a, c]
+                y = f[n, a, c]
+                if abs(x) > big:
+                    big = abs(x)
+                if abs(y) > big:
+                    big = abs(y)
+                Y[n, a, c] = x - y
+    _k.adjoint_kernel(order, parent, joint_node, joint_start, emap, T, dE, H, Y, Y, r)
+    fint = np.empty(q.shape[0])
+    elastic_force(Kb, Cb, damped, eps0, q, v, fint)
+    for i in range(q.shape[0]):
+        if abs(fint[i]) > big:
+            big = abs(fint[i])
+        r[i] += fint[i]
+    return big
+
+
+@_jit
+def lu_solve_kernel(lu, piv, b, x):
+    """x = A^-1 b from LAPACK getrf factors (scipy.linalg.lu_factor: unit
+    lower L and U in ``lu``, 0-based row interchanges ``piv``), in
+    column order (lu is Fortran-ordered)."""
+    n = b.shape[0]
+    for i in range(n):
+        x[i] = b[i]
+    for i in range(n):
+        p = piv[i]
+        if p != i:
+            t = x[i]
+            x[i] = x[p]
+            x[p] = t
+    for j in range(n):
+        xj = x[j]
+        if xj != 0.0:
+            for i in range(j + 1, n):
+                x[i] -= lu[i, j] * xj
+    for j in range(n - 1, -1, -1):
+        x[j] /= lu[j, j]
+        xj = x[j]
+        if xj != 0.0:
+            for i in range(j):
+                x[i] -= lu[i, j] * xj
+
+
+@_jit
+def newton_kernel(order, parent, joint_of, joint_node, joint_start, emap, Tstat, H_clamp,
+                  s_joint, f_grav, Fd, Md, Ff, Mf, body_on, P, Om, a0,
+                  m_indptr, m_indices, m_data, Kb, Cb, damped, eps0,
+                  q, v, qdd, lu, piv, has_lu, bp, gp, tol, max_iter, info, resume,
+                  E, dE, dEv, d2Ev, T, G, H, Hd, acc, tmp, acct, f, inert, Y, r, d):
+    """Modified-Newton iterations of one generalized-alpha step (the loop of
+    ``Transient._step`` for an unconstrained structural model; see there).
+
+    q, v, qdd (n_s,): the iterate, updated in place (strain, rate,
+    acceleration move together: dq, gp dq, bp dq).  lu, piv: the factored
+    iteration matrix (used when has_lu).  info float64[6]: iteration
+    number, rel, rel_prev, fresh (1: factored in this step), rate, scale;
+    read on resume (the call after NEED_TANGENT: r holds the residual at
+    q), written on return.  Returns a status code (module constants)."""
+    ns = q.shape[0]
+    it = int(info[0])
+    rel = info[1]
+    rel_prev = info[2]
+    fresh = info[3] > 0.0
+    rate = info[4]
+    skip = resume
+    e4 = np.zeros((0, 4, 3))
+    while it <= max_iter:
+        if not skip:
+            rates_kernel(order, parent, joint_of, joint_start, emap, Tstat, H_clamp, s_joint,
+                         q, v, qdd, E, dE, dEv, d2Ev, T, G, H, Hd, acc, tmp)
+            scale = loads_kernel(order, parent, joint_node, joint_start, emap, T, dE, H, Hd,
+                                 acc, f_grav, Fd, Md, Ff, Mf, e4, body_on, P, Om, a0,
+                                 m_indptr, m_indices, m_data, Kb, Cb, damped, eps0, q, v,
+                                 acct, f, inert, Y, r)
+            info[5] = scale
+            rmax = 0.0
+            finite = True
+            for i in range(ns):
+                x = r[i]
+                if not np.isfinite(x):
+                    finite = False
+                    break
+                if abs(x) > rmax:
+                    rmax = abs(x)
+            if not finite:
+                info[0] = it
+                return NON_FINITE
+            rel = rmax / scale
+            if rel < tol:
+                info[0] = it
+                info[1] = rel
+                return ACCEPTED
+            rate = rel / rel_prev
+            if not has_lu or (rate > 0.25 and not fresh):
+                info[0] = it
+                info[1] = rel
+                info[2] = rel_prev
+                info[4] = rate
+                return NEED_TANGENT
+        else:
+            fresh = True
+        skip = False
+        rel_prev = rel
+        lu_solve_kernel(lu, piv, r, d)
+        dmax = 0.0
+        qmax = 1e-300
+        for i in range(ns):
+            di = -d[i]
+            q[i] += di
+            v[i] += gp * di
+            qdd[i] += bp * di
+            if abs(di) > dmax:
+                dmax = abs(di)
+            if abs(q[i]) > qmax:
+                qmax = abs(q[i])
+        if it > 1:
+            if (rate < 0.1 and rate * rel < 0.5 * tol) or dmax <= 1e-14 * qmax:
+                info[0] = it
+                info[1] = rel
+                return ACCEPTED_RATE
+        it += 1
+    info[0] = max_iter
+    info[1] = rel
+    return NOT_CONVERGED
+
+
+@_jit
+def predict_kernel(q, v, a, qdd, qdd_prev, extrapolate, h, am, af, gamma, beta, q1, v1, qdd1):
+    """Generalized-alpha predictor (beam/transient.py): the acceleration
+    extrapolated linearly from the last two steps (``extrapolate``) or held,
+    then q1, v1 from the Newmark formulas with the auxiliary acceleration
+    a1 = (af qdd + (1 - af) qdd1 - am a) / (1 - am)."""
+    c = h * h
+    for i in range(q.shape[0]):
+        x = 2.0 * qdd[i] - qdd_prev[i] if extrapolate else qdd[i]
+        a1 = (af * qdd[i] - am * a[i] + (1.0 - af) * x) / (1.0 - am)
+        qdd1[i] = x
+        q1[i] = q[i] + h * v[i] + c * ((0.5 - beta) * a[i] + beta * a1)
+        v1[i] = v[i] + h * ((1.0 - gamma) * a[i] + gamma * a1)
+
+
+@_jit
+def alpha_rate_kernel(af, am, x_n, b_n, x1, out):
+    """out = (af x_n - am b_n + (1 - af) x1) / (1 - am): the auxiliary
+    variable (a of the accelerations, b of the inflow rates) of
+    generalized-alpha at the new step."""
+    for i in range(out.shape[0]):
+        out[i] = (af * x_n[i] - am * b_n[i] + (1.0 - af) * x1[i]) / (1.0 - am)

@@ -50,7 +50,7 @@ def rates_kernel(order, parent, joint_of, joint_start, emap, Tstat, H_clamp, s_j
     e3 = np.zeros((0, 4, 3))
     _k.exp_kernel(q2, s_joint, emap, 1, v2, E, dE, np.zeros((0, 4, 4, 4, 4)), dEv, d2Ev)
     _k.tree_kernel(order, parent, joint_of, Tstat, H_clamp, E, T, G, H)
-    _k.forward_kernel(order, parent, joint_of, joint_start, emap, T, dE, H, v2, e44, e44, e3, Hd)
+    _k.forward_kernel(order, parent, joint_of, joint_start, emap, T, dE, H, v2, dEv, e44, e3, Hd)
     _k.forward_kernel(order, parent, joint_of, joint_start, emap, T, dE, H, a2, e44, e44, e3, acc)
     _k.forward_kernel(order, parent, joint_of, joint_start, emap, T, dE, H, v2, dEv, d2Ev, Hd,
                       tmp)
@@ -174,25 +174,34 @@ def loads_kernel(order, parent, joint_node, joint_start, emap, T, dE, H, Hd, acc
 
 
 @_jit
-def lu_solve_kernel(lu, piv, b, x):
-    """x = A^-1 b from LAPACK getrf factors (scipy.linalg.lu_factor: unit
-    lower L and U in ``lu``, 0-based row interchanges ``piv``), in
-    column order (lu is Fortran-ordered)."""
+def lu_solve_kernel(lu, piv, kind, b, x):
+    """x = A^-1 b from the factors of A (Fortran order, column-oriented
+    loops): kind 0, LAPACK getrf (scipy.linalg.lu_factor: unit lower L and
+    U in ``lu``, 0-based row interchanges ``piv``); kind 1, Cholesky
+    A = U^T U (scipy.linalg.cho_factor, upper: U in the upper triangle;
+    piv unused)."""
     n = b.shape[0]
     for i in range(n):
         x[i] = b[i]
-    for i in range(n):
-        p = piv[i]
-        if p != i:
-            t = x[i]
-            x[i] = x[p]
-            x[p] = t
-    for j in range(n):
-        xj = x[j]
-        if xj != 0.0:
-            for i in range(j + 1, n):
-                x[i] -= lu[i, j] * xj
-    for j in range(n - 1, -1, -1):
+    if kind == 1:
+        for j in range(n):          # U^T y = b
+            acc = x[j]
+            for i in range(j):
+                acc -= lu[i, j] * x[i]
+            x[j] = acc / lu[j, j]
+    else:
+        for i in range(n):
+            p = piv[i]
+            if p != i:
+                t = x[i]
+                x[i] = x[p]
+                x[p] = t
+        for j in range(n):          # L y = P b
+            xj = x[j]
+            if xj != 0.0:
+                for i in range(j + 1, n):
+                    x[i] -= lu[i, j] * xj
+    for j in range(n - 1, -1, -1):  # U x = y
         x[j] /= lu[j, j]
         xj = x[j]
         if xj != 0.0:
@@ -204,14 +213,14 @@ def lu_solve_kernel(lu, piv, b, x):
 def newton_kernel(order, parent, joint_of, joint_node, joint_start, emap, Tstat, H_clamp,
                   s_joint, f_grav, Fd, Md, Ff, Mf, body_on, P, Om, a0,
                   m_indptr, m_indices, m_data, Kb, Cb, damped, eps0,
-                  q, v, qdd, lu, piv, has_lu, bp, gp, tol, max_iter, info, resume,
+                  q, v, qdd, lu, piv, kind, has_lu, bp, gp, tol, max_iter, info, resume,
                   E, dE, dEv, d2Ev, T, G, H, Hd, acc, tmp, acct, f, inert, Y, r, d):
     """Modified-Newton iterations of one generalized-alpha step (the loop of
     ``Transient._step`` for an unconstrained structural model; see there).
 
     q, v, qdd (n_s,): the iterate, updated in place (strain, rate,
-    acceleration move together: dq, gp dq, bp dq).  lu, piv: the factored
-    iteration matrix (used when has_lu).  info float64[6]: iteration
+    acceleration move together: dq, gp dq, bp dq).  lu, piv, kind: the
+    factored iteration matrix (lu_solve_kernel; used when has_lu).  info float64[6]: iteration
     number, rel, rel_prev, fresh (1: factored in this step), rate, scale;
     read on resume (the call after NEED_TANGENT: r holds the residual at
     q), written on return.  Returns a status code (module constants)."""
@@ -260,7 +269,7 @@ def newton_kernel(order, parent, joint_of, joint_node, joint_start, emap, Tstat,
             fresh = True
         skip = False
         rel_prev = rel
-        lu_solve_kernel(lu, piv, r, d)
+        lu_solve_kernel(lu, piv, kind, r, d)
         dmax = 0.0
         qmax = 1e-300
         for i in range(ns):

@@ -276,10 +276,12 @@ def tree_kernel(order, parent, joint_of, Tstat, H_clamp, E, T, G, H):
 def forward_kernel(order, parent, joint_of, joint_start, emap, T, dE, H, v, dEv, d2Ev, Hd,
                    out):
     """Directional derivative of H along strains v (n, 4): with Hd empty,
-    out = H' = J v (first derivative, from dE); with Hd (N, 4, 3) given,
-    out = the second directional derivative J' v along the rate used for
-    dEv / d2Ev: out_n = T_n out_p + d2Ev_k H_s + 2 dEv_k Hd_s."""
+    out = H' = J v (first derivative, from dE, or from dEv when given: v
+    is then the direction dEv was evaluated along); with Hd (N, 4, 3)
+    given, out = the second directional derivative J' v along the rate
+    used for dEv / d2Ev: out_n = T_n out_p + d2Ev_k H_s + 2 dEv_k Hd_s."""
     second = Hd.shape[0] > 0
+    along = (not second) and dEv.shape[0] > 0
     D = np.zeros((4, 4))
     for q in range(order.shape[0]):
         n = order[q]
@@ -310,10 +312,13 @@ def forward_kernel(order, parent, joint_of, joint_start, emap, T, dE, H, v, dEv,
         else:
             for a in range(4):
                 for c in range(4):
-                    acc = 0.0
-                    for j in range(4):
-                        acc += v[e, j] * dE[k, j, a, c]
-                    D[a, c] = acc
+                    if along:
+                        D[a, c] = dEv[k, a, c]
+                    else:
+                        acc = 0.0
+                        for j in range(4):
+                            acc += v[e, j] * dE[k, j, a, c]
+                        D[a, c] = acc
             for a in range(4):
                 for b in range(3):
                     acc = 0.0

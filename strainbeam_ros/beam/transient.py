@@ -90,6 +90,25 @@ def _same_step(h1, h2) -> bool:
     return h1 is not None and abs(h1 - h2) <= 1e-9 * abs(h2)
 
 
+def _factor(S, symmetric=False):
+    """Factors (F-ordered matrix, pivots, kind) of an iteration matrix for
+    _eom_kernels.lu_solve_kernel: Cholesky when S is symmetric to round-off
+    and positive definite (the usual case of a structural model without
+    rotation or follower loads: a third less work than LU, which dominates
+    the refactor from about 50 elements on), else LU."""
+    if symmetric:
+        asym = np.abs(S - S.T).max()
+        if asym <= 1e-13 * np.abs(S).max():
+            try:
+                c, _ = sla.cho_factor(S, lower=False, check_finite=False)
+                if np.all(np.isfinite(np.diagonal(c))):
+                    return np.asfortranarray(c), _NO_LU[1], 1
+            except np.linalg.LinAlgError:
+                pass
+    lu, piv = sla.lu_factor(S, check_finite=False)
+    return np.asfortranarray(lu), piv, 0
+
+
 def alpha_parameters(rho_inf: float):
     """(alpha_m, alpha_f, gamma, beta) of Chung & Hulbert (1993)."""
     r = float(rho_inf)
@@ -103,7 +122,7 @@ def alpha_parameters(rho_inf: float):
 
 
 
-_NO_LU = (np.zeros((1, 1), order="F"), np.zeros(1, np.int32))
+_NO_LU = (np.zeros((1, 1), order="F"), np.zeros(1, np.int32), 0)
 _EMPTY_F = np.zeros((0, 4, 3))
 
 
@@ -565,8 +584,7 @@ class Transient:
             _, A = self.cons.evaluate(st)
             S = S + self.cons.hessian(st, self.lam)
             S = np.block([[S, bp * A.T], [bp * A, np.zeros((m, m))]])
-        lu, piv = sla.lu_factor(S, check_finite=False)
-        return np.asfortranarray(lu), piv
+        return _factor(S, symmetric=not m)
 
     def _tangent_aero(self, q, v, qdd, mu, h, bp, gp, cmu):
         """LU of the coupled iteration matrix of an aero model at the iterate
@@ -592,7 +610,7 @@ class Transient:
         nm = blk["A_mu"].shape[0]
         T = np.block([[S, -blk["G_mu"]],
                       [-(blk["W_eps"] + gp * blk["W_epsd"]), np.eye(nm) / cmu - blk["A_mu"]]])
-        return sla.lu_factor(T, check_finite=False)
+        return _factor(T)
 
     def _step(self, h):
         am, af, gamma, beta = self.am, self.af, self.gamma, self.beta
@@ -663,7 +681,9 @@ class Transient:
                 self._lu_h = h
                 fresh = True
             rel_prev = rel
-            d = -sla.lu_solve(self._lu, r, check_finite=False)
+            d = np.empty_like(r)
+            _eom.lu_solve_kernel(*self._lu, r, d)
+            d = -d
             dq = d[:ns]
             q = q + dq
             v = v + gp * dq
@@ -734,9 +754,8 @@ class Transient:
         resume = False
         while True:
             has_lu = self._lu is not None
-            lu, piv = self._lu if has_lu else _NO_LU
-            status = _eom.newton_kernel(*eom.newton_topo, *terms, *eom.mass, q, v, qdd, lu, piv,
-                                        has_lu, bp, gp, self.tol, self.max_iter, info, resume,
+            status = _eom.newton_kernel(*eom.newton_topo, *terms, *eom.mass, q, v, qdd,
+                                        *(self._lu if has_lu else _NO_LU), has_lu, bp, gp, self.tol, self.max_iter, info, resume,
                                         *bufs, d)
             if status != _eom.NEED_TANGENT:
                 break

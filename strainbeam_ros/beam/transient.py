@@ -92,19 +92,18 @@ def _same_step(h1, h2) -> bool:
 
 def _factor(S, symmetric=False):
     """Factors (F-ordered matrix, pivots, kind) of an iteration matrix for
-    _eom_kernels.lu_solve_kernel: Cholesky when S is symmetric to round-off
-    and positive definite (the usual case of a structural model without
-    rotation or follower loads: a third less work than LU, which dominates
-    the refactor from about 50 elements on), else LU."""
+    _eom_kernels.lu_solve_kernel.  ``symmetric`` (S
+    symmetric up to round-off by construction): Cholesky when positive
+    definite (a third less work than LU, which dominates the refactor from
+    about 50 elements on; its upper triangle is read), else LU."""
     if symmetric:
-        asym = np.abs(S - S.T).max()
-        if asym <= 1e-13 * np.abs(S).max():
-            try:
-                c, _ = sla.cho_factor(S, lower=False, check_finite=False)
-                if np.all(np.isfinite(np.diagonal(c))):
-                    return np.asfortranarray(c), _NO_LU[1], 1
-            except np.linalg.LinAlgError:
-                pass
+        try:
+            # S.T is the Fortran-ordered view of S (no copy); equal to S
+            c, _ = sla.cho_factor(S.T, lower=False, check_finite=False)
+            if np.all(np.isfinite(np.diagonal(c))):
+                return c, _NO_LU[1], 1
+        except np.linalg.LinAlgError:   # not positive definite
+            pass
     lu, piv = sla.lu_factor(S, check_finite=False)
     return np.asfortranarray(lu), piv, 0
 
@@ -569,10 +568,17 @@ class Transient:
         sys = self.sys
         st = sys.kin.evaluate(q.reshape(-1, 4), order=2)
         _, dR, _ = sys.external_force(st, self.loads, self.t + h, tangent=True)
-        S = bp * sys.M_FF(st) + sys.K - dR
+        S = sys.M_FF(st)                 # a new array: combined in place
+        S *= bp
+        S += sys.K
+        S -= dR
         if sys.has_damping:
-            S = S + gp * sys.C
+            S += gp * sys.C
         body = self.body_state(self.t + h)
+        # symmetric unless loads turn with the nodes (follower loads, dead
+        # moments: their load stiffness is not symmetric) or the body moves
+        _, Md, Ff, Mf = sys.node_loads(self.loads, self.t + h)
+        symmetric = body is None and not (Md.any() or Ff.any() or Mf.any())
         if body is not None:
             # centrifugal / Euler stiffness and the gyroscopic matrix; the
             # Coriolis load is taken at the current rate (modified Newton)
@@ -584,7 +590,8 @@ class Transient:
             _, A = self.cons.evaluate(st)
             S = S + self.cons.hessian(st, self.lam)
             S = np.block([[S, bp * A.T], [bp * A, np.zeros((m, m))]])
-        return _factor(S, symmetric=not m)
+            symmetric = False
+        return _factor(S, symmetric)
 
     def _tangent_aero(self, q, v, qdd, mu, h, bp, gp, cmu):
         """LU of the coupled iteration matrix of an aero model at the iterate

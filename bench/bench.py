@@ -99,20 +99,25 @@ def tip_sine(model, amplitude, omega):
 
 
 def bench_transient(model, loads, dt, duration, repeat, eps=None):
-    """Median step time [s], residual evaluations per step, real-time factor."""
+    """Median step time [s], residual evaluations per step, real-time
+    factor (and, in ``bench_transient.factorizations``, the iteration
+    matrices factored per step of the last call)."""
     def run():
         sim = Transient(model, loads, rho_inf=0.9, eps=eps)
         its = []
         n = int(round(duration / dt))
+        f0 = sim.stats.get("factorizations", 0)
         t0 = time.perf_counter()
         for _ in range(n):
             sim.step(dt)
             its.append(sim.stats["iterations"])
-        return (time.perf_counter() - t0) / n, float(np.mean(its))
+        fac = (sim.stats.get("factorizations", 0) - f0) / n
+        return (time.perf_counter() - t0) / n, float(np.mean(its)), fac
 
     times = [run() for _ in range(repeat)]
     step = statistics.median(t[0] for t in times)
     its = statistics.median(t[1] for t in times)
+    bench_transient.factorizations = statistics.median(t[2] for t in times)
     return step, its, dt / step
 
 
@@ -218,9 +223,11 @@ def machine() -> dict:
 
 
 def bench_parts(model, loads, repeat):
-    """One residual evaluation, one M_FF = J^T M J (with J) and one dense
-    LU factorization of the n_s x n_s iteration matrix [s], at a state a
-    few steps into the sine-load run."""
+    """One residual evaluation, one M_FF = J^T M J, one factorization of
+    the n_s x n_s iteration matrix (the one the stepper uses: Cholesky for
+    this symmetric case; dense LU in older checkouts) and one whole
+    iteration-matrix refresh (kinematics of order 2, load stiffness, M_FF,
+    factorization) [s], at a state a few steps into the sine-load run."""
     from strainbeam_ros.beam.system import BeamSystem
     sim = Transient(model, loads, rho_inf=0.9)
     for _ in range(5):
@@ -239,11 +246,22 @@ def bench_parts(model, loads, repeat):
             sys_.M_FF(st2)
     S = sys_.M_FF(st2) * 1e6 + sys_.K
 
+    try:
+        from strainbeam_ros.beam.transient import _factor
+    except ImportError:                 # older checkouts: dense LU
+        def _factor(S, symmetric=True):
+            return sla.lu_factor(S)
+
     def lu():
         for _ in range(reps):
-            sla.lu_factor(S)
+            _factor(S, symmetric=True)
+    bp, gp = 1e6, 1e3
+
+    def tangent():
+        for _ in range(reps):
+            sim._tangent(sim.q, 1e-3, bp, gp)
     assert isinstance(sys_, BeamSystem)
-    return tuple(med(f, repeat)[0] / reps for f in (resid, mff, lu))
+    return tuple(med(f, repeat)[0] / reps for f in (resid, mff, lu, tangent))
 
 
 def fit_exponent(ns, ts):
@@ -253,7 +271,17 @@ def fit_exponent(ns, ts):
     return float(np.polyfit(np.log(ns), np.log(ts), 1)[0])
 
 
+def warm_up():
+    """Load the compiled kernels (numba's on-disk cache, or a first-run
+    compile) before anything is timed."""
+    model = table1(10)
+    bench_static(model, 1)
+    bench_transient(model, tip_sine(model, 30.0, 20.0), 1e-3, 0.02, 1)
+    bench_parts(model, tip_sine(model, 30.0, 20.0), 1)
+
+
 def table1_rows(elements, duration, repeat):
+    warm_up()
     rows = []
     for n in elements:
         model = table1(n)
@@ -262,9 +290,11 @@ def table1_rows(elements, duration, repeat):
         loads = tip_sine(model, 30.0, 20.0)
         s1, i1, r1 = bench_transient(model, loads, 1e-3, dur, repeat)
         s2, i2, r2 = bench_transient(model, loads, 2.5e-3, dur, repeat)
-        tr, tm, tl = bench_parts(model, loads, repeat)
+        fac = bench_transient.factorizations
+        tr, tm, tl, tt = bench_parts(model, loads, repeat)
         rows.append(dict(n=n, static=ts, static_it=sit, step1=s1, evals1=i1, rtf1=r1,
-                         step25=s2, evals25=i2, rtf25=r2, resid=tr, mff=tm, lu=tl))
+                         step25=s2, evals25=i2, rtf25=r2, fac25=fac, resid=tr, mff=tm, lu=tl,
+                         tangent=tt))
     return rows
 
 
@@ -312,19 +342,22 @@ def main(argv=None):
           f"numpy {mc['numpy']}, numba {mc['numba']}; median of {args.repeat}")
     print()
     print("Table 1 cantilever: static Sec. 3.1 case; transient 30 sin(20 t) N tip load, "
-          "rho_inf 0.9; parts: one residual evaluation, one M_FF = J^T M J, one dense LU")
+          "rho_inf 0.9; parts: one residual evaluation, one M_FF = J^T M J, one factorization "
+          "of the iteration matrix, one whole refresh of it (fac/step: refreshes per step)")
     hdr = (f"{'elements':>8} {'static [ms]':>11} {'it':>3} | "
            f"{'step 1ms [ms]':>13} {'evals':>5} {'RTF':>6} | "
-           f"{'step 2.5ms [ms]':>15} {'evals':>5} {'RTF':>6} | "
-           f"{'resid [ms]':>10} {'M_FF [ms]':>9} {'LU [ms]':>8}")
+           f"{'step 2.5ms [ms]':>15} {'evals':>5} {'RTF':>6} {'fac/step':>8} | "
+           f"{'resid [ms]':>10} {'M_FF [ms]':>9} {'factor [ms]':>11} {'refresh [ms]':>12}")
     print(hdr)
     print("-" * len(hdr))
     rows = table1_rows(args.elements, args.duration, args.repeat)
     for r in rows:
         print(f"{r['n']:>8} {r['static'] * 1e3:>11.2f} {r['static_it']:>3d} | "
               f"{r['step1'] * 1e3:>13.3f} {r['evals1']:>5.2f} {r['rtf1']:>6.2f} | "
-              f"{r['step25'] * 1e3:>15.3f} {r['evals25']:>5.2f} {r['rtf25']:>6.2f} | "
-              f"{r['resid'] * 1e3:>10.3f} {r['mff'] * 1e3:>9.3f} {r['lu'] * 1e3:>8.3f}")
+              f"{r['step25'] * 1e3:>15.3f} {r['evals25']:>5.2f} {r['rtf25']:>6.2f} "
+              f"{r['fac25']:>8.3f} | "
+              f"{r['resid'] * 1e3:>10.3f} {r['mff'] * 1e3:>9.3f} {r['lu'] * 1e3:>11.3f} "
+              f"{r['tangent'] * 1e3:>12.3f}")
     big = [r for r in rows if 25 <= r["n"] <= 400]
     if len(big) >= 2:
         ns = [r["n"] for r in big]
@@ -333,7 +366,8 @@ def main(argv=None):
               f"step 2.5 ms p = {fit_exponent(ns, [r['step25'] for r in big]):.2f}, "
               f"residual p = {fit_exponent(ns, [r['resid'] for r in big]):.2f}, "
               f"M_FF p = {fit_exponent(ns, [r['mff'] for r in big]):.2f}, "
-              f"LU p = {fit_exponent(ns, [r['lu'] for r in big]):.2f}")
+              f"factor p = {fit_exponent(ns, [r['lu'] for r in big]):.2f}, "
+              f"refresh p = {fit_exponent(ns, [r['tangent'] for r in big]):.2f}")
     print("RTF = simulated time / wall time (>= 1: faster than real time). "
           "evals = Newton residual evaluations per step.")
     if args.reference:

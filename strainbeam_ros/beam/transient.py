@@ -251,8 +251,10 @@ class Transient:
                           else np.array(eps, float).ravel())
         self._init_epsd = (np.zeros(self.sys.ns) if eps_dot is None
                            else np.array(eps_dot, float).ravel())
+        #: factorizations: iteration matrices factored since construction
+        #: (modified Newton keeps one over many steps)
         self.stats = dict(iterations=0, residual=0.0, substeps=1, step_time_s=0.0,
-                          failures=0, constraint_violation=0.0)
+                          failures=0, constraint_violation=0.0, factorizations=0)
         self._lu = None
         self._lu_h = None
         self.reset()
@@ -686,6 +688,7 @@ class Transient:
                 self._lu = (self._tangent(q, h, bp, gp) if aero is None else
                             self._tangent_aero(q, v, qdd, mu, h, bp, gp, cmu))
                 self._lu_h = h
+                self.stats["factorizations"] += 1
                 fresh = True
             rel_prev = rel
             d = np.empty_like(r)
@@ -768,6 +771,7 @@ class Transient:
                 break
             self._lu = self._tangent(q, h, bp, gp)
             self._lu_h = h
+            self.stats["factorizations"] += 1
             resume = True
         it, rel = int(info[0]), float(info[1])
         if status == _eom.NON_FINITE:

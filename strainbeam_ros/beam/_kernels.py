@@ -76,15 +76,20 @@ def _f_values(x, f, f1, f2, nf):
         f2[n] = 0.5 * (n * f1[n + 2] - f1[n + 1])
 
 
+#: _WJ[j, r, b] = d(-[theta]x)[r, b] / d theta_j: W[0,1] = th_z, W[0,2] =
+#: -th_y, W[1,2] = th_x (antisymmetric); constant tables instead of index
+#: arithmetic in the inner loops
+_WJ = np.zeros((3, 3, 3))
+_WJ[2, 0, 1], _WJ[2, 1, 0] = 1.0, -1.0
+_WJ[1, 0, 2], _WJ[1, 2, 0] = -1.0, 1.0
+_WJ[0, 1, 2], _WJ[0, 2, 1] = 1.0, -1.0
+_I3 = np.eye(3)
+
+
 @_jit
 def _w_entry(th, r, b):
     """W[r, b] = (-[theta]x)[r, b]."""
-    if r == b:
-        return 0.0
-    c = 3 - r - b
-    # -[theta]x: W[0,1] = th_z, W[0,2] = -th_y, W[1,2] = th_x (antisymmetric)
-    sgn = 1.0 if (b - r) % 3 == 1 else -1.0
-    return sgn * th[c]
+    return _WJ[0, r, b] * th[0] + _WJ[1, r, b] * th[1] + _WJ[2, r, b] * th[2]
 
 
 @_jit
@@ -95,27 +100,22 @@ def _F_all(th, f, f1, f2, o, nr, level, F, dF, d2F):
         for b in range(3):
             w = _w_entry(th, r, b)
             t = th[r] * th[b]
-            d = 1.0 if r == b else 0.0
+            d = _I3[r, b]
             F[r, b] = f[o] * d + f[o + 1] * w + f[o + 2] * t
             if level >= 1:
                 c1 = f1[o] * d + f1[o + 1] * w + f1[o + 2] * t          # dF/dx
                 for j in range(3):
                     # dW/dtheta_j and dT/dtheta_j at (r, b)
-                    wj = 0.0
-                    if r != b and 3 - r - b == j:
-                        wj = 1.0 if (b - r) % 3 == 1 else -1.0
-                    tj = (th[b] if r == j else 0.0) + (th[r] if b == j else 0.0)
+                    wj = _WJ[j, r, b]
+                    tj = _I3[r, j] * th[b] + _I3[b, j] * th[r]
                     dF[j, r, b] = 2.0 * th[j] * c1 + f[o + 1] * wj + f[o + 2] * tj
                     if level >= 2:
                         g1 = f1[o + 1] * wj + f1[o + 2] * tj             # d(dF/dx)/dtheta_j, fixed x part
+                        c2 = f2[o] * d + f2[o + 1] * w + f2[o + 2] * t
                         for i in range(j + 1):
-                            wi = 0.0
-                            if r != b and 3 - r - b == i:
-                                wi = 1.0 if (b - r) % 3 == 1 else -1.0
-                            ti = (th[b] if r == i else 0.0) + (th[r] if b == i else 0.0)
-                            c2 = f2[o] * d + f2[o + 1] * w + f2[o + 2] * t
-                            tij = ((1.0 if (r == i and b == j) else 0.0)
-                                   + (1.0 if (r == j and b == i) else 0.0))
+                            wi = _WJ[i, r, b]
+                            ti = _I3[r, i] * th[b] + _I3[b, i] * th[r]
+                            tij = _I3[r, i] * _I3[b, j] + _I3[r, j] * _I3[b, i]
                             val = (4.0 * th[i] * th[j] * c2
                                    + 2.0 * th[j] * (f1[o + 1] * wi + f1[o + 2] * ti)
                                    + 2.0 * th[i] * g1 + f[o + 2] * tij)

@@ -206,6 +206,10 @@ class Transient:
     """
 
     _STATE = ("t", "q", "v", "qdd", "a", "lam", "_st", "_qdd_prev", "_h_prev")
+    #: unconstrained structural models iterate in compiled code
+    #: (_eom_kernels.newton_kernel); off only to test it against the loop
+    #: of _step
+    _COMPILED_LOOP = True
     _AERO_STATE = ("mu", "mud", "bmu")
 
     def __init__(self, model, loads: LoadSet = None, rho_inf: float = 0.9,
@@ -651,13 +655,15 @@ class Transient:
             mu = None
         if self._lu is not None and not _same_step(self._lu_h, h):
             self._lu = None
-        if not m and aero is None:
+        # a-posteriori acceptance (below) only where the residual is the
+        # whole story: unconstrained structural models, which take the
+        # compiled loop (the same iteration; this one with _COMPILED_LOOP
+        # off, as the test comparing the two does)
+        shortcut = not m and aero is None
+        if shortcut and self._COMPILED_LOOP:
             it, rel, st, bufs, q, v, qdd = self._iterate_compiled(q, v, qdd, h, bp, gp)
             self._accept(h, it, rel, st, q, v, qdd, lam, bufs)
             return it
-        # a-posteriori acceptance (below) only where the residual is the
-        # whole story: unconstrained structural models (the compiled loop)
-        shortcut = False
         fresh = False
         rel_prev = np.inf
         accepted = False

@@ -57,13 +57,14 @@ def _f_values(x, f, f1, f2, nf):
     f_m = (1/(m-2)! - f_{m-2}) / x above (loses at most ~1e-11 relative in
     f_7, used only in second derivatives)."""
     if x < _XSER:
+        # powers of x once for all n (the same sums, term by term)
         for n in range(nf):
-            acc = 0.0
-            xp = 1.0
-            for k in range(_NSER):
-                acc += _SER[k, n] * xp
-                xp *= x
-            f[n] = acc
+            f[n] = 0.0
+        xp = 1.0
+        for k in range(_NSER):
+            for n in range(nf):
+                f[n] += _SER[k, n] * xp
+            xp *= x
     else:
         phi = math.sqrt(x)
         f[0] = math.cos(phi)
@@ -350,18 +351,22 @@ def adjoint_kernel(order, parent, joint_node, joint_start, emap, T, dE, H, y, Y,
     """r = J^T y (n_e*4,): r[e, j] = sum_{k of e} <Y_node(k), dE_kj H_start(k)>."""
     _adjoint_loads(order, parent, T, y, Y)
     r[:] = 0.0
+    Q = np.empty((4, 4))
     for k in range(joint_node.shape[0]):
         n = joint_node[k]
         st = joint_start[k]
         e = emap[k]
+        # <Y_n, dE_kj H_s> = <dE_kj, Y_n H_s^T>: the 4x4 product once per
+        # joint instead of once per strain component
+        for a in range(4):
+            for c in range(4):
+                Q[a, c] = Y[n, a, 0] * H[st, c, 0] + Y[n, a, 1] * H[st, c, 1] + \
+                    Y[n, a, 2] * H[st, c, 2]
         for j in range(4):
             acc = 0.0
             for a in range(4):
-                for b in range(3):
-                    m = 0.0
-                    for c in range(4):
-                        m += dE[k, j, a, c] * H[st, c, b]
-                    acc += Y[n, a, b] * m
+                for c in range(4):
+                    acc += dE[k, j, a, c] * Q[a, c]
             r[4 * e + j] += acc
 
 
@@ -477,6 +482,23 @@ def csr_matmul(indptr, indices, data, X, out):
     """out = A X for a CSR matrix A (indptr, indices, data) and a dense
     X (n, m): the node mass product M4 H'' without scipy's per-call cost."""
     m = X.shape[1]
+    if m == 3:
+        # the node-load case (columns x, y, z): sums in registers, not in
+        # out (a store per product was two thirds of the time)
+        for i in range(indptr.shape[0] - 1):
+            s0 = 0.0
+            s1 = 0.0
+            s2 = 0.0
+            for q in range(indptr[i], indptr[i + 1]):
+                a = data[q]
+                col = indices[q]
+                s0 += a * X[col, 0]
+                s1 += a * X[col, 1]
+                s2 += a * X[col, 2]
+            out[i, 0] = s0
+            out[i, 1] = s1
+            out[i, 2] = s2
+        return
     for i in range(indptr.shape[0] - 1):
         for c in range(m):
             out[i, c] = 0.0

@@ -321,7 +321,7 @@ class Transient:
         loads) and inert = M acc (N, 4, 3) in B.  The last step's final
         residual evaluation when it was made at this state (the step
         accepted on its residual, same loads and body motion), else one
-        compiled evaluation."""
+        compiled evaluation.  The arrays are valid until the next step."""
         cache = self._balance_cache
         if cache is not None and cache[0] == self._balance_key():
             bufs = cache[1]
@@ -563,6 +563,10 @@ class Transient:
                 last = exc
                 for k, val in saved.items():
                     setattr(self, k, val)
+                # the compiled loop's buffers may have been written since
+                # (they alternate between two sets): evaluate afresh
+                self._st = None
+                self._balance_cache = None
                 self._lu = None
         self.stats["failures"] += 1
         raise SolverError(f"transient step at t = {self.t:.6g} s (dt = {dt:g} s) failed "
@@ -763,7 +767,13 @@ class Transient:
         eom = self._eom
         t1 = self.t + h
         terms = eom.load_terms(self.loads, t1, self.body_state(t1))
-        bufs = eom.buffers()
+        # two buffer sets in turn: the accepted state's kinematics (self._st,
+        # the balance() cache) live in one while the next step fills the other
+        sets = self.__dict__.get("_bufsets")
+        if sets is None:
+            sets = self._bufsets = [eom.buffers(), eom.buffers()]
+        sets.reverse()
+        bufs = sets[0]
         # (q, v, qdd: the predictor's new arrays, updated in place)
         info = np.array([1.0, 0.0, np.inf, 0.0, 0.0, 0.0])
         d = np.empty_like(q)

@@ -80,6 +80,8 @@ from typing import Optional
 
 import numpy as np
 
+from . import _aero_kernels as _ak
+
 #: Peters inflow states per strip unless the surface says otherwise (notes
 #: Sec. 2.4: N = 6-8; the truncation stops improving near N = 10)
 DEFAULT_INFLOW_STATES = 8
@@ -138,10 +140,6 @@ class AeroSpec:
         if n == 0.0:
             raise ValueError("freestream is zero: no direction to scale")
         return AeroSpec(self.air_density, tuple(v * (float(speed) / n)), self.surfaces)
-
-
-#: squared airspeed floor [m^2/s^2] (1e-12 m/s: changes no load above 1e-6 m/s)
-_V_FLOOR2 = 1e-24
 
 
 @dataclass
@@ -216,17 +214,6 @@ def peters_lift_deficiency(k, N: int = DEFAULT_INFLOW_STATES):
 # --------------------------------------------------------------------------
 # the aerodynamic model of one beam model
 # --------------------------------------------------------------------------
-
-def _cross(a, b):
-    """Row-wise cross product that works for complex arrays."""
-    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
-
-
-def _dot(a, b):
-    return (a * b).sum(-1)
-
 
 def _chain(Jn, D):
     """sum_n Jn_n^T D_n Jn_n for per-strip node Jacobians D (n, 12, 12) and
@@ -357,82 +344,93 @@ class AeroModel:
                             np.asarray(b.angular_acceleration, float) + bs.alpha)
 
     # ------------------------------------------------------ node level
+    def _packed(self):
+        """The per-strip constants of the kernels (beam/_aero_kernels.py),
+        built once (the strips do not change; the speed and body motion
+        enter per call through :meth:`_air_vectors`)."""
+        P = getattr(self, "_P", None)
+        if P is None:
+            P = np.ascontiguousarray(np.stack(
+                [self.sign, self.b, self.a, self.cla, self.alpha0, self.cd0, self.cm0,
+                 self.quasi.astype(float), self.width], axis=1))
+            self._P = P
+            self._pet = np.ascontiguousarray(np.stack([self.bv, self.g]))
+            self._Ainv_c = np.ascontiguousarray(self.Ainv)
+            self._cld = np.ascontiguousarray(self.cl_delta, float)
+            self._cmd = np.ascontiguousarray(self.cm_delta, float)
+        return P
+
+    def _air_vectors(self, body):
+        """(4, 3) real: V_inf - v_B, w_B, w_B', and A_0 = v_B' - w_B x
+        (V_inf - v_B), the inertial acceleration of B's origin relative to
+        the air with the freestream constant in B (module docstring)."""
+        body = body or self.body
+        air = np.empty((4, 3))
+        air[0] = self.V_inf - np.asarray(body.velocity, float)
+        air[1] = body.angular_velocity
+        air[2] = body.angular_acceleration
+        air[3] = body.acceleration
+        (w0, w1, w2), (u0, u1, u2) = air[1].tolist(), air[0].tolist()
+        if w0 or w1 or w2:              # (by hand: np.cross costs more than a strip call)
+            air[3, 0] -= w1 * u2 - w2 * u1
+            air[3, 1] -= w2 * u0 - w0 * u2
+            air[3, 2] -= w0 * u1 - w1 * u0
+        return air
+
+    def _inputs(self, H, Hd, Hdd, mu, delta, v_gust, vdot_gust, dtype):
+        """The strip inputs as C-contiguous arrays of one dtype (absent
+        rates, states and gusts: shared read-only zeros; the kernels never
+        write their inputs)."""
+        n = self.n
+        zeros = self.__dict__.setdefault("_zeros", {})
+
+        def c(x, shape):
+            if x is None:
+                z = zeros.get((shape, dtype))
+                if z is None:
+                    z = zeros[(shape, dtype)] = np.zeros(shape, dtype)
+                    z.flags.writeable = False
+                return z
+            x = np.asarray(x)
+            if x.shape != shape:
+                x = np.broadcast_to(x, shape)
+            return x if (x.dtype == dtype and x.flags.c_contiguous) else \
+                np.ascontiguousarray(x, dtype)
+        return (c(H, (n, 4, 3)), c(Hd, (n, 4, 3)), c(Hdd, (n, 4, 3)), c(mu, (n, self.N)),
+                c(self.delta if delta is None else delta, (len(self.delta),)),
+                c(v_gust, (n, 3)), c(vdot_gust, (n, 3)))
+
     def strip_loads(self, H, Hd=None, Hdd=None, mu=None, delta=None, v_gust=None,
                     vdot_gust=None, body: BodyVelocity = None, steady=False, details=False):
-        """Node-level load function of every strip.
+        """Node-level load function of every strip (compiled:
+        :func:`~strainbeam_ros.beam._aero_kernels.strip_loads`).
 
         H, Hd, Hdd: (n, 4, 3) the strip nodes' H, H' = J eps', H'' (B, m
         and m/s, m/s^2; rates relative to B); mu (n, N) inflow states [m/s];
         delta (n_flaps,) [rad]; v_gust, vdot_gust (n, 3) [m/s, m/s^2] in B;
+        body: the air-relative body motion (default ``self.body``);
         ``steady``: lambda_0 = 0 (static equilibrium; also the quasi-steady
         strips).  Complex inputs are allowed (complex-step derivatives).
         Returns f (n, 4, 3) loads conjugate to H [N, N m] and mu_dot (n, N)
-        [m/s^2]; with ``details`` also a dict of per-strip quantities.
+        [m/s^2]; with ``details`` also a dict of per-strip quantities
+        (U_T, U_P, V [m/s], alpha [rad], q [Pa], lift, drag,
+        normal_apparent [N/m], moment [N m/m], w34 [m/s], lambda0 [m/s],
+        omega [rad/s]).
         """
+        P = self._packed()
+        cplx = any(np.iscomplexobj(x) for x in (H, Hd, Hdd, mu, delta, v_gust, vdot_gust)
+                   if x is not None)
+        dt = np.dtype(complex if cplx else float)
+        args = self._inputs(H, Hd, Hdd, mu, delta, v_gust, vdot_gust, dt)
         n = self.n
-        delta = self.delta if delta is None else np.asarray(delta)
-        dt = np.result_type(H, delta, *(x for x in (Hd, Hdd, mu, v_gust, vdot_gust)
-                                        if x is not None))
-        Z = np.zeros((n, 4, 3))
-        Hd = Z if Hd is None else Hd
-        Hdd = Z if Hdd is None else Hdd
-        mu = np.zeros((n, self.N)) if mu is None else mu
-        body = body or self.body
-        s = self.sign[:, None]
-        p, ax, ay, az = H[:, 0], s * H[:, 1], H[:, 2], s * H[:, 3]
-        pd = Hd[:, 0]
-        wB = np.asarray(body.angular_velocity, float)[None, :]
-        wBd = np.asarray(body.angular_acceleration, float)[None, :]
-        vrel = self.V_inf - np.asarray(body.velocity, float) - _cross(wB, p) - pd
-        if v_gust is not None:
-            vrel = vrel + v_gust
-        UT = -_dot(vrel, ay)
-        UP = _dot(vrel, az)
-        # floored: a strip without in-plane flow gets no load instead of NaN
-        V = np.sqrt(UT * UT + UP * UP + _V_FLOOR2)
-        alpha = 2.0 * np.arctan(UP / (V + UT))          # atan2(UP, UT), complex-safe
-        omega = _dot(wB, ax) + _dot(Hd[:, 2], az)
-        omegad = (_dot(wBd, ax) + _dot(wB, s * Hd[:, 1]) + _dot(Hdd[:, 2], az)
-                  + _dot(Hd[:, 2], s * Hd[:, 3]))
-        # inertial acceleration of B's origin relative to the air, the
-        # freestream being constant in B (module docstring)
-        A0 = np.asarray(body.acceleration, float)
-        if np.any(wB):                  # (skipped: np.cross costs ~10% of a strip call)
-            A0 = A0 - _cross(wB, (self.V_inf - np.asarray(body.velocity, float))[None, :])[0]
-        ap = (A0 + _cross(wBd, p)
-              + _cross(wB, _cross(wB, p)) + 2.0 * _cross(wB, pd) + Hdd[:, 0])
-        b, a, rho = self.b, self.a, self.rho
-        c = 2.0 * b
-        w34 = UP + b * (0.5 - a) * omega
-        wdm = -_dot(ap, az) + UT * omega - a * b * omegad
-        if vdot_gust is not None:
-            wdm = wdm + _dot(vdot_gust, az)
-        if steady:
-            lam0 = np.zeros(n)
-        else:
-            lam0 = np.where(self.quasi, 0.0, 0.5 * (mu @ self.bv) + self.h_inf * w34)
-        q = 0.5 * rho * V * V
-        Gam = V * (alpha - self.alpha0) + b * (0.5 - a) * omega - lam0
-        L = rho * b * self.cla * V * Gam + q * c * (self.cl_delta @ delta)
-        D = q * c * self.cd0
-        Nnc = np.pi * rho * b * b * wdm
-        cosa, sina = UT / V, UP / V
-        M = (q * c * c * (self.cm0 + self.cm_delta @ delta)
-             + b * (0.5 + a) * (L * cosa + D * sina) + a * b * Nnc
-             - np.pi * rho * b ** 3 * (0.5 * UT * omega + 0.125 * b * omegad))
-        fy = sina * L - cosa * D                       # along a_y
-        fz = cosa * L + sina * D + Nnc                 # along a_z
-        w = self.width[:, None]
-        f = np.zeros((n, 4, 3), dtype=np.result_type(dt, float))
-        f[:, 0] = w * (fy[:, None] * ay + fz[:, None] * az)
-        f[:, 2] = w * (M[:, None] * az)
-        mud = -(V / b)[:, None] * (mu + np.outer(w34, self.g)) @ self.Ainv.T
-        mud = np.where(self.quasi[:, None], 0.0, mud)
+        f = np.empty((n, 4, 3), dt)
+        mud = np.empty((n, self.N), dt)
+        det = np.empty((n, len(_ak.DETAILS)), dt)
+        _ak.strip_loads(*args, P, self._cld, self._cmd, self._air_vectors(body), self._pet,
+                        self._Ainv_c, self.h_inf, self.rho, bool(steady), f, mud, det)
         if not details:
             return f, mud
-        return f, mud, dict(U_T=UT, U_P=UP, V=V, alpha=alpha, q=q, lift=L, drag=D,
-                            normal_apparent=Nnc, moment=M, w34=w34, lambda0=lam0,
-                            omega=omega)
+        return f, mud, {k: det[:, j] for j, k in enumerate(_ak.DETAILS)}
 
     def steady_states(self, H, v_gust=None, body: BodyVelocity = None):
         """Inflow states of the steady state at rest (lambda = 0):
@@ -443,74 +441,42 @@ class AeroModel:
         return mu
 
     # ---------------------------------------------- complex-step Jacobians
+    #: the input groups of node_jacobians, in the kernel's column order
+    _GROUPS = ("H", "Hd", "Hdd", "mu", "delta", "gust", "gust_rate")
+
     def node_jacobians(self, H, Hd=None, Hdd=None, mu=None, steady=False, wrt=("H",),
                        delta=None, v_gust=None, vdot_gust=None, body: BodyVelocity = None):
         """Derivatives of (f, mu_dot) of every strip with respect to its own
-        node quantities, by complex step (exact to round-off).
+        node quantities, by complex step (exact to round-off), strip by
+        strip in compiled code
+        (:func:`~strainbeam_ros.beam._aero_kernels.strip_jacobians`).
 
         wrt: any of 'H', 'Hd', 'Hdd' (each 12 inputs, H's row-major
-        entries), 'mu' (N), 'delta' (n_flaps), 'gust' (3); body: the
-        air-relative body motion (default ``self.body``).  Returns a dict
-        name -> (df (n, 12, m), dmud (n, N, m)).
+        entries), 'mu' (N), 'delta' (n_flaps), 'gust' (3), 'gust_rate' (3);
+        body: the air-relative body motion (default ``self.body``).  Returns
+        a dict name -> (df (n, 12, m), dmud (n, N, m)).
         """
-        n = self.n
-        Hd = np.zeros((n, 4, 3)) if Hd is None else Hd
-        Hdd = np.zeros((n, 4, 3)) if Hdd is None else Hdd
-        mu = np.zeros((n, self.N)) if mu is None else mu
-        h = 1e-30
-        out = {}
-        d0 = np.asarray(self.delta if delta is None else delta, float)
-        g0 = np.zeros((n, 3)) if v_gust is None else np.asarray(v_gust, float)
         for name in wrt:
-            base = dict(H=H, Hd=Hd, Hdd=Hdd, mu=mu)
-            if name in ("H", "Hd", "Hdd"):
-                m = 12
-            elif name == "mu":
-                m = self.N
-            elif name == "delta":
-                m = len(self.delta)
-            elif name in ("gust", "gust_rate"):
-                m = 3
-            else:
+            if name not in self._GROUPS:
                 raise ValueError(name)
-            df = np.zeros((n, 12, m))
-            dm = np.zeros((n, self.N, m))
-            for k in range(m):
-                kw = dict(base)
-                dl = d0
-                gust = g0
-                grate = vdot_gust
-                if name in ("H", "Hd", "Hdd"):
-                    x = np.array(base[name], complex).reshape(n, 12)
-                    x[:, k] += 1j * h
-                    kw[name] = x.reshape(n, 4, 3)
-                elif name == "mu":
-                    x = np.array(mu, complex)
-                    x[:, k] += 1j * h
-                    kw["mu"] = x
-                elif name == "delta":
-                    dl = np.array(d0, complex)
-                    dl[k] += 1j * h
-                elif name == "gust":
-                    gust = np.array(g0, complex)
-                    gust[:, k] += 1j * h
-                else:
-                    grate = np.zeros((n, 3), complex) if vdot_gust is None else \
-                        np.array(vdot_gust, complex)
-                    grate[:, k] += 1j * h
-                f, mud = self.strip_loads(kw["H"], kw["Hd"], kw["Hdd"], kw["mu"], delta=dl,
-                                          v_gust=gust, vdot_gust=grate, steady=steady,
-                                          body=body)
-                df[:, :, k] = f.reshape(n, 12).imag / h
-                dm[:, :, k] = np.asarray(mud).imag / h
-            out[name] = (df, dm)
-        return out
+        P = self._packed()
+        args = self._inputs(H, Hd, Hdd, mu, delta, v_gust, vdot_gust, np.dtype(float))
+        sizes = (12, 12, 12, self.N, len(self.delta), 3, 3)
+        m = sum(sizes)
+        groups = np.array([g in wrt for g in self._GROUPS])
+        df = np.zeros((self.n, 12, m))
+        dm = np.zeros((self.n, self.N, m))
+        _ak.strip_jacobians(*args, P, self._cld, self._cmd, self._air_vectors(body), self._pet,
+                            self._Ainv_c, self.h_inf, self.rho, bool(steady), groups, df, dm)
+        offs = np.concatenate([[0], np.cumsum(sizes)])
+        return {name: (df[:, :, offs[k]:offs[k + 1]], dm[:, :, offs[k]:offs[k + 1]])
+                for k, name in enumerate(self._GROUPS) if name in wrt}
 
     # ------------------------------------------------ generalized forces
     def full_loads(self, f_strips, N_nodes):
         """Scatter strip loads (n, 4, 3) onto all nodes (N, 4, 3)."""
         f = np.zeros((N_nodes, 4, 3))
-        np.add.at(f, self.nodes, f_strips)
+        _ak.scatter_add(f, self.nodes, np.ascontiguousarray(f_strips, float))
         return f
 
     def static_force(self, st, tangent=False, delta=None, body: BodyVelocity = None):

@@ -215,6 +215,12 @@ def peters_lift_deficiency(k, N: int = DEFAULT_INFLOW_STATES):
 # the aerodynamic model of one beam model
 # --------------------------------------------------------------------------
 
+#: the entries of a strip's f (4, 3), row-major, that can be nonzero: a
+#: force on the node's position and a moment through a_z (f[:, 1] and
+#: f[:, 3] are zero: module docstring)
+_F_ROWS = np.array([0, 1, 2, 6, 7, 8])
+
+
 def _chain(Jn, D):
     """sum_n Jn_n^T D_n Jn_n for per-strip node Jacobians D (n, 12, 12) and
     Jn (n, 12, n_s): the generalized matrix of a node-level derivative."""
@@ -354,7 +360,7 @@ class AeroModel:
                 [self.sign, self.b, self.a, self.cla, self.alpha0, self.cd0, self.cm0,
                  self.quasi.astype(float), self.width], axis=1))
             self._P = P
-            self._pet = np.ascontiguousarray(np.stack([self.bv, self.g]))
+            self._pet = np.ascontiguousarray(np.stack([self.bv, self.g, self.Ainv @ self.g]))
             self._Ainv_c = np.ascontiguousarray(self.Ainv)
             self._cld = np.ascontiguousarray(self.cl_delta, float)
             self._cmd = np.ascontiguousarray(self.cm_delta, float)
@@ -521,27 +527,37 @@ class AeroModel:
                                  vdot_gust=vdot_gust, body=body)
         f = self.full_loads(fs, st.H.shape[0])
         Jn = st.J[self.nodes].reshape(self.n, 12, -1)
-        ein = lambda D: _chain(Jn, D)
-        KA = st.hessian_contract(f) + ein(jac["H"][0])
-        CA = ein(jac["Hd"][0])
-        MA = -ein(jac["Hdd"][0])
+        n, ns = self.n, Jn.shape[2]
+        # K, C, M in one product: sum_n Jn^T [dF/dH, dF/dH', dF/dH''] Jn,
+        # over the rows of f that carry load (f[:, 1] = f[:, 3] = 0)
+        fr = _F_ROWS
+        D3 = np.concatenate([jac[g][0][:, fr] for g in ("H", "Hd", "Hdd")], axis=1)
+        Y = (D3 @ Jn).reshape(n, 3, 6, ns).transpose(0, 2, 1, 3).reshape(6 * n, 3 * ns)
+        Jt = np.ascontiguousarray(Jn[:, fr].reshape(6 * n, ns).T)
+        KCM = Jt @ Y
+        KA = st.hessian_contract(f) + KCM[:, :ns]
+        CA = KCM[:, ns:2 * ns]
+        MA = -KCM[:, 2 * ns:]
         ss = self.state_strips
         N = self.N
+        nss = len(ss)
+        Js = Jn[ss]
         # G_mu: columns (strip, state)
-        G = np.einsum("nis,nik->snk", Jn[ss], jac["mu"][0][ss]).reshape(Jn.shape[2], -1)
-        Weps = np.einsum("nkj,njs->nks", jac["H"][1][ss], Jn[ss]).reshape(-1, Jn.shape[2])
-        Wepsd = np.einsum("nkj,njs->nks", jac["Hd"][1][ss], Jn[ss]).reshape(-1, Jn.shape[2])
-        Amu = np.zeros((len(ss) * N, len(ss) * N))
-        for i, n in enumerate(ss):
-            Amu[i * N:(i + 1) * N, i * N:(i + 1) * N] = jac["mu"][1][n]
+        G = (Js.transpose(0, 2, 1) @ jac["mu"][0][ss]).transpose(1, 0, 2).reshape(ns, -1)
+        Weps = (jac["H"][1][ss] @ Js).reshape(-1, ns)
+        Wepsd = (jac["Hd"][1][ss] @ Js).reshape(-1, ns)
+        Amu = np.zeros((nss, N, nss, N))
+        ar = np.arange(nss)
+        Amu[ar, :, ar, :] = jac["mu"][1][ss]
+        Amu = Amu.reshape(nss * N, nss * N)
         out = dict(K_A=KA, C_A=CA, M_A=MA, G_mu=G, W_eps=Weps, W_epsd=Wepsd, A_mu=Amu,
                    mu0=mu0, f=f)
         if inputs:
-            out["B_delta"] = np.einsum("nis,nif->sf", Jn, jac["delta"][0])
-            out["Bmu_delta"] = jac["delta"][1][ss].reshape(len(ss) * N, len(self.delta))
-            out["B_gust"] = np.einsum("nis,nif->sf", Jn, jac["gust"][0])
+            out["B_delta"] = Jt @ jac["delta"][0][:, fr].reshape(6 * n, -1)
+            out["Bmu_delta"] = jac["delta"][1][ss].reshape(nss * N, len(self.delta))
+            out["B_gust"] = Jt @ jac["gust"][0][:, fr].reshape(6 * n, -1)
             out["Bmu_gust"] = jac["gust"][1][ss].reshape(-1, 3)
-            out["B_gust_rate"] = np.einsum("nis,nif->sf", Jn, jac["gust_rate"][0])
+            out["B_gust_rate"] = Jt @ jac["gust_rate"][0][:, fr].reshape(6 * n, -1)
         return out
 
     def distribution(self, st, delta=None, body: BodyVelocity = None):

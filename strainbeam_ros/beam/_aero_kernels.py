@@ -185,8 +185,8 @@ def strip_jacobians(H, Hd, Hdd, mu, delta, vg, vgd, P, cld, cmd, air, pet, Ainv,
     """Complex-step derivatives of every strip's (f, mud) with respect to
     its own inputs, column groups (in this order) H, Hd, Hdd (12 each, H's
     row-major entries), mu (N), delta (n_flaps), gust (3), gust rate (3);
-    ``groups`` (7,) flags which groups to fill (the other columns are left
-    as they are).  Real inputs; df (n, 12, m), dm (n, N, m) with m = 36 +
+    ``groups`` (7,) flags which groups to fill (the other columns, and the
+    H'' rows 1 and 3 that no load depends on, are left as they are).  Real inputs; df (n, 12, m), dm (n, N, m) with m = 36 +
     N + n_flaps + 6."""
     n = H.shape[0]
     N = mu.shape[1]
@@ -226,6 +226,8 @@ def strip_jacobians(H, Hd, Hdd, mu, delta, vg, vgd, P, cld, cmd, air, pet, Ainv,
                 for k in range(m):
                     # perturb input k of the group, evaluate, restore
                     r, j = k // 3, k % 3
+                    if grp == 2 and (r == 1 or r == 3):
+                        continue        # H'' enters through p'' and w_y'' only: zero
                     if grp == 0:
                         x0 = cH[0, r, j]
                         cH[0, r, j] = x0 + 1j * _H

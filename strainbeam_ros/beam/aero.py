@@ -1,4 +1,4 @@
-"""Strip-theory aerodynamics that follow the deformation (numpy only).
+"""Strip-theory aerodynamics that follow the deformation.
 
 Implements ``/work/shared/reference/aeroelastic-notes.md`` Secs. 1-2, 4-5:
 one strip per node of every lifting member, each strip seeing the air
@@ -58,13 +58,23 @@ weights of a uniform distributed load (trapezoidal: ``ds/4, ds/2, ds/4``
 per element), as loads conjugate to H: ``f[0] += w F``, ``f[2] += w M a_z``
 (the virtual work of a moment M about ``a_x`` is ``M a_z . delta w_y``).
 
+Implementation
+--------------
+The node-level load function is compiled (numba,
+:mod:`._aero_kernels`): one scalar loop over the strips, the only
+implementation of these formulas.  This module holds the strips, the
+inflow matrices, the generalized matrices and the Python API.
+
 Tangent
 -------
 All derivatives of the node-level load function (with respect to a node's
 H, its rate H', its acceleration H'', its inflow states and the inputs)
 are taken by complex-step differentiation, which is exact to round-off
-(no subtractive cancellation) and vectorized over strips; they are
-chained with ``J_he`` (:mod:`.kinematics`) into the generalized
+(no subtractive cancellation): strip by strip in compiled code, since a
+strip's loads depend only on its own node's H, H', H'', its own inflow
+states, the flaps, its gust and the body motion (36 + N + n_flaps + 6
+inputs, each one complex evaluation of the same strip function).  They
+are chained with ``J_he`` (:mod:`.kinematics`) into the generalized
 stiffness, damping, apparent mass and inflow couplings.  About a state at
 rest (every static equilibrium, every flutter linearization) the result is
 the exact Jacobian of the generalized aerodynamic force; in motion the

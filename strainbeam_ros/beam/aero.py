@@ -394,9 +394,11 @@ class AeroModel:
         return air
 
     def _inputs(self, H, Hd, Hdd, mu, delta, v_gust, vdot_gust, dtype):
-        """The strip inputs as C-contiguous arrays of one dtype (absent
-        rates, states and gusts: shared read-only zeros; the kernels never
-        write their inputs)."""
+        """The strip inputs as C-contiguous, writeable arrays of one dtype
+        (absent rates, states and gusts: shared zeros, which the kernels
+        never write).  Writeable: numba types a read-only array apart and
+        would compile (and cache) another copy of the kernel for every
+        mix of read-only and writeable arguments."""
         n = self.n
         zeros = self.__dict__.setdefault("_zeros", {})
 
@@ -405,13 +407,13 @@ class AeroModel:
                 z = zeros.get((shape, dtype))
                 if z is None:
                     z = zeros[(shape, dtype)] = np.zeros(shape, dtype)
-                    z.flags.writeable = False
                 return z
             x = np.asarray(x)
             if x.shape != shape:
                 x = np.broadcast_to(x, shape)
-            return x if (x.dtype == dtype and x.flags.c_contiguous) else \
-                np.ascontiguousarray(x, dtype)
+            if x.dtype == dtype and x.flags.c_contiguous and x.flags.writeable:
+                return x
+            return np.array(x, dtype, order="C")
         return (c(H, (n, 4, 3)), c(Hd, (n, 4, 3)), c(Hdd, (n, 4, 3)), c(mu, (n, self.N)),
                 c(self.delta if delta is None else delta, (len(self.delta),)),
                 c(v_gust, (n, 3)), c(vdot_gust, (n, 3)))

@@ -108,6 +108,66 @@ def _factor(S, symmetric=False):
     return np.asfortranarray(lu), piv, 0
 
 
+def _solve(fac, b):
+    """x = A^-1 b for the factors of an iteration matrix: a _factor tuple
+    or a _CondensedInflow."""
+    if isinstance(fac, _CondensedInflow):
+        return fac.solve(b)
+    x = np.empty_like(b)
+    _eom.lu_solve_kernel(*fac, b, x)
+    return x
+
+
+class _CondensedInflow:
+    """The coupled iteration matrix of an aeroelastic model,
+
+        T = [[S, -G], [-W, D]],   S (n_s, n_s) structure, D (n_mu, n_mu) inflow,
+
+    solved by eliminating the inflow states: D is block diagonal, one
+    N x N block per strip with inflow states (each strip's Peters states
+    depend only on its own motion), so
+
+        (S - G D^-1 W) x1 = b1 + G D^-1 b2,   x2 = D^-1 (b2 + W x1)
+
+    leaves one n_s x n_s factorization (the 64 strains of the flying wing
+    instead of its 328 unknowns) and small block solves.  Built by
+    :meth:`factor`, which falls back to the whole matrix (a _factor tuple)
+    when D is not block diagonal."""
+
+    def __init__(self, Dinv, G, DinvW, fac):
+        self.Dinv, self.G, self.DinvW, self.fac = Dinv, G, DinvW, fac
+        self.ns = G.shape[0]
+
+    @classmethod
+    def factor(cls, S, G, W, D, N):
+        ns, nm = S.shape[0], D.shape[0]
+        n = nm // N if N else 0
+        if n * N != nm or n == 0:
+            if nm == 0:
+                return _factor(S)
+            return _factor(np.block([[S, -G], [-W, D]]))
+        blocks = D.reshape(n, N, n, N)
+        diag = blocks[np.arange(n), :, np.arange(n), :].copy()     # (n, N, N)
+        rest = blocks.copy()
+        rest[np.arange(n), :, np.arange(n), :] = 0.0
+        if np.any(rest):
+            return _factor(np.block([[S, -G], [-W, D]]))
+        Dinv = np.linalg.inv(diag)
+        DinvW = np.einsum("sij,sjk->sik", Dinv, W.reshape(n, N, ns)).reshape(nm, ns)
+        Sc = S - G @ DinvW
+        return cls(Dinv, G, DinvW, _factor(Sc))
+
+    def solve(self, b):
+        ns = self.ns
+        n, N, _ = self.Dinv.shape
+        y = np.einsum("sij,sj->si", self.Dinv, b[ns:].reshape(n, N)).ravel()
+        x = np.empty_like(b)
+        x1 = x[:ns]
+        _eom.lu_solve_kernel(*self.fac, b[:ns] + self.G @ y, x1)
+        x[ns:] = y + self.DinvW @ x1
+        return x
+
+
 def alpha_parameters(rho_inf: float):
     """(alpha_m, alpha_f, gamma, beta) of Chung & Hulbert (1993)."""
     r = float(rho_inf)
@@ -625,9 +685,9 @@ class Transient:
             if body.rotating:
                 S = S + gp * gyroscopic(sys, st, body)
         nm = blk["A_mu"].shape[0]
-        T = np.block([[S, -blk["G_mu"]],
-                      [-(blk["W_eps"] + gp * blk["W_epsd"]), np.eye(nm) / cmu - blk["A_mu"]]])
-        return _factor(T)
+        W = blk["W_eps"] + gp * blk["W_epsd"]
+        D = np.eye(nm) / cmu - blk["A_mu"]
+        return _CondensedInflow.factor(S, blk["G_mu"], W, D, aero.N)
 
     def _step(self, h):
         am, af, gamma, beta = self.am, self.af, self.gamma, self.beta
@@ -701,9 +761,8 @@ class Transient:
                 self.stats["factorizations"] += 1
                 fresh = True
             rel_prev = rel
-            d = np.empty_like(r)
-            _eom.lu_solve_kernel(*self._lu, r, d)
-            d = -d
+            d = _solve(self._lu, r)
+            np.negative(d, out=d)
             dq = d[:ns]
             q = q + dq
             v = v + gp * dq

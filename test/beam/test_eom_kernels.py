@@ -184,3 +184,29 @@ def test_cholesky_used_only_for_symmetric_tangents():
     rot = Transient(model, LoadSet(body_motion=BodyMotion((0.0, 0.0, 2.0))))
     rot.step(1e-3)
     assert rot._lu[2] == 0
+
+
+@pytest.mark.parametrize("block_diagonal", [True, False])
+def test_condensed_inflow_solve_matches_the_coupled_matrix(block_diagonal):
+    """The aeroelastic iteration matrix [[S, -G], [-W, D]] solved by
+    eliminating the inflow states (D block diagonal, one N x N block per
+    strip) equals numpy's solve of the whole matrix; a D with coupling
+    between strips is factored whole."""
+    from strainbeam_ros.beam.transient import _CondensedInflow
+    rng = np.random.default_rng(4)
+    ns, n, N = 12, 5, 3
+    S = _spd(ns, rng) + rng.normal(size=(ns, ns))
+    G = rng.normal(size=(ns, n * N))
+    W = rng.normal(size=(n * N, ns))
+    D = np.zeros((n * N, n * N))
+    for i in range(n):
+        D[i * N:(i + 1) * N, i * N:(i + 1) * N] = 10 * np.eye(N) + rng.normal(size=(N, N))
+    if not block_diagonal:
+        D[0, -1] = 0.5
+    fac = _CondensedInflow.factor(S, G, W, D, N)
+    assert isinstance(fac, _CondensedInflow) == block_diagonal
+    T = np.block([[S, -G], [-W, D]])
+    b = rng.normal(size=ns + n * N)
+    from strainbeam_ros.beam.transient import _solve
+    x = _solve(fac, b)
+    np.testing.assert_allclose(x, np.linalg.solve(T, b), rtol=0, atol=1e-12 * np.abs(x).max())

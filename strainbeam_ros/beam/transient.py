@@ -664,8 +664,9 @@ class Transient:
         return _factor(S, symmetric)
 
     def _tangent_aero(self, q, v, qdd, mu, h, bp, gp, cmu):
-        """LU of the coupled iteration matrix of an aero model at the iterate
-        (module docstring), with the body-motion blocks."""
+        """Factors of the coupled iteration matrix of an aero model at the
+        iterate (module docstring), with the body-motion blocks; the inflow
+        states are eliminated strip by strip (_CondensedInflow)."""
         sys = self.sys
         aero = self.aero
         t1 = self.t + h

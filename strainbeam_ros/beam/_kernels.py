@@ -415,18 +415,127 @@ def jacobian_kernel(node_ptr, node_joints, emap, G, W, J):
 
 
 @_jit
+def _w_columns(W):
+    """W (K, 4, 4, 3) as Wt (K, 12, 4): Wt[l, 3a + b, j] = W[l, j, a, b], so
+    that the pair products of the kernels below run over j in unit stride."""
+    K = W.shape[0]
+    Wt = np.empty((K, 12, 4))
+    for l in range(K):
+        for j in range(4):
+            for a in range(4):
+                for b in range(3):
+                    Wt[l, 3 * a + b, j] = W[l, j, a, b]
+    return Wt
+
+
+@_jit
+def _block_dot(P, Wt, l, out, r0, c0):
+    """out[r0 + i, c0 + j] += sum_m P[i, m] Wt[l, m, j] (a 4 x 4 block), m
+    ascending: sixteen independent sums held in registers (each sum in
+    the order of a plain dot product, so the result is the same to the
+    bit; one running sum per entry was bound by the add latency)."""
+    c00 = 0.0
+    c01 = 0.0
+    c02 = 0.0
+    c03 = 0.0
+    c10 = 0.0
+    c11 = 0.0
+    c12 = 0.0
+    c13 = 0.0
+    c20 = 0.0
+    c21 = 0.0
+    c22 = 0.0
+    c23 = 0.0
+    c30 = 0.0
+    c31 = 0.0
+    c32 = 0.0
+    c33 = 0.0
+    for m in range(12):
+        p0 = P[0, m]
+        p1 = P[1, m]
+        p2 = P[2, m]
+        p3 = P[3, m]
+        w0 = Wt[l, m, 0]
+        w1 = Wt[l, m, 1]
+        w2 = Wt[l, m, 2]
+        w3 = Wt[l, m, 3]
+        c00 += p0 * w0
+        c01 += p0 * w1
+        c02 += p0 * w2
+        c03 += p0 * w3
+        c10 += p1 * w0
+        c11 += p1 * w1
+        c12 += p1 * w2
+        c13 += p1 * w3
+        c20 += p2 * w0
+        c21 += p2 * w1
+        c22 += p2 * w2
+        c23 += p2 * w3
+        c30 += p3 * w0
+        c31 += p3 * w1
+        c32 += p3 * w2
+        c33 += p3 * w3
+    out[r0 + 0, c0 + 0] += c00
+    out[r0 + 0, c0 + 1] += c01
+    out[r0 + 0, c0 + 2] += c02
+    out[r0 + 0, c0 + 3] += c03
+    out[r0 + 1, c0 + 0] += c10
+    out[r0 + 1, c0 + 1] += c11
+    out[r0 + 1, c0 + 2] += c12
+    out[r0 + 1, c0 + 3] += c13
+    out[r0 + 2, c0 + 0] += c20
+    out[r0 + 2, c0 + 1] += c21
+    out[r0 + 2, c0 + 2] += c22
+    out[r0 + 2, c0 + 3] += c23
+    out[r0 + 3, c0 + 0] += c30
+    out[r0 + 3, c0 + 1] += c31
+    out[r0 + 3, c0 + 2] += c32
+    out[r0 + 3, c0 + 3] += c33
+
+
+@_jit
+def _symmetrize_pairs(A):
+    """A := A + A^T outside the 4x4 diagonal (element) blocks, in place.
+
+    The pair sums of hessian_kernel and mass_matrix_kernel write each pair
+    of related elements once, into the block (element of k, element of l),
+    with l strictly upstream of k: of two mirrored off-diagonal blocks
+    exactly one is non-zero, so this sum is the mirror copy (exact).  Tiled
+    so that the transposed reads stay in cache (a column-wise write per
+    entry was the largest cost of both kernels at 200+ elements)."""
+    n = A.shape[0]
+    B = 32
+    for r0 in range(0, n, B):
+        r1 = min(r0 + B, n)
+        for c0 in range(r0, n, B):
+            c1 = min(c0 + B, n)
+            for r in range(r0, r1):
+                cs = c0 if c0 > r else r + 1
+                for c in range(cs, c1):
+                    if r // 4 == c // 4:
+                        continue
+                    v = A[r, c] + A[c, r]
+                    A[r, c] = v
+                    A[c, r] = v
+
+
+@_jit
 def hessian_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, anc_joints,
                    T, G, dE, d2E, H, W, f, Y, Kh):
     """K_H[i, j] = sum_n <f_n, d2 H_n / d eps_i d eps_j> (n_s, n_s).
 
     Pairs of joints l strictly upstream of k (anc_joints[anc_ptr[k]:...]):
-    <P_ki, W_lj> with P_ki = G_start(k)^T dE_ki^T Y_node(k), both orders;
-    the same joint: <Y_node(k), d2E_kij H_start(k)>."""
+    <P_ki, W_lj> with P_ki = G_start(k)^T dE_ki^T Y_node(k), written once
+    (block of k's element, l's element) and mirrored at the end; the same
+    joint: <Y_node(k), d2E_kij H_start(k)>."""
     _adjoint_loads(order, parent, T, f, Y)
     Kh[:] = 0.0
+    K = joint_node.shape[0]
+    Wt = _w_columns(W)
     A = np.zeros((4, 3))
-    P = np.zeros((4, 4, 3))
-    for k in range(joint_node.shape[0]):
+    P = np.zeros((4, 12))
+    C = np.zeros((4, 4))          # only for the same-element case
+    for k in range(K):
         n = joint_node[k]
         st = joint_start[k]
         e = emap[k]
@@ -443,18 +552,20 @@ def hessian_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, anc_jo
                     acc = 0.0
                     for c in range(4):
                         acc += G[st, c, a] * A[c, b]
-                    P[i, a, b] = acc
+                    P[i, 3 * a + b] = acc
+        r0 = 4 * e
         for q in range(anc_ptr[k], anc_ptr[k + 1]):
             l = anc_joints[q]
-            el = emap[l]
-            for i in range(4):
-                for j in range(4):
-                    acc = 0.0
-                    for a in range(4):
-                        for b in range(3):
-                            acc += P[i, a, b] * W[l, j, a, b]
-                    Kh[4 * e + i, 4 * el + j] += acc
-                    Kh[4 * el + j, 4 * e + i] += acc
+            c0 = 4 * emap[l]
+            if c0 == r0:      # not met in a tree (kept for safety)
+                _block_dot(P, Wt, l, C, 0, 0)
+                for i in range(4):
+                    for j in range(4):
+                        Kh[r0 + i, c0 + j] += C[i, j]
+                        Kh[c0 + j, r0 + i] += C[i, j]
+                        C[i, j] = 0.0
+            else:
+                _block_dot(P, Wt, l, Kh, r0, c0)
         for i in range(4):
             for j in range(4):
                 acc = 0.0
@@ -464,7 +575,8 @@ def hessian_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, anc_jo
                         for c in range(4):
                             m += d2E[k, i, j, a, c] * H[st, c, b]
                         acc += Y[n, a, b] * m
-                Kh[4 * e + i, 4 * e + j] += acc
+                Kh[r0 + i, r0 + j] += acc
+    _symmetrize_pairs(Kh)
 
 
 @_jit
@@ -537,7 +649,9 @@ def mass_matrix_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, an
     MFF[:] = 0.0
     K = joint_node.shape[0]
     ne = K // 2
-    V = np.zeros((4, 4, 3))
+    V = np.zeros((4, 12))
+    Cp = np.zeros((4, 4))
+    Wt = _w_columns(W)
     Ckk = np.zeros((4, 4))
     Cks = np.zeros((4, 4))
     for k in range(K):
@@ -550,18 +664,20 @@ def mass_matrix_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, an
                     acc = 0.0
                     for b in range(4):
                         acc += Csub[nk, b, a] * W[k, i, b, c]
-                    V[i, a, c] = acc
+                    V[i, 3 * a + c] = acc
         for qq in range(anc_ptr[k], anc_ptr[k + 1]):
             l = anc_joints[qq]
             el = emap[l]
-            for i in range(4):
-                for j in range(4):
-                    acc = 0.0
-                    for a in range(4):
-                        for c in range(3):
-                            acc += V[i, a, c] * W[l, j, a, c]
-                    MFF[4 * e + i, 4 * el + j] += acc
-                    MFF[4 * el + j, 4 * e + i] += acc
+            # one triangle only, mirrored at the end (_symmetrize_pairs)
+            if el == e:       # not met in a tree (kept for safety)
+                _block_dot(V, Wt, l, Cp, 0, 0)
+                for i in range(4):
+                    for j in range(4):
+                        MFF[4 * e + i, 4 * el + j] += Cp[i, j]
+                        MFF[4 * el + j, 4 * e + i] += Cp[i, j]
+                        Cp[i, j] = 0.0
+            else:
+                _block_dot(V, Wt, l, MFF, 4 * e, 4 * el)
         # the same joint: Csub_k minus the element neighbours outside sub(k)
         # (its start node and its sibling joint's node), and the sibling pair
         st = joint_start[k]
@@ -592,3 +708,4 @@ def mass_matrix_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, an
                         acc += W[k, i, a, c] * m1
                         accs += W[k, i, a, c] * m2
                 MFF[4 * e + i, 4 * e + j] += acc + accs
+    _symmetrize_pairs(MFF)

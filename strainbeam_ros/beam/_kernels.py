@@ -494,29 +494,52 @@ def _block_dot(P, Wt, l, out, r0, c0):
 
 
 @_jit
-def _symmetrize_pairs(A):
-    """A := A + A^T outside the 4x4 diagonal (element) blocks, in place.
+def _zero_lower(A):
+    """Zero the block-lower part of A (rows of element e: columns of the
+    elements 0..e, its own 4 x 4 block included): all the pair kernels
+    below accumulate into before :func:`_mirror_lower`."""
+    n = A.shape[0]
+    for r in range(n):
+        for c in range(4 * (r // 4) + 4):
+            A[r, c] = 0.0
 
-    The pair sums of hessian_kernel and mass_matrix_kernel write each pair
-    of related elements once, into the block (element of k, element of l),
-    with l strictly upstream of k: of two mirrored off-diagonal blocks
-    exactly one is non-zero, so this sum is the mirror copy (exact).  Tiled
-    so that the transposed reads stay in cache (a column-wise write per
-    entry was the largest cost of both kernels at 200+ elements)."""
+
+@_jit
+def _mirror_lower(A):
+    """Copy the strictly block-lower part of A (below the 4 x 4 diagonal
+    element blocks) to the upper part, in place.
+
+    The pair sums of hessian_kernel and mass_matrix_kernel accumulate each
+    pair of related elements once, into the block (downstream element,
+    upstream element): element numbers grow from the root to the tip and
+    from a parent member to its children (Model.index), so that block is
+    below the diagonal.  Tiled, so that the transposed writes stay in
+    cache (a column-wise write per entry was the largest cost of both
+    kernels at 200+ elements)."""
     n = A.shape[0]
     B = 32
     for r0 in range(0, n, B):
         r1 = min(r0 + B, n)
-        for c0 in range(r0, n, B):
-            c1 = min(c0 + B, n)
+        for c0 in range(0, r1, B):
             for r in range(r0, r1):
-                cs = c0 if c0 > r else r + 1
-                for c in range(cs, c1):
-                    if r // 4 == c // 4:
-                        continue
-                    v = A[r, c] + A[c, r]
-                    A[r, c] = v
-                    A[c, r] = v
+                c1 = min(c0 + B, 4 * (r // 4))
+                for c in range(c0, c1):
+                    A[c, r] = A[r, c]
+
+
+@_jit
+def _add_pair(C, out, r0, c0):
+    """out block (r0, c0) += C (4 x 4) when r0 > c0, else its transpose
+    into block (c0, r0) (both when equal): keeps every pair sum in the
+    block-lower part whatever the element numbering (Model.index never
+    gives r0 <= c0 for a pair; the branch costs nothing)."""
+    for i in range(4):
+        for j in range(4):
+            if r0 >= c0:
+                out[r0 + i, c0 + j] += C[i, j]
+            if r0 <= c0:
+                out[c0 + j, r0 + i] += C[i, j]
+            C[i, j] = 0.0
 
 
 @_jit
@@ -529,12 +552,13 @@ def hessian_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, anc_jo
     (block of k's element, l's element) and mirrored at the end; the same
     joint: <Y_node(k), d2E_kij H_start(k)>."""
     _adjoint_loads(order, parent, T, f, Y)
-    Kh[:] = 0.0
+    _zero_lower(Kh)
     K = joint_node.shape[0]
     Wt = _w_columns(W)
     A = np.zeros((4, 3))
     P = np.zeros((4, 12))
     C = np.zeros((4, 4))          # only for the same-element case
+    Q = np.zeros((4, 4))
     for k in range(K):
         n = joint_node[k]
         st = joint_start[k]
@@ -557,26 +581,30 @@ def hessian_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, anc_jo
         for q in range(anc_ptr[k], anc_ptr[k + 1]):
             l = anc_joints[q]
             c0 = 4 * emap[l]
-            if c0 == r0:      # not met in a tree (kept for safety)
-                _block_dot(P, Wt, l, C, 0, 0)
-                for i in range(4):
-                    for j in range(4):
-                        Kh[r0 + i, c0 + j] += C[i, j]
-                        Kh[c0 + j, r0 + i] += C[i, j]
-                        C[i, j] = 0.0
-            else:
+            if c0 < r0:
                 _block_dot(P, Wt, l, Kh, r0, c0)
+            else:
+                _block_dot(P, Wt, l, C, 0, 0)
+                _add_pair(C, Kh, r0, c0)
+        # <Y_n, d2E_kij H_st> = <d2E_kij, Q>, Q = Y_n H_st^T (4 x 4); column 0
+        # of every d2E_kij is zero (E's first column is constant), and
+        # d2E_kij = d2E_kji: the lower triangle, mirrored
+        for a in range(4):
+            for c in range(1, 4):
+                acc = 0.0
+                for b in range(3):
+                    acc += Y[n, a, b] * H[st, c, b]
+                Q[a, c] = acc
         for i in range(4):
-            for j in range(4):
+            for j in range(i + 1):
                 acc = 0.0
                 for a in range(4):
-                    for b in range(3):
-                        m = 0.0
-                        for c in range(4):
-                            m += d2E[k, i, j, a, c] * H[st, c, b]
-                        acc += Y[n, a, b] * m
+                    for c in range(1, 4):
+                        acc += d2E[k, i, j, a, c] * Q[a, c]
                 Kh[r0 + i, r0 + j] += acc
-    _symmetrize_pairs(Kh)
+                if j < i:
+                    Kh[r0 + j, r0 + i] += acc
+    _mirror_lower(Kh)
 
 
 @_jit
@@ -646,7 +674,7 @@ def mass_matrix_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, an
             for a in range(4):
                 for b in range(4):
                     Csub[p, a, b] += Csub[n, a, b]
-    MFF[:] = 0.0
+    _zero_lower(MFF)
     K = joint_node.shape[0]
     ne = K // 2
     V = np.zeros((4, 12))
@@ -668,16 +696,12 @@ def mass_matrix_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, an
         for qq in range(anc_ptr[k], anc_ptr[k + 1]):
             l = anc_joints[qq]
             el = emap[l]
-            # one triangle only, mirrored at the end (_symmetrize_pairs)
-            if el == e:       # not met in a tree (kept for safety)
-                _block_dot(V, Wt, l, Cp, 0, 0)
-                for i in range(4):
-                    for j in range(4):
-                        MFF[4 * e + i, 4 * el + j] += Cp[i, j]
-                        MFF[4 * el + j, 4 * e + i] += Cp[i, j]
-                        Cp[i, j] = 0.0
-            else:
+            # the block-lower part only, mirrored at the end (_mirror_lower)
+            if el < e:
                 _block_dot(V, Wt, l, MFF, 4 * e, 4 * el)
+            else:
+                _block_dot(V, Wt, l, Cp, 0, 0)
+                _add_pair(Cp, MFF, 4 * e, 4 * el)
         # the same joint: Csub_k minus the element neighbours outside sub(k)
         # (its start node and its sibling joint's node), and the sibling pair
         st = joint_start[k]
@@ -708,4 +732,4 @@ def mass_matrix_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, an
                         acc += W[k, i, a, c] * m1
                         accs += W[k, i, a, c] * m2
                 MFF[4 * e + i, 4 * e + j] += acc + accs
-    _symmetrize_pairs(MFF)
+    _mirror_lower(MFF)

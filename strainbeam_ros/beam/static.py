@@ -100,21 +100,38 @@ class StaticProblem:
 
     def residual(self, eps, lam, load_factor=1.0, tangent=True):
         """r (n_s + m,), tangent (n_s+m, n_s+m) or None, KinState, scale."""
+        return self.combine(self.evaluate(eps, lam, tangent), lam, load_factor)
+
+    def evaluate(self, eps, lam, tangent=True):
+        """The load-factor independent parts of the residual at ``eps``:
+        (KinState, K (eps - eps0), R_ext, dR_ext/d eps or None, (Phi, A) or
+        None, constraint curvature or None).  Load stepping retries a
+        refused step at a smaller load factor from the same state with
+        these (:meth:`combine`) instead of evaluating them again."""
         sys = self.sys
         st = sys.kin.evaluate(eps.reshape(-1, 4), order=2 if tangent else 1)
         R, dR, _ = self.external(st, tangent)
         fint = sys.internal_force(eps)
+        m = self.cons.m
+        cons = self.cons.evaluate(st) if m else None
+        hess = self.cons.hessian(st, lam) if (m and tangent) else None
+        return st, fint, R, dR, cons, hess
+
+    def combine(self, ev, lam, load_factor=1.0):
+        """r, tangent or None, KinState, scale (as :meth:`residual`) from the
+        parts ``ev`` of :meth:`evaluate` (taken with the same ``lam``)."""
+        st, fint, R, dR, cons, hess = ev
         r = fint - load_factor * R
         scale = max(np.linalg.norm(fint), load_factor * np.linalg.norm(R), 1e-300)
         m = self.cons.m
         T = None
         if m:
-            Phi, A = self.cons.evaluate(st)
+            Phi, A = cons
             r = np.concatenate([r + A.T @ lam, Phi])
-        if tangent:
-            Kt = sys.K - load_factor * dR
+        if dR is not None:
+            Kt = self.sys.K - load_factor * dR
             if m:
-                Kt = Kt + self.cons.hessian(st, lam)
+                Kt = Kt + hess
                 T = np.block([[Kt, A.T], [A, np.zeros((m, m))]])
             else:
                 T = Kt
@@ -152,8 +169,10 @@ def solve_static(model, loads=None, method: str = "newton", t: float = 0.0,
     return res
 
 
-def _finish(prob, eps, lam, converged, iters, rel, steps):
-    st = prob.sys.kin.evaluate(eps.reshape(-1, 4), order=1)
+def _finish(prob, eps, lam, converged, iters, rel, steps, st=None):
+    """The result at ``eps`` (``st``: its KinState of order >= 1, if at hand)."""
+    if st is None:
+        st = prob.sys.kin.evaluate(eps.reshape(-1, 4), order=1)
     reactions = prob.cons.reactions(st, lam) if prob.cons.items else []
     from .outputs import FlightOutputs
     outputs = FlightOutputs(prob.sys).static(st, lam, prob.loads, prob.t, prob.body, prob.cons,
@@ -170,39 +189,57 @@ def _increment_rotation(prob, d):
     return float(np.bincount(model.elem_member, dk).max())
 
 
-def _newton_at(prob, eps, lam, lf, tol, max_iter, max_rot=None):
-    """Newton at fixed load factor; returns (ok, eps, lam, iters, rel, rot)
-    where rot is the rotation of the first correction; with ``max_rot`` the
-    step is refused (ok False) as soon as that first correction is larger,
-    so that a load step cannot jump to another equilibrium branch."""
+def _solve(T, r):
+    """-T^-1 r, or None when T is singular or the result not finite (LAPACK
+    gesv through numpy: scipy.linalg.solve adds a condition estimate and
+    input checks that cost several times the solve at this size)."""
+    try:
+        d = np.linalg.solve(T, r)
+    except np.linalg.LinAlgError:
+        return None
+    if not np.all(np.isfinite(d)):
+        return None
+    return -d
+
+
+def _newton_at(prob, eps, lam, lf, tol, max_iter, max_rot=None, ev0=None):
+    """Newton at fixed load factor; returns (ok, eps, lam, iters, rel, rot,
+    ev) where rot is the rotation of the first correction and ev the
+    residual parts (StaticProblem.evaluate) at the start state; with
+    ``max_rot`` the step is refused (ok False) as soon as that first
+    correction is larger, so that a load step cannot jump to another
+    equilibrium branch.  ``ev0``: those parts when already evaluated."""
     ns = eps.size
     rel_prev = np.inf
     rot = 0.0
+    ev_start = None
     for it in range(1, max_iter + 1):
-        r, T, st, scale = prob.residual(eps, lam, lf)
+        ev = ev0 if (it == 1 and ev0 is not None) else prob.evaluate(eps, lam)
+        if it == 1:
+            ev_start = ev
+        r, T, st, scale = prob.combine(ev, lam, lf)
         if not np.all(np.isfinite(r)):
-            return False, eps, lam, it, np.inf, rot
+            return False, eps, lam, it, np.inf, rot, ev_start
         rel = np.linalg.norm(r[:ns]) / scale
         cviol = np.abs(r[ns:]).max() / prob.cons.span if prob.cons.m else 0.0
-        try:
-            d = -sla.solve(T, r, check_finite=True)
-        except (sla.LinAlgError, ValueError):
-            return False, eps, lam, it, rel, rot
+        d = _solve(T, r)
+        if d is None:
+            return False, eps, lam, it, rel, rot, ev_start
         if it == 1:
             rot = _increment_rotation(prob, d[:ns])
             if max_rot is not None and rot > max_rot:
-                return False, eps, lam, it, rel, rot
+                return False, eps, lam, it, rel, rot, ev_start
         eps = eps + d[:ns]
         lam = lam + d[ns:]
         dnorm = np.linalg.norm(d[:ns]) / max(np.linalg.norm(eps), 1e-12)
         if (rel < tol or dnorm < tol) and cviol < 1e-12:
-            return True, eps, lam, it, rel, rot
+            return True, eps, lam, it, rel, rot, ev_start
         if it > 3 and rel > 1e3 * rel_prev and rel > 1e-3:
-            return False, eps, lam, it, rel, rot
+            return False, eps, lam, it, rel, rot, ev_start
         rel_prev = min(rel, rel_prev)
     r, _, _, scale = prob.residual(eps, lam, lf, tangent=False)
     rel = np.linalg.norm(r[:ns]) / scale
-    return rel < tol, eps, lam, max_iter, rel, rot
+    return rel < tol, eps, lam, max_iter, rel, rot, ev_start
 
 
 #: largest rotation [rad] the first Newton correction of a load step may
@@ -214,26 +251,30 @@ def _newton(prob, eps, lam, tol, max_iter):
     lf, dlf = 0.0, 1.0
     total, steps = 0, 0
     rel = np.inf
+    ev = None           # residual parts at eps, kept when a step is refused
     while lf < 1.0:
         target = min(1.0, lf + dlf)
-        ok, e2, l2, iters, rel, rot = _newton_at(prob, eps, lam, target, tol, max_iter,
-                                                 MAX_STEP_ROTATION)
+        ok, e2, l2, iters, rel, rot, ev_start = _newton_at(prob, eps, lam, target, tol, max_iter,
+                                                           MAX_STEP_ROTATION, ev)
         total += iters
         if ok and np.all(np.isfinite(e2)):
             eps, lam, lf = e2, l2, target
             steps += 1
+            ev = None
             if iters <= 6 and rot < 0.5 * MAX_STEP_ROTATION:
                 dlf *= 2.0
         else:
+            # the next attempt starts from the same (eps, lam)
+            ev = ev_start
             if rot > MAX_STEP_ROTATION and iters == 1:
                 dlf *= max(0.1, min(0.5, 0.8 * MAX_STEP_ROTATION / rot))
             else:
                 dlf *= 0.5
             if dlf < 1e-5:
                 return _finish(prob, eps, lam, False, total, rel, steps)
-    r, _, _, scale = prob.residual(eps, lam, 1.0, tangent=False)
+    r, _, st, scale = prob.residual(eps, lam, 1.0, tangent=False)
     rel = float(np.linalg.norm(r[:eps.size]) / scale)
-    return _finish(prob, eps, lam, True, total, rel, steps)
+    return _finish(prob, eps, lam, True, total, rel, steps, st)
 
 
 def _fixed_point(prob, eps, lam, tol, max_iter, alpha_N):

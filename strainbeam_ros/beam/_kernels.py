@@ -244,6 +244,95 @@ def exp_kernel(eps, s, emap, order, v, E, dE, d2E, dEv, d2Ev):
 
 
 @_jit
+def tree_topology(parent, joint_of, rows):
+    """Topology of the node tree (parent[n] == n for a root), in one pass:
+
+    * ``order``: breadth first from the roots (in node order), the
+      children of a node in node order: parents before children (shorter
+      than N when the parent links hold a cycle);
+    * ``group_root``: the root of every node's tree;
+    * the joints at or upstream of each node as CSR (``ptr``, ``idx``;
+      ascending joint numbers): row n = row p(n) plus n's own joint;
+    * the rows ``rows`` of that relation (the joints' start nodes: the
+      joints strictly upstream of each joint), as a second CSR.
+
+    O(N + the row lengths) instead of a dense N x 2 n_e matrix filled row
+    by row from Python."""
+    N = parent.shape[0]
+    # children grouped by parent, in node order (counting sort)
+    nkids = np.zeros(N + 1, np.int64)
+    for n in range(N):
+        if parent[n] != n:
+            nkids[parent[n] + 1] += 1
+    for n in range(N):
+        nkids[n + 1] += nkids[n]
+    kids = np.empty(nkids[N], np.int64)
+    fill = nkids[:N].copy()
+    for n in range(N):
+        p = parent[n]
+        if p != n:
+            kids[fill[p]] = n
+            fill[p] += 1
+    order = np.empty(N, np.int64)
+    root = np.arange(N)
+    m = 0
+    for n in range(N):
+        if parent[n] == n:
+            order[m] = n
+            m += 1
+    q = 0
+    while q < m:
+        n = order[q]
+        for t in range(nkids[n], nkids[n + 1]):
+            c = kids[t]
+            if m < N:
+                order[m] = c
+                m += 1
+                root[c] = root[n]
+        q += 1
+    order = order[:m]
+    cnt = np.zeros(N, np.int64)
+    for q in range(m):
+        n = order[q]
+        p = parent[n]
+        c = cnt[p] if p != n else 0
+        cnt[n] = c + (1 if joint_of[n] >= 0 else 0)
+    ptr = np.zeros(N + 1, np.int64)
+    for n in range(N):
+        ptr[n + 1] = ptr[n] + cnt[n]
+    idx = np.empty(ptr[N], np.int64)
+    for q in range(m):
+        n = order[q]
+        p = parent[n]
+        o = ptr[n]
+        k = joint_of[n]
+        placed = k < 0
+        if p != n:
+            for t in range(ptr[p], ptr[p + 1]):
+                j = idx[t]
+                if not placed and k < j:
+                    idx[o] = k
+                    o += 1
+                    placed = True
+                idx[o] = j
+                o += 1
+        if not placed:
+            idx[o] = k
+    R = rows.shape[0]
+    rptr = np.zeros(R + 1, np.int64)
+    for r in range(R):
+        rptr[r + 1] = rptr[r] + cnt[rows[r]]
+    ridx = np.empty(rptr[R], np.int64)
+    for r in range(R):
+        n = rows[r]
+        o = rptr[r]
+        for t in range(ptr[n], ptr[n + 1]):
+            ridx[o] = idx[t]
+            o += 1
+    return order, root, ptr, idx, rptr, ridx
+
+
+@_jit
 def tree_kernel(order, parent, joint_of, Tstat, H_clamp, E, T, G, H):
     """Transfers T_n, cumulative G_n (H_n = G_n H_root) and H_n = T_n H_p,
     parents before children."""
@@ -396,11 +485,14 @@ def w_kernel(joint_node, joint_start, G, dE, H, Ginv, W):
 
 
 @_jit
-def jacobian_kernel(node_ptr, node_joints, emap, G, W, J):
-    """J[n, a, c, 4e+j] = sum over joints k at or upstream of n
-    (node_joints[node_ptr[n]:node_ptr[n+1]]) of (G_n W_kj)[a, c]."""
+def jacobian_kernel(node_ptr, node_joints, emap, G, W, nodes, J):
+    """J[r, a, c, 4e+j] = sum over joints k at or upstream of node n =
+    nodes[r] (node_joints[node_ptr[n]:node_ptr[n+1]]) of (G_n W_kj)[a, c]:
+    the Jacobian rows (len(nodes), 4, 3, n_s) of the nodes asked for (all
+    nodes for KinState.J, a few loaded ones for the load stiffness)."""
     J[:] = 0.0
-    for n in range(node_ptr.shape[0] - 1):
+    for r in range(nodes.shape[0]):
+        n = nodes[r]
         for q in range(node_ptr[n], node_ptr[n + 1]):
             k = node_joints[q]
             e = emap[k]
@@ -411,7 +503,7 @@ def jacobian_kernel(node_ptr, node_joints, emap, G, W, J):
                         acc = 0.0
                         for b in range(4):
                             acc += G[n, a, b] * W[k, j, b, c]
-                        J[n, a, c, col] += acc
+                        J[r, a, c, col] += acc
 
 
 @_jit

@@ -127,22 +127,6 @@ class Kinematics:
         parent[model.elem_end] = model.elem_start
         self.parent = parent
         self.T_static = T0
-        # parent-before-child visiting order (breadth first from the roots)
-        # and the group root of every node
-        children = [[] for _ in range(N)]
-        for n in range(N):
-            if parent[n] != n:
-                children[parent[n]].append(n)
-        order = [n for n in range(N) if parent[n] == n]
-        root = np.arange(N)
-        for n in order:                      # grows while iterating
-            for c in children[n]:
-                root[c] = root[n]
-                order.append(c)
-        if len(order) != N:
-            raise ValueError("Kinematics: the member tree has a cycle")
-        self.order = np.array(order, dtype=np.int64)
-        self.group_root = root
         # Joints: every element has two, its end node (k = e) and its mid
         # node (k = n_e + e), both hanging off its start node.
         # D[n, k] = 1 when node n is joint k's node or downstream of it.
@@ -153,26 +137,49 @@ class Kinematics:
         joint_of = -np.ones(N, np.int64)
         joint_of[self.joint_node] = np.arange(nj)
         self.joint_of = joint_of
-        D = np.zeros((N, nj), bool)
-        for n in self.order:                  # parents first: inherit, add own joint
-            if parent[n] != n:
-                D[n] = D[parent[n]]
-            if joint_of[n] >= 0:
-                D[n, joint_of[n]] = True
-        self.D = D
-        self.Df = D.astype(float)
-        # U[k, l] = 1 when joint l lies strictly upstream of joint k
-        self.U = D[self.joint_start].astype(float)
-        # the same relations as index lists (CSR) for the compiled kernels
-        self._node_ptr, self._node_joints = _csr(D)
-        self._anc_ptr, self._anc_joints = _csr(D[self.joint_start])
+        self.parent64 = parent.astype(np.int64)
+        # parent-before-child visiting order (breadth first from the roots,
+        # children in node order), the group root of every node and the
+        # relation D as index lists (CSR) for the compiled kernels, in one
+        # compiled pass without the dense matrix (D, Df, U: on first access)
+        (order, self.group_root, self._node_ptr, self._node_joints, self._anc_ptr,
+         self._anc_joints) = _k.tree_topology(self.parent64, joint_of, self.joint_start)
+        if order.size != N:
+            raise ValueError("Kinematics: the member tree has a cycle")
+        self.order = order
+        self._D = None
         self.ds = model.ds.copy()
         self.s_joint = np.concatenate([self.ds, 0.5 * self.ds])
         self.elem_start = model.elem_start
         self.elem_mid = model.elem_mid
         self.elem_end = model.elem_end
-        self.parent64 = parent.astype(np.int64)
         self.H_clamp = np.ascontiguousarray(self.H_clamp)
+
+    @property
+    def D(self) -> np.ndarray:
+        """(N, 2 n_e) bool: D[n, k] when node n is joint k's node or
+        downstream of it (dense; formed on first access)."""
+        if self._D is None:
+            D = np.zeros((self.n_nodes, self.joint_node.shape[0]), bool)
+            rows = np.repeat(np.arange(self.n_nodes), np.diff(self._node_ptr))
+            D[rows, self._node_joints] = True
+            self._D = D
+        return self._D
+
+    @property
+    def Df(self) -> np.ndarray:
+        """D as floats (N, 2 n_e)."""
+        if getattr(self, "_Df", None) is None:
+            self._Df = self.D.astype(float)
+        return self._Df
+
+    @property
+    def U(self) -> np.ndarray:
+        """(2 n_e, 2 n_e) float: U[k, l] = 1 when joint l lies strictly
+        upstream of joint k."""
+        if getattr(self, "_U", None) is None:
+            self._U = self.D[self.joint_start].astype(float)
+        return self._U
 
     def evaluate(self, eps: np.ndarray, order: int = 1, direction=None) -> "KinState":
         """Kinematics at strains ``eps`` (n_e, 4).
@@ -211,14 +218,6 @@ class Kinematics:
         if order >= 2:
             st.d2E = bufs[2]
         return st
-
-
-def _csr(mask: np.ndarray):
-    """Row pointers and column indices of a boolean matrix."""
-    rows, cols = np.nonzero(mask)
-    ptr = np.zeros(mask.shape[0] + 1, np.int64)
-    np.cumsum(np.bincount(rows, minlength=mask.shape[0]), out=ptr[1:])
-    return ptr, cols.astype(np.int64)
 
 
 class KinState:
@@ -277,10 +276,21 @@ class KinState:
         if self._J is None:
             kin = self.kin
             N, ne = kin.n_nodes, kin.n_elements
-            J = np.empty((N, 4, 3, 4 * ne))
-            _k.jacobian_kernel(kin._node_ptr, kin._node_joints, kin.joint_elem, self.G, self.W, J)
-            self._J = J.reshape(N, 4, 3, ne, 4)
+            self._J = self.jacobian_rows(np.arange(N)).reshape(N, 4, 3, ne, 4)
         return self._J
+
+    def jacobian_rows(self, nodes) -> np.ndarray:
+        """J_he rows (len(nodes), 4, 3, n_s) of the given nodes only (the
+        rows of ``J``, taken from it when it is formed): O(n_e) per node
+        instead of the whole (N, 4, 3, n_s) Jacobian."""
+        nodes = np.ascontiguousarray(nodes, np.int64).ravel()
+        kin = self.kin
+        if self._J is not None:
+            return self._J[nodes].reshape(nodes.size, 4, 3, -1)
+        out = np.empty((nodes.size, 4, 3, 4 * kin.n_elements))
+        _k.jacobian_kernel(kin._node_ptr, kin._node_joints, kin.joint_elem, self.G, self.W, nodes,
+                           out)
+        return out
 
     def J_flat(self) -> np.ndarray:
         """J_he as (N*4*3, n_strains) with row order (node, row, column)."""

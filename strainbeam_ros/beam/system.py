@@ -44,28 +44,33 @@ class BeamSystem:
         ds = model.ds
         nodes3 = np.stack([model.elem_start, model.elem_mid, model.elem_end], axis=1)
         self.nodes3 = nodes3
+        # section matrices once per distinct section (a member of n equal
+        # elements usually holds one Section object n times)
+        uniq, inv = {}, np.empty(ne, np.int64)
+        for e, sec in enumerate(model.sections):
+            inv[e] = uniq.setdefault(id(sec), (len(uniq), sec))[0]
+        usecs = [sec for _, sec in uniq.values()]
         # stiffness and damping (Eq. 14)
-        kblocks = np.stack([sec.stiffness for sec in model.sections]) * ds[:, None, None]
+        kblocks = np.stack([sec.stiffness for sec in usecs])[inv] * ds[:, None, None]
         self.K = _block_diag(kblocks)
-        alpha = np.array([sec.damping for sec in model.sections])
+        alpha = np.array([sec.damping for sec in usecs])[inv]
         self.C = _block_diag(kblocks * alpha[:, None, None])
         self.has_damping = bool(np.any(alpha > 0))
         self.eps0 = np.asarray(model.eps0, float).ravel()
         # mass (Eq. 15) and gravity (Eq. 20): node-level 4x4 blocks
-        Mcs = np.stack([sec.mass_matrix() for sec in model.sections])         # (ne,4,4)
-        Ncs = np.stack([sec.gravity_matrix() for sec in model.sections])      # (ne,4)
-        rows, cols, vals = [], [], []
-        for p in range(3):
-            for q in range(3):
-                w = 0.5 * ds * _B3[p, q]
-                if not np.any(w):
-                    continue
-                blk = Mcs * w[:, None, None]
-                r = 4 * nodes3[:, p, None, None] + np.arange(4)[None, :, None]
-                c = 4 * nodes3[:, q, None, None] + np.arange(4)[None, None, :]
-                rows.append(np.broadcast_to(r, blk.shape).ravel())
-                cols.append(np.broadcast_to(c, blk.shape).ravel())
-                vals.append(blk.ravel())
+        Mcs = np.stack([sec.mass_matrix() for sec in usecs])[inv]           # (ne,4,4)
+        Ncs = np.stack([sec.gravity_matrix() for sec in usecs])[inv]        # (ne,4)
+        # the 4x4 blocks of every node pair (p, q) of every element with a
+        # non-zero weight, (p, q) outer and the element inner (the order the
+        # duplicates of shared nodes are summed in)
+        pq = np.array([(p, q) for p in range(3) for q in range(3) if _B3[p, q]])
+        w = 0.5 * ds[None, :] * _B3[pq[:, 0], pq[:, 1]][:, None]              # (npq, ne)
+        blk = Mcs[None] * w[:, :, None, None]                                   # (npq, ne, 4, 4)
+        r = 4 * nodes3[:, pq[:, 0]].T[:, :, None, None] + np.arange(4)[None, None, :, None]
+        c = 4 * nodes3[:, pq[:, 1]].T[:, :, None, None] + np.arange(4)[None, None, None, :]
+        rows = [np.broadcast_to(r, blk.shape).ravel()]
+        cols = [np.broadcast_to(c, blk.shape).ravel()]
+        vals = [blk.ravel()]
         Nw = np.zeros((N, 4))
         np.add.at(Nw, nodes3.ravel(),
                   (0.5 * ds[:, None, None] * _ROW3[None, :, None] * Ncs[:, None, :]).reshape(-1, 4))
@@ -248,11 +253,14 @@ class BeamSystem:
         if not tangent:
             return R, None, f
         dR = st.hessian_contract(f)
+        # loads that turn with the nodes (follower forces, any moment): their
+        # f depends on H, d f = (df/dH) J; only the loaded nodes' J rows
+        if not (Ff.any() or Mf.any() or Md.any()):
+            return R, dR, f
         live = np.flatnonzero(np.any(Ff != 0, 1) | np.any(Mf != 0, 1) | np.any(Md != 0, 1))
         if live.size:
-            Jl = st.J[live]                              # (nl, 4, 3, ne, 4)
             ns = self.ns
-            Jl = Jl.reshape(live.size, 4, 3, ns)
+            Jl = st.jacobian_rows(live)                  # (nl, 4, 3, ns)
             dW = Jl[:, 1:]                               # (nl, 3, 3, ns)
             Wl = W[live]
             df = np.zeros_like(Jl)
@@ -262,7 +270,8 @@ class BeamSystem:
             df[:, 1] = dmu[:, 2, None, :] * Wl[:, 1, :, None] + mul[:, 2, None, None] * dW[:, 1]
             df[:, 2] = dmu[:, 0, None, :] * Wl[:, 2, :, None] + mul[:, 0, None, None] * dW[:, 2]
             df[:, 3] = dmu[:, 1, None, :] * Wl[:, 0, :, None] + mul[:, 1, None, None] * dW[:, 0]
-            dR = dR + np.einsum("nact,nacs->ts", Jl, df)
+            # sum over (node, a, c) of J^T df: one BLAS product
+            dR = dR + Jl.reshape(-1, ns).T @ df.reshape(-1, ns)
         return R, dR, f
 
     def internal_force(self, eps, eps_dot=None) -> np.ndarray:
@@ -274,8 +283,9 @@ class BeamSystem:
 
 
 def _block_diag(blocks: np.ndarray) -> np.ndarray:
+    """Dense block-diagonal matrix of blocks (n, b, b)."""
     n, b, _ = blocks.shape
-    out = np.zeros((n * b, n * b))
-    for i in range(n):
-        out[i * b:(i + 1) * b, i * b:(i + 1) * b] = blocks[i]
-    return out
+    out = np.zeros((n, b, n, b))
+    i = np.arange(n)
+    out[i, :, i, :] = blocks
+    return out.reshape(n * b, n * b)

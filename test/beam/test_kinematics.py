@@ -239,3 +239,76 @@ def test_mass_matrix_recursion_equals_dense_product():
         M = sys_.M_FF(st)
         assert np.abs(M - ref).max() < 1e-13 * np.abs(ref).max()
         assert np.allclose(M, M.T, rtol=0, atol=1e-14 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("make", [lambda: cantilever(4), split_model])
+def test_tree_topology_against_parent_walk(make):
+    """The compiled topology pass (visiting order, group roots and the
+    joint relation D as CSR, built without the dense matrix) against the
+    definitions evaluated here by walking the parent links of every node:
+    D[n, k] iff joint k's node lies on the path from n to its root;
+    the order visits each node once, a parent before its children and
+    breadth first; the anc rows are the rows of D at the joints' start
+    nodes.  Exact (integer) equality."""
+    model = make()
+    kin = Kinematics(model)
+    N, nj = kin.n_nodes, kin.joint_node.size
+    D = np.zeros((N, nj), bool)
+    root = np.empty(N, int)
+    depth = np.empty(N, int)
+    for n in range(N):
+        path = [n]
+        while kin.parent[path[-1]] != path[-1]:
+            path.append(kin.parent[path[-1]])
+        root[n], depth[n] = path[-1], len(path)
+        for k in range(nj):
+            D[n, k] = kin.joint_node[k] in path
+    assert np.array_equal(kin.D, D)
+    assert np.array_equal(kin.Df, D.astype(float))
+    assert np.array_equal(kin.U, D[kin.joint_start].astype(float))
+    assert np.array_equal(kin.group_root, root)
+    assert sorted(kin.order) == list(range(N))
+    pos = np.empty(N, int)
+    pos[kin.order] = np.arange(N)
+    assert all(pos[kin.parent[n]] < pos[n] for n in range(N) if kin.parent[n] != n)
+    assert np.all(np.diff(depth[kin.order]) >= 0)
+    for ptr, idx, rows in ((kin._node_ptr, kin._node_joints, np.arange(N)),
+                           (kin._anc_ptr, kin._anc_joints, kin.joint_start)):
+        for r, n in enumerate(rows):
+            assert list(idx[ptr[r]:ptr[r + 1]]) == list(np.flatnonzero(D[n]))
+
+
+def test_live_load_stiffness_and_jacobian_rows_vs_finite_differences():
+    """dR_ext/d eps of loads that turn with the nodes (follower force and
+    moment at a grandchild's mid node, dead moment at a child's tip, dead
+    force at the root member) on the split beam, from the loaded nodes'
+    Jacobian rows only, against central differences of R_ext (step 1e-6,
+    1e-7 relative as above); and those rows equal the rows of the full J."""
+    from beams import LoadSet, PointLoad
+    from strainbeam_ros.beam.system import BeamSystem
+    model = split_model()
+    sys_ = BeamSystem(model)
+    b3 = model.member_nodes("b3")
+    b1 = model.member_nodes("b1")
+    loads = LoadSet([PointLoad(int(b3[1]), np.array([0.5, -1.0, 2.0]), np.array([0.3, 0.2, -0.4]),
+                               True),
+                     PointLoad(int(b1[-1]), np.zeros(3), np.array([-0.2, 0.5, 0.1]), False),
+                     PointLoad(2, np.array([0.0, 1.0, -1.5]), np.zeros(3), False)])
+    rng = np.random.default_rng(3)
+    eps = sys_.eps0 + 0.4 * rng.standard_normal(sys_.ns) * np.tile([0.01, 1, 1, 1], sys_.ne)
+    st = sys_.kin.evaluate(eps.reshape(-1, 4), order=2)
+    nodes = np.array([int(b3[1]), 0, int(b1[-1])])
+    rows = st.jacobian_rows(nodes)
+    assert np.array_equal(rows, st.J[nodes].reshape(rows.shape))
+    assert np.array_equal(st.jacobian_rows(nodes), rows)      # J formed: its rows
+    _, dR, _ = sys_.external_force(st, loads, 0.0, tangent=True)
+    h = 1e-6
+    fd = np.zeros_like(dR)
+    for i in range(eps.size):
+        ep, em = eps.copy(), eps.copy()
+        ep[i] += h
+        em[i] -= h
+        Rp = sys_.external_force(sys_.kin.evaluate(ep.reshape(-1, 4), order=1), loads, 0.0)[0]
+        Rm = sys_.external_force(sys_.kin.evaluate(em.reshape(-1, 4), order=1), loads, 0.0)[0]
+        fd[:, i] = (Rp - Rm) / (2 * h)
+    assert np.abs(dR - fd).max() < 1e-7 * np.abs(dR).max()

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.linalg.lapack import dgetrf as _getrf, dgetrs as _getrs
 
 from .body_motion import body_force, body_tangent
 from .constraints import ConstraintSet
@@ -190,14 +191,17 @@ def _increment_rotation(prob, d):
 
 
 def _solve(T, r):
-    """-T^-1 r, or None when T is singular or the result not finite (LAPACK
-    gesv through numpy: scipy.linalg.solve adds a condition estimate and
-    input checks that cost several times the solve at this size)."""
-    try:
-        d = np.linalg.solve(T, r)
-    except np.linalg.LinAlgError:
+    """-T^-1 r, or None when T is singular or the result not finite.  T
+    (C order, n x n) is overwritten: LAPACK getrf factors its memory in
+    place as the Fortran-order T^T and getrs solves with the transpose, so
+    neither a copy nor a transposition is made (np.linalg.solve copies to
+    Fortran order; scipy.linalg.solve adds a condition estimate and input
+    checks: 1.5-2x the factorization at 80 strains)."""
+    lu, piv, info = _getrf(T.T, overwrite_a=1)
+    if info != 0:
         return None
-    if not np.all(np.isfinite(d)):
+    d, info = _getrs(lu, piv, r, trans=1)
+    if info != 0 or not np.all(np.isfinite(d)):
         return None
     return -d
 
@@ -222,6 +226,10 @@ def _newton_at(prob, eps, lam, lf, tol, max_iter, max_rot=None, ev0=None):
             return False, eps, lam, it, np.inf, rot, ev_start
         rel = np.linalg.norm(r[:ns]) / scale
         cviol = np.abs(r[ns:]).max() / prob.cons.span if prob.cons.m else 0.0
+        if it > 1 and rel < tol and cviol < 1e-12:
+            # converged at this iterate: a last correction (of relative size
+            # ~ rel) would change eps below the tolerance, at one solve
+            return True, eps, lam, it, rel, rot, ev_start
         d = _solve(T, r)
         if d is None:
             return False, eps, lam, it, rel, rot, ev_start

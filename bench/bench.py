@@ -3,7 +3,9 @@
 
 For the paper's Table 1 cantilever with 10, 20, 25, 50, 100, 200 and 400 elements
 (``--elements``; the simulated time per run shrinks above 40 elements):
-* static solve time of the Sec. 3.1 case (tip force (0, 200, 30) N);
+* static solve time of the Sec. 3.1 case (tip force (0, 200, 30) N), as
+  ``solve_static(model, loads)`` runs it (BeamSystem built inside), its
+  Newton iterations and load steps, and the construction time alone;
 * transient step time, Newton residual evaluations per step and the
   real-time factor (simulated / wall time) at dt = 1 ms and 2.5 ms, under
   the paper's sine load (Eq. 71, 30 sin 20t N at the tip), rho_inf = 0.9;
@@ -19,10 +21,10 @@ For the paper's Table 1 cantilever with 10, 20, 25, 50, 100, 200 and 400 element
   the tests compare them with), as a speed ratio.
 
 * growth: the Table 1 figures for 10..400 elements, the cost of one
-  residual evaluation, one iteration matrix (M_FF = J^T M J) and one dense
-  LU factorization at each size (where the O(n^3) parts take over), and
-  the cost exponent (least-squares slope of log step time against log n
-  over 25..400 elements);
+  residual evaluation, one iteration matrix (M_FF = J^T M J), one load
+  Hessian and one dense LU factorization at each size (where the O(n^3)
+  parts take over), and the cost exponent (least-squares slope of log
+  step time against log n over 25..400 elements);
 * the node: ``WingSim.tick`` (what wing_node runs per timer tick) on the
   default wing at rate_hz 100 (dt 2.5 ms and 1 ms) and 1000 (dt 1 ms),
   median and 99th percentile;
@@ -88,9 +90,19 @@ def med(f, repeat):
 
 
 def bench_static(model, repeat):
+    """The Sec. 3.1 case as a user calls it (``solve_static(model, loads)``,
+    the BeamSystem built inside): median time [s], Newton iterations, load
+    steps, and the BeamSystem construction alone [s]."""
+    from strainbeam_ros.beam.system import BeamSystem
     loads = LoadSet([PointLoad(model.stations["tip"].node, np.array([0, 200.0, 30.0]), np.zeros(3))])
-    dt, res = med(lambda: solve_static(model, loads), repeat)
-    return dt, res.iterations
+    dt, res = med(lambda: solve_static(model, loads), max(repeat, 5))
+    reps = max(2, int(200 / model.n_elements))
+
+    def build():
+        for _ in range(reps):
+            BeamSystem(model)
+    tb, _ = med(build, repeat)
+    return dt, res.iterations, res.load_steps, tb / reps
 
 
 def tip_sine(model, amplitude, omega):
@@ -218,9 +230,10 @@ def machine() -> dict:
 
 
 def bench_parts(model, loads, repeat):
-    """One residual evaluation, one M_FF = J^T M J (with J) and one dense
-    LU factorization of the n_s x n_s iteration matrix [s], at a state a
-    few steps into the sine-load run."""
+    """One residual evaluation, one M_FF = J^T M J (with J), one load
+    Hessian (KinState.hessian_contract, the load stiffness of the node
+    loads) and one dense LU factorization of the n_s x n_s iteration
+    matrix [s], at a state a few steps into the sine-load run."""
     from strainbeam_ros.beam.system import BeamSystem
     sim = Transient(model, loads, rho_inf=0.9)
     for _ in range(5):
@@ -238,12 +251,17 @@ def bench_parts(model, loads, repeat):
             st2._J = None
             sys_.M_FF(st2)
     S = sys_.M_FF(st2) * 1e6 + sys_.K
+    fn = sys_.node_load_matrix(st2, loads, sim.t)[0]
+
+    def hess():
+        for _ in range(reps):
+            st2.hessian_contract(fn)
 
     def lu():
         for _ in range(reps):
             sla.lu_factor(S)
     assert isinstance(sys_, BeamSystem)
-    return tuple(med(f, repeat)[0] / reps for f in (resid, mff, lu))
+    return tuple(med(f, repeat)[0] / reps for f in (resid, mff, hess, lu))
 
 
 def fit_exponent(ns, ts):
@@ -258,13 +276,14 @@ def table1_rows(elements, duration, repeat):
     for n in elements:
         model = table1(n)
         dur = max(0.05, duration * min(1.0, 40.0 / n))    # bounded wall time at large n
-        ts, sit = bench_static(model, repeat)
+        ts, sit, ssteps, tb = bench_static(model, repeat)
         loads = tip_sine(model, 30.0, 20.0)
         s1, i1, r1 = bench_transient(model, loads, 1e-3, dur, repeat)
         s2, i2, r2 = bench_transient(model, loads, 2.5e-3, dur, repeat)
-        tr, tm, tl = bench_parts(model, loads, repeat)
-        rows.append(dict(n=n, static=ts, static_it=sit, step1=s1, evals1=i1, rtf1=r1,
-                         step25=s2, evals25=i2, rtf25=r2, resid=tr, mff=tm, lu=tl))
+        tr, tm, th, tl = bench_parts(model, loads, repeat)
+        rows.append(dict(n=n, static=ts, static_it=sit, static_steps=ssteps, build=tb,
+                         step1=s1, evals1=i1, rtf1=r1, step25=s2, evals25=i2, rtf25=r2,
+                         resid=tr, mff=tm, hess=th, lu=tl))
     return rows
 
 
@@ -311,20 +330,24 @@ def main(argv=None):
           f"BLAS {mc['blas']} {mc['threads'] or ''}, python {mc['python']}, "
           f"numpy {mc['numpy']}, numba {mc['numba']}; median of {args.repeat}")
     print()
-    print("Table 1 cantilever: static Sec. 3.1 case; transient 30 sin(20 t) N tip load, "
-          "rho_inf 0.9; parts: one residual evaluation, one M_FF = J^T M J, one dense LU")
-    hdr = (f"{'elements':>8} {'static [ms]':>11} {'it':>3} | "
+    print("Table 1 cantilever: static Sec. 3.1 case (solve_static(model, loads), BeamSystem "
+          "built inside; build = that construction alone; it = Newton iterations, st = load "
+          "steps); transient 30 sin(20 t) N tip load, rho_inf 0.9; parts: one residual "
+          "evaluation, one M_FF = J^T M J, one load Hessian, one dense LU")
+    hdr = (f"{'elements':>8} {'static [ms]':>11} {'build':>6} {'it':>3} {'st':>2} | "
            f"{'step 1ms [ms]':>13} {'evals':>5} {'RTF':>6} | "
            f"{'step 2.5ms [ms]':>15} {'evals':>5} {'RTF':>6} | "
-           f"{'resid [ms]':>10} {'M_FF [ms]':>9} {'LU [ms]':>8}")
+           f"{'resid [ms]':>10} {'M_FF [ms]':>9} {'hess [ms]':>9} {'LU [ms]':>8}")
     print(hdr)
     print("-" * len(hdr))
     rows = table1_rows(args.elements, args.duration, args.repeat)
     for r in rows:
-        print(f"{r['n']:>8} {r['static'] * 1e3:>11.2f} {r['static_it']:>3d} | "
+        print(f"{r['n']:>8} {r['static'] * 1e3:>11.2f} {r['build'] * 1e3:>6.2f} "
+              f"{r['static_it']:>3d} {r['static_steps']:>2d} | "
               f"{r['step1'] * 1e3:>13.3f} {r['evals1']:>5.2f} {r['rtf1']:>6.2f} | "
               f"{r['step25'] * 1e3:>15.3f} {r['evals25']:>5.2f} {r['rtf25']:>6.2f} | "
-              f"{r['resid'] * 1e3:>10.3f} {r['mff'] * 1e3:>9.3f} {r['lu'] * 1e3:>8.3f}")
+              f"{r['resid'] * 1e3:>10.3f} {r['mff'] * 1e3:>9.3f} {r['hess'] * 1e3:>9.3f} "
+              f"{r['lu'] * 1e3:>8.3f}")
     big = [r for r in rows if 25 <= r["n"] <= 400]
     if len(big) >= 2:
         ns = [r["n"] for r in big]
@@ -333,7 +356,9 @@ def main(argv=None):
               f"step 2.5 ms p = {fit_exponent(ns, [r['step25'] for r in big]):.2f}, "
               f"residual p = {fit_exponent(ns, [r['resid'] for r in big]):.2f}, "
               f"M_FF p = {fit_exponent(ns, [r['mff'] for r in big]):.2f}, "
-              f"LU p = {fit_exponent(ns, [r['lu'] for r in big]):.2f}")
+              f"hess p = {fit_exponent(ns, [r['hess'] for r in big]):.2f}, "
+              f"LU p = {fit_exponent(ns, [r['lu'] for r in big]):.2f}, "
+              f"static p = {fit_exponent(ns, [r['static'] for r in big]):.2f}")
     print("RTF = simulated time / wall time (>= 1: faster than real time). "
           "evals = Newton residual evaluations per step.")
     if args.reference:

@@ -640,9 +640,10 @@ def hessian_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, anc_jo
     """K_H[i, j] = sum_n <f_n, d2 H_n / d eps_i d eps_j> (n_s, n_s).
 
     Pairs of joints l strictly upstream of k (anc_joints[anc_ptr[k]:...]):
-    <P_ki, W_lj> with P_ki = G_start(k)^T dE_ki^T Y_node(k), written once
-    (block of k's element, l's element) and mirrored at the end; the same
-    joint: <Y_node(k), d2E_kij H_start(k)>."""
+    <P_ki, W_lj> with P_ki = G_start(k)^T dE_ki^T Y_node(k), summed over
+    the element's two joints k = e, n_e + e (same start node, same l),
+    written once into the block (k's element, l's element) and mirrored at
+    the end; the same joint: <Y_node(k), d2E_kij H_start(k)>."""
     _adjoint_loads(order, parent, T, f, Y)
     _zero_lower(Kh)
     K = joint_node.shape[0]
@@ -651,6 +652,8 @@ def hessian_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, anc_jo
     P = np.zeros((4, 12))
     C = np.zeros((4, 4))          # only for the same-element case
     Q = np.zeros((4, 4))
+    ne = K // 2
+    Psum = np.empty((ne, 4, 12))
     for k in range(K):
         n = joint_node[k]
         st = joint_start[k]
@@ -670,14 +673,15 @@ def hessian_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, anc_jo
                         acc += G[st, c, a] * A[c, b]
                     P[i, 3 * a + b] = acc
         r0 = 4 * e
-        for q in range(anc_ptr[k], anc_ptr[k + 1]):
-            l = anc_joints[q]
-            c0 = 4 * emap[l]
-            if c0 < r0:
-                _block_dot(P, Wt, l, Kh, r0, c0)
-            else:
-                _block_dot(P, Wt, l, C, 0, 0)
-                _add_pair(C, Kh, r0, c0)
+        # an element's end joint (k = e) and mid joint (k = n_e + e) hang off
+        # the same start node: the same upstream joints l, so their pair
+        # terms go through the sum of the two P (one pass over the block)
+        for i in range(4):
+            for m in range(12):
+                if k < ne:
+                    Psum[e, i, m] = P[i, m]
+                else:
+                    Psum[e, i, m] += P[i, m]
         # <Y_n, d2E_kij H_st> = <d2E_kij, Q>, Q = Y_n H_st^T (4 x 4); column 0
         # of every d2E_kij is zero (E's first column is constant), and
         # d2E_kij = d2E_kji: the lower triangle, mirrored
@@ -696,6 +700,17 @@ def hessian_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, anc_jo
                 Kh[r0 + i, r0 + j] += acc
                 if j < i:
                     Kh[r0 + j, r0 + i] += acc
+    for e in range(ne):
+        r0 = 4 * e
+        Pe = Psum[e]
+        for q in range(anc_ptr[e], anc_ptr[e + 1]):
+            l = anc_joints[q]
+            c0 = 4 * emap[l]
+            if c0 < r0:
+                _block_dot(Pe, Wt, l, Kh, r0, c0)
+            else:
+                _block_dot(Pe, Wt, l, C, 0, 0)
+                _add_pair(C, Kh, r0, c0)
     _mirror_lower(Kh)
 
 
@@ -747,7 +762,9 @@ def mass_matrix_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, an
       l = k:                     Csub_k - G_k^T sum_{m in e(k) not in sub(k)} M_km G_m;
       k, l the end and mid joints of one element (siblings):
                                  G_k^T M_kl G_l;
-    and zero for unrelated joints."""
+    and zero for unrelated joints.  The pairs (k, l upstream) go through
+    V_ki = Csub_k^T W_ki summed over an element's end and mid joints (one
+    start node: the same l), one pass per pair of elements."""
     A = np.zeros((4, 4))
     B = np.zeros((4, 4))
     for q in range(order.shape[0]):
@@ -769,7 +786,9 @@ def mass_matrix_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, an
     _zero_lower(MFF)
     K = joint_node.shape[0]
     ne = K // 2
-    V = np.zeros((4, 12))
+    # V_ki summed over the element's end and mid joints (k = e, n_e + e:
+    # the same start node, so the same upstream joints l)
+    Vsum = np.empty((ne, 4, 12))
     Cp = np.zeros((4, 4))
     Wt = _w_columns(W)
     Ckk = np.zeros((4, 4))
@@ -784,16 +803,11 @@ def mass_matrix_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, an
                     acc = 0.0
                     for b in range(4):
                         acc += Csub[nk, b, a] * W[k, i, b, c]
-                    V[i, 3 * a + c] = acc
-        for qq in range(anc_ptr[k], anc_ptr[k + 1]):
-            l = anc_joints[qq]
-            el = emap[l]
-            # the block-lower part only, mirrored at the end (_mirror_lower)
-            if el < e:
-                _block_dot(V, Wt, l, MFF, 4 * e, 4 * el)
-            else:
-                _block_dot(V, Wt, l, Cp, 0, 0)
-                _add_pair(Cp, MFF, 4 * e, 4 * el)
+                    acc_v = acc
+                    if k < ne:
+                        Vsum[e, i, 3 * a + c] = acc_v
+                    else:
+                        Vsum[e, i, 3 * a + c] += acc_v
         # the same joint: Csub_k minus the element neighbours outside sub(k)
         # (its start node and its sibling joint's node), and the sibling pair
         st = joint_start[k]
@@ -824,4 +838,15 @@ def mass_matrix_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, an
                         acc += W[k, i, a, c] * m1
                         accs += W[k, i, a, c] * m2
                 MFF[4 * e + i, 4 * e + j] += acc + accs
+    for e in range(ne):
+        Ve = Vsum[e]
+        for qq in range(anc_ptr[e], anc_ptr[e + 1]):
+            l = anc_joints[qq]
+            el = emap[l]
+            # the block-lower part only, mirrored at the end (_mirror_lower)
+            if el < e:
+                _block_dot(Ve, Wt, l, MFF, 4 * e, 4 * el)
+            else:
+                _block_dot(Ve, Wt, l, Cp, 0, 0)
+                _add_pair(Cp, MFF, 4 * e, 4 * el)
     _mirror_lower(MFF)

@@ -245,6 +245,95 @@ def exp_kernel(eps, s, emap, order, v, E, dE, d2E, dEv, d2Ev):
 
 
 @_jit
+def tree_topology(parent, joint_of, rows):
+    """Topology of the node tree (parent[n] == n for a root), in one pass:
+
+    * ``order``: breadth first from the roots (in node order), the
+      children of a node in node order: parents before children (shorter
+      than N when the parent links hold a cycle);
+    * ``group_root``: the root of every node's tree;
+    * the joints at or upstream of each node as CSR (``ptr``, ``idx``;
+      ascending joint numbers): row n = row p(n) plus n's own joint;
+    * the rows ``rows`` of that relation (the joints' start nodes: the
+      joints strictly upstream of each joint), as a second CSR.
+
+    O(N + the row lengths) instead of a dense N x 2 n_e matrix filled row
+    by row from Python."""
+    N = parent.shape[0]
+    # children grouped by parent, in node order (counting sort)
+    nkids = np.zeros(N + 1, np.int64)
+    for n in range(N):
+        if parent[n] != n:
+            nkids[parent[n] + 1] += 1
+    for n in range(N):
+        nkids[n + 1] += nkids[n]
+    kids = np.empty(nkids[N], np.int64)
+    fill = nkids[:N].copy()
+    for n in range(N):
+        p = parent[n]
+        if p != n:
+            kids[fill[p]] = n
+            fill[p] += 1
+    order = np.empty(N, np.int64)
+    root = np.arange(N)
+    m = 0
+    for n in range(N):
+        if parent[n] == n:
+            order[m] = n
+            m += 1
+    q = 0
+    while q < m:
+        n = order[q]
+        for t in range(nkids[n], nkids[n + 1]):
+            c = kids[t]
+            if m < N:
+                order[m] = c
+                m += 1
+                root[c] = root[n]
+        q += 1
+    order = order[:m]
+    cnt = np.zeros(N, np.int64)
+    for q in range(m):
+        n = order[q]
+        p = parent[n]
+        c = cnt[p] if p != n else 0
+        cnt[n] = c + (1 if joint_of[n] >= 0 else 0)
+    ptr = np.zeros(N + 1, np.int64)
+    for n in range(N):
+        ptr[n + 1] = ptr[n] + cnt[n]
+    idx = np.empty(ptr[N], np.int64)
+    for q in range(m):
+        n = order[q]
+        p = parent[n]
+        o = ptr[n]
+        k = joint_of[n]
+        placed = k < 0
+        if p != n:
+            for t in range(ptr[p], ptr[p + 1]):
+                j = idx[t]
+                if not placed and k < j:
+                    idx[o] = k
+                    o += 1
+                    placed = True
+                idx[o] = j
+                o += 1
+        if not placed:
+            idx[o] = k
+    R = rows.shape[0]
+    rptr = np.zeros(R + 1, np.int64)
+    for r in range(R):
+        rptr[r + 1] = rptr[r] + cnt[rows[r]]
+    ridx = np.empty(rptr[R], np.int64)
+    for r in range(R):
+        n = rows[r]
+        o = rptr[r]
+        for t in range(ptr[n], ptr[n + 1]):
+            ridx[o] = idx[t]
+            o += 1
+    return order, root, ptr, idx, rptr, ridx
+
+
+@_jit
 def tree_kernel(order, parent, joint_of, Tstat, H_clamp, E, T, G, H):
     """Transfers T_n, cumulative G_n (H_n = G_n H_root) and H_n = T_n H_p,
     parents before children."""
@@ -406,11 +495,14 @@ def w_kernel(joint_node, joint_start, G, dE, H, Ginv, W):
 
 
 @_jit
-def jacobian_kernel(node_ptr, node_joints, emap, G, W, J):
-    """J[n, a, c, 4e+j] = sum over joints k at or upstream of n
-    (node_joints[node_ptr[n]:node_ptr[n+1]]) of (G_n W_kj)[a, c]."""
+def jacobian_kernel(node_ptr, node_joints, emap, G, W, nodes, J):
+    """J[r, a, c, 4e+j] = sum over joints k at or upstream of node n =
+    nodes[r] (node_joints[node_ptr[n]:node_ptr[n+1]]) of (G_n W_kj)[a, c]:
+    the Jacobian rows (len(nodes), 4, 3, n_s) of the nodes asked for (all
+    nodes for KinState.J, a few loaded ones for the load stiffness)."""
     J[:] = 0.0
-    for n in range(node_ptr.shape[0] - 1):
+    for r in range(nodes.shape[0]):
+        n = nodes[r]
         for q in range(node_ptr[n], node_ptr[n + 1]):
             k = node_joints[q]
             e = emap[k]
@@ -421,7 +513,135 @@ def jacobian_kernel(node_ptr, node_joints, emap, G, W, J):
                         acc = 0.0
                         for b in range(4):
                             acc += G[n, a, b] * W[k, j, b, c]
-                        J[n, a, c, col] += acc
+                        J[r, a, c, col] += acc
+
+
+@_jit
+def _w_columns(W):
+    """W (K, 4, 4, 3) as Wt (K, 12, 4): Wt[l, 3a + b, j] = W[l, j, a, b], so
+    that the pair products of the kernels below run over j in unit stride."""
+    K = W.shape[0]
+    Wt = np.empty((K, 12, 4))
+    for l in range(K):
+        for j in range(4):
+            for a in range(4):
+                for b in range(3):
+                    Wt[l, 3 * a + b, j] = W[l, j, a, b]
+    return Wt
+
+
+@_jit
+def _block_dot(P, Wt, l, out, r0, c0):
+    """out[r0 + i, c0 + j] += sum_m P[i, m] Wt[l, m, j] (a 4 x 4 block), m
+    ascending: sixteen independent sums held in registers (each sum in
+    the order of a plain dot product, so the result is the same to the
+    bit; one running sum per entry was bound by the add latency)."""
+    c00 = 0.0
+    c01 = 0.0
+    c02 = 0.0
+    c03 = 0.0
+    c10 = 0.0
+    c11 = 0.0
+    c12 = 0.0
+    c13 = 0.0
+    c20 = 0.0
+    c21 = 0.0
+    c22 = 0.0
+    c23 = 0.0
+    c30 = 0.0
+    c31 = 0.0
+    c32 = 0.0
+    c33 = 0.0
+    for m in range(12):
+        p0 = P[0, m]
+        p1 = P[1, m]
+        p2 = P[2, m]
+        p3 = P[3, m]
+        w0 = Wt[l, m, 0]
+        w1 = Wt[l, m, 1]
+        w2 = Wt[l, m, 2]
+        w3 = Wt[l, m, 3]
+        c00 += p0 * w0
+        c01 += p0 * w1
+        c02 += p0 * w2
+        c03 += p0 * w3
+        c10 += p1 * w0
+        c11 += p1 * w1
+        c12 += p1 * w2
+        c13 += p1 * w3
+        c20 += p2 * w0
+        c21 += p2 * w1
+        c22 += p2 * w2
+        c23 += p2 * w3
+        c30 += p3 * w0
+        c31 += p3 * w1
+        c32 += p3 * w2
+        c33 += p3 * w3
+    out[r0 + 0, c0 + 0] += c00
+    out[r0 + 0, c0 + 1] += c01
+    out[r0 + 0, c0 + 2] += c02
+    out[r0 + 0, c0 + 3] += c03
+    out[r0 + 1, c0 + 0] += c10
+    out[r0 + 1, c0 + 1] += c11
+    out[r0 + 1, c0 + 2] += c12
+    out[r0 + 1, c0 + 3] += c13
+    out[r0 + 2, c0 + 0] += c20
+    out[r0 + 2, c0 + 1] += c21
+    out[r0 + 2, c0 + 2] += c22
+    out[r0 + 2, c0 + 3] += c23
+    out[r0 + 3, c0 + 0] += c30
+    out[r0 + 3, c0 + 1] += c31
+    out[r0 + 3, c0 + 2] += c32
+    out[r0 + 3, c0 + 3] += c33
+
+
+@_jit
+def _zero_lower(A):
+    """Zero the block-lower part of A (rows of element e: columns of the
+    elements 0..e, its own 4 x 4 block included): all the pair kernels
+    below accumulate into before :func:`_mirror_lower`."""
+    n = A.shape[0]
+    for r in range(n):
+        for c in range(4 * (r // 4) + 4):
+            A[r, c] = 0.0
+
+
+@_jit
+def _mirror_lower(A):
+    """Copy the strictly block-lower part of A (below the 4 x 4 diagonal
+    element blocks) to the upper part, in place.
+
+    The pair sums of hessian_kernel and mass_matrix_kernel accumulate each
+    pair of related elements once, into the block (downstream element,
+    upstream element): element numbers grow from the root to the tip and
+    from a parent member to its children (Model.index), so that block is
+    below the diagonal.  Tiled, so that the transposed writes stay in
+    cache (a column-wise write per entry was the largest cost of both
+    kernels at 200+ elements)."""
+    n = A.shape[0]
+    B = 32
+    for r0 in range(0, n, B):
+        r1 = min(r0 + B, n)
+        for c0 in range(0, r1, B):
+            for r in range(r0, r1):
+                c1 = min(c0 + B, 4 * (r // 4))
+                for c in range(c0, c1):
+                    A[c, r] = A[r, c]
+
+
+@_jit
+def _add_pair(C, out, r0, c0):
+    """out block (r0, c0) += C (4 x 4) when r0 > c0, else its transpose
+    into block (c0, r0) (both when equal): keeps every pair sum in the
+    block-lower part whatever the element numbering (Model.index never
+    gives r0 <= c0 for a pair; the branch costs nothing)."""
+    for i in range(4):
+        for j in range(4):
+            if r0 >= c0:
+                out[r0 + i, c0 + j] += C[i, j]
+            if r0 <= c0:
+                out[c0 + j, r0 + i] += C[i, j]
+            C[i, j] = 0.0
 
 
 @_jit
@@ -430,13 +650,21 @@ def hessian_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, anc_jo
     """K_H[i, j] = sum_n <f_n, d2 H_n / d eps_i d eps_j> (n_s, n_s).
 
     Pairs of joints l strictly upstream of k (anc_joints[anc_ptr[k]:...]):
-    <P_ki, W_lj> with P_ki = G_start(k)^T dE_ki^T Y_node(k), both orders;
-    the same joint: <Y_node(k), d2E_kij H_start(k)>."""
+    <P_ki, W_lj> with P_ki = G_start(k)^T dE_ki^T Y_node(k), summed over
+    the element's two joints k = e, n_e + e (same start node, same l),
+    written once into the block (k's element, l's element) and mirrored at
+    the end; the same joint: <Y_node(k), d2E_kij H_start(k)>."""
     _adjoint_loads(order, parent, T, f, Y)
-    Kh[:] = 0.0
+    _zero_lower(Kh)
+    K = joint_node.shape[0]
+    Wt = _w_columns(W)
     A = np.zeros((4, 3))
-    P = np.zeros((4, 4, 3))
-    for k in range(joint_node.shape[0]):
+    P = np.zeros((4, 12))
+    C = np.zeros((4, 4))          # only for the same-element case
+    Q = np.zeros((4, 4))
+    ne = K // 2
+    Psum = np.empty((ne, 4, 12))
+    for k in range(K):
         n = joint_node[k]
         st = joint_start[k]
         e = emap[k]
@@ -453,28 +681,47 @@ def hessian_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, anc_jo
                     acc = 0.0
                     for c in range(4):
                         acc += G[st, c, a] * A[c, b]
-                    P[i, a, b] = acc
-        for q in range(anc_ptr[k], anc_ptr[k + 1]):
-            l = anc_joints[q]
-            el = emap[l]
-            for i in range(4):
-                for j in range(4):
-                    acc = 0.0
-                    for a in range(4):
-                        for b in range(3):
-                            acc += P[i, a, b] * W[l, j, a, b]
-                    Kh[4 * e + i, 4 * el + j] += acc
-                    Kh[4 * el + j, 4 * e + i] += acc
+                    P[i, 3 * a + b] = acc
+        r0 = 4 * e
+        # an element's end joint (k = e) and mid joint (k = n_e + e) hang off
+        # the same start node: the same upstream joints l, so their pair
+        # terms go through the sum of the two P (one pass over the block)
         for i in range(4):
-            for j in range(4):
+            for m in range(12):
+                if k < ne:
+                    Psum[e, i, m] = P[i, m]
+                else:
+                    Psum[e, i, m] += P[i, m]
+        # <Y_n, d2E_kij H_st> = <d2E_kij, Q>, Q = Y_n H_st^T (4 x 4); column 0
+        # of every d2E_kij is zero (E's first column is constant), and
+        # d2E_kij = d2E_kji: the lower triangle, mirrored
+        for a in range(4):
+            for c in range(1, 4):
+                acc = 0.0
+                for b in range(3):
+                    acc += Y[n, a, b] * H[st, c, b]
+                Q[a, c] = acc
+        for i in range(4):
+            for j in range(i + 1):
                 acc = 0.0
                 for a in range(4):
-                    for b in range(3):
-                        m = 0.0
-                        for c in range(4):
-                            m += d2E[k, i, j, a, c] * H[st, c, b]
-                        acc += Y[n, a, b] * m
-                Kh[4 * e + i, 4 * e + j] += acc
+                    for c in range(1, 4):
+                        acc += d2E[k, i, j, a, c] * Q[a, c]
+                Kh[r0 + i, r0 + j] += acc
+                if j < i:
+                    Kh[r0 + j, r0 + i] += acc
+    for e in range(ne):
+        r0 = 4 * e
+        Pe = Psum[e]
+        for q in range(anc_ptr[e], anc_ptr[e + 1]):
+            l = anc_joints[q]
+            c0 = 4 * emap[l]
+            if c0 < r0:
+                _block_dot(Pe, Wt, l, Kh, r0, c0)
+            else:
+                _block_dot(Pe, Wt, l, C, 0, 0)
+                _add_pair(C, Kh, r0, c0)
+    _mirror_lower(Kh)
 
 
 @_jit
@@ -542,7 +789,9 @@ def mass_matrix_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, an
       l = k:                     Csub_k - G_k^T sum_{m in e(k) not in sub(k)} M_km G_m;
       k, l the end and mid joints of one element (siblings):
                                  G_k^T M_kl G_l;
-    and zero for unrelated joints."""
+    and zero for unrelated joints.  The pairs (k, l upstream) go through
+    V_ki = Csub_k^T W_ki summed over an element's end and mid joints (one
+    start node: the same l), one pass per pair of elements."""
     A = np.zeros((4, 4))
     B = np.zeros((4, 4))
     for q in range(order.shape[0]):
@@ -561,10 +810,14 @@ def mass_matrix_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, an
             for a in range(4):
                 for b in range(4):
                     Csub[p, a, b] += Csub[n, a, b]
-    MFF[:] = 0.0
+    _zero_lower(MFF)
     K = joint_node.shape[0]
     ne = K // 2
-    V = np.zeros((4, 4, 3))
+    # V_ki summed over the element's end and mid joints (k = e, n_e + e:
+    # the same start node, so the same upstream joints l)
+    Vsum = np.empty((ne, 4, 12))
+    Cp = np.zeros((4, 4))
+    Wt = _w_columns(W)
     Ckk = np.zeros((4, 4))
     Cks = np.zeros((4, 4))
     for k in range(K):
@@ -577,18 +830,11 @@ def mass_matrix_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, an
                     acc = 0.0
                     for b in range(4):
                         acc += Csub[nk, b, a] * W[k, i, b, c]
-                    V[i, a, c] = acc
-        for qq in range(anc_ptr[k], anc_ptr[k + 1]):
-            l = anc_joints[qq]
-            el = emap[l]
-            for i in range(4):
-                for j in range(4):
-                    acc = 0.0
-                    for a in range(4):
-                        for c in range(3):
-                            acc += V[i, a, c] * W[l, j, a, c]
-                    MFF[4 * e + i, 4 * el + j] += acc
-                    MFF[4 * el + j, 4 * e + i] += acc
+                    acc_v = acc
+                    if k < ne:
+                        Vsum[e, i, 3 * a + c] = acc_v
+                    else:
+                        Vsum[e, i, 3 * a + c] += acc_v
         # the same joint: Csub_k minus the element neighbours outside sub(k)
         # (its start node and its sibling joint's node), and the sibling pair
         st = joint_start[k]
@@ -619,3 +865,15 @@ def mass_matrix_kernel(order, parent, joint_node, joint_start, emap, anc_ptr, an
                         acc += W[k, i, a, c] * m1
                         accs += W[k, i, a, c] * m2
                 MFF[4 * e + i, 4 * e + j] += acc + accs
+    for e in range(ne):
+        Ve = Vsum[e]
+        for qq in range(anc_ptr[e], anc_ptr[e + 1]):
+            l = anc_joints[qq]
+            el = emap[l]
+            # the block-lower part only, mirrored at the end (_mirror_lower)
+            if el < e:
+                _block_dot(Ve, Wt, l, MFF, 4 * e, 4 * el)
+            else:
+                _block_dot(Ve, Wt, l, Cp, 0, 0)
+                _add_pair(Cp, MFF, 4 * e, 4 * el)
+    _mirror_lower(MFF)

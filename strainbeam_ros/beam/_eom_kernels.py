@@ -179,10 +179,29 @@ def lu_solve_kernel(lu, piv, kind, b, x):
     loops): kind 0, LAPACK getrf (scipy.linalg.lu_factor: unit lower L and
     U in ``lu``, 0-based row interchanges ``piv``); kind 1, Cholesky
     A = U^T U (scipy.linalg.cho_factor, upper: U in the upper triangle;
-    piv unused)."""
+    piv unused); kind 2, getrf of A^T (P A^T = L U, so A = U^T L^T P: the
+    factorization made in place on the Fortran view of a C-ordered A)."""
     n = b.shape[0]
     for i in range(n):
         x[i] = b[i]
+    if kind == 2:
+        for j in range(n):          # U^T y = b (lower, column j of U contiguous)
+            acc = x[j]
+            for i in range(j):
+                acc -= lu[i, j] * x[i]
+            x[j] = acc / lu[j, j]
+        for j in range(n - 1, -1, -1):   # L^T w = y (unit upper)
+            acc = x[j]
+            for i in range(j + 1, n):
+                acc -= lu[i, j] * x[i]
+            x[j] = acc
+        for i in range(n - 1, -1, -1):   # x = P^T w
+            p = piv[i]
+            if p != i:
+                t = x[i]
+                x[i] = x[p]
+                x[p] = t
+        return
     if kind == 1:
         for j in range(n):          # U^T y = b
             acc = x[j]

@@ -92,7 +92,7 @@ def _same_step(h1, h2) -> bool:
 
 def _factor(S, symmetric=False):
     """Factors (F-ordered matrix, pivots, kind) of an iteration matrix for
-    _eom_kernels.lu_solve_kernel.  ``symmetric`` (S
+    _eom_kernels.lu_solve_kernel (S may be overwritten).  ``symmetric`` (S
     symmetric up to round-off by construction): Cholesky when positive
     definite (a third less work than LU, which dominates the refactor from
     about 50 elements on; its upper triangle is read), else LU."""
@@ -104,6 +104,11 @@ def _factor(S, symmetric=False):
                 return c, _NO_LU[1], 1
         except np.linalg.LinAlgError:   # not positive definite
             pass
+    if S.flags.c_contiguous:
+        # S.T is Fortran-ordered: factored in place, no copy (S is not
+        # needed afterwards)
+        lu, piv = sla.lu_factor(S.T, overwrite_a=True, check_finite=False)
+        return lu, piv, 2
     lu, piv = sla.lu_factor(S, check_finite=False)
     return np.asfortranarray(lu), piv, 0
 

@@ -33,8 +33,16 @@ def test_factored_solve_matches_dense_solve(symmetric):
     n = 37
     A = _spd(n, rng) if symmetric else _spd(n, rng) + rng.normal(size=(n, n))
     fac = _factor(A.copy(), symmetric=symmetric)
-    assert fac[2] == (1 if symmetric else 0)
+    assert fac[2] == (1 if symmetric else 2)      # LU of the transposed view
     b = rng.normal(size=n)
+    if not symmetric:
+        # a Fortran-ordered matrix is factored as it is (kind 0)
+        fac0 = _factor(np.asfortranarray(A), symmetric=False)
+        assert fac0[2] == 0
+        x0 = np.empty(n)
+        eom.lu_solve_kernel(*fac0, b, x0)
+        np.testing.assert_allclose(x0, np.linalg.solve(A, b), rtol=0,
+                                   atol=1e-12 * np.abs(x0).max())
     x = np.empty(n)
     eom.lu_solve_kernel(*fac, b, x)
     np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=0, atol=1e-12 * np.abs(x).max())
@@ -48,7 +56,7 @@ def test_indefinite_symmetric_matrix_falls_back_to_lu():
     Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
     A = Q @ np.diag(np.linspace(-3.0, 5.0, n) + 0.05) @ Q.T
     fac = _factor(A.copy(), symmetric=True)
-    assert fac[2] == 0
+    assert fac[2] == 2
     b = rng.normal(size=n)
     x = np.empty(n)
     eom.lu_solve_kernel(*fac, b, x)
@@ -180,10 +188,10 @@ def test_cholesky_used_only_for_symmetric_tangents():
     fol = Transient(model, LoadSet([PointLoad(tip, np.array([0.0, 0.0, 5.0]), np.zeros(3),
                                               follower=True)]))
     fol.step(1e-3)
-    assert fol._lu[2] == 0
+    assert fol._lu[2] == 2
     rot = Transient(model, LoadSet(body_motion=BodyMotion((0.0, 0.0, 2.0))))
     rot.step(1e-3)
-    assert rot._lu[2] == 0
+    assert rot._lu[2] == 2
 
 
 @pytest.mark.parametrize("block_diagonal", [True, False])

@@ -52,23 +52,28 @@ def multiarray_to_numpy(msg: Float64MultiArray) -> np.ndarray:
     return data.reshape(shape) if shape else data
 
 
-def pose_array(H: np.ndarray, frame_id: str, stamp: Time) -> PoseArray:
+def pose_array(H: np.ndarray, frame_id: str, stamp: Time, reuse: PoseArray = None) \
+        -> PoseArray:
     """All nodes of ``H`` (n, 4, 3) as poses: position = H[n, 0],
-    orientation = rotation whose columns are w_x, w_y, w_z."""
-    msg = PoseArray()
+    orientation = rotation whose columns are w_x, w_y, w_z.  ``reuse``: a
+    PoseArray from an earlier call to refill in place (rclpy converts a
+    message when it is published, so a published one may be refilled;
+    this skips making n Pose objects per tick); a new one when None or of
+    another size."""
+    n = H.shape[0]
+    msg = reuse if reuse is not None and len(reuse.poses) == n else None
+    if msg is None:
+        msg = PoseArray()
+        msg.poses = [Pose() for _ in range(n)]
     msg.header.frame_id = frame_id
     msg.header.stamp = stamp
     P = H[:, 0].tolist()
     Q = quaternions_from_axes(H[:, 1:4]).tolist()
-    poses = []
-    for p, q in zip(P, Q):
-        po = Pose()
+    for po, p, q in zip(msg.poses, P, Q):
         a = po.position
         a.x, a.y, a.z = p
         b = po.orientation
         b.x, b.y, b.z, b.w = q
-        poses.append(po)
-    msg.poses = poses
     return msg
 
 

@@ -35,7 +35,9 @@ else the filtered derivative of the IMU's angular velocity
 (:class:`~strainbeam_ros.node.flight.RateDifferentiator`).  When it times
 out: no body motion, the model's gravity, and a warning.  Every good state
 also gives the root wrench of each root member and the model's virtual
-IMU readings (:meth:`Transient.outputs`), published with each tick.
+IMU readings (:meth:`Transient.outputs`), published with each tick; they
+cost about a solver step, so they are evaluated lazily, on the first tick
+whose :attr:`WingSim.wants` says something consumes them.
 """
 
 from __future__ import annotations
@@ -270,6 +272,41 @@ class Report:
     values: dict
 
 
+class TimeHistogram:
+    """Durations [s] counted in bins of ``width`` seconds (the last bin
+    takes everything longer), for the run-long median and p99 of the tick
+    and step times at a cost of one increment per tick (a node runs for
+    days: no list of every tick).  Quantiles are bin upper edges (within
+    ``width``); mean and max are exact."""
+
+    def __init__(self, width: float = 1e-5, bins: int = 50_000):
+        self.width = float(width)
+        self.counts = np.zeros(int(bins), np.int64)
+        self.n = 0
+        self.total = 0.0
+        self.max = 0.0
+
+    def add(self, seconds: float):
+        i = int(seconds / self.width)
+        self.counts[i if i < self.counts.size else -1] += 1
+        self.n += 1
+        self.total += seconds
+        if seconds > self.max:
+            self.max = seconds
+
+    def quantile(self, q: float) -> float:
+        """The q-quantile [s] (0 with nothing counted): the upper edge of
+        the bin holding it, at most the largest duration."""
+        if self.n == 0:
+            return 0.0
+        k = int(np.searchsorted(np.cumsum(self.counts), q * self.n, side="left"))
+        return min((k + 1) * self.width, self.max)
+
+    @property
+    def mean(self) -> float:
+        return self.total / self.n if self.n else 0.0
+
+
 @dataclass
 class _Window:
     t0: float
@@ -363,6 +400,16 @@ class WingSim:
         self._body_version = None
         self.body_motion_timeouts = 0
         self.readings = None          # beam.outputs.Readings of the last good state
+        #: ``wants(kind) -> bool``: whether anything consumes an optional
+        #: output this tick; kinds ``"flight"`` (root wrench and IMU
+        #: readings, one kinematics and load evaluation per good state, about
+        #: as costly as a solver step) and ``"lift"`` (the strips' air loads for
+        #: the markers).  Default: everything is wanted.  ``wing_node`` passes
+        #: one that asks its publishers for subscribers (docs/node.md "Timing").
+        self.wants: Callable[[str], bool] = lambda kind: True
+        # the flight outputs of the last good state are not evaluated yet
+        # (lazily, on the first tick that wants them)
+        self._readings_due = False
         # air loads (a model with 'aero'): air data and gust (timeout
         # body_motion_timeout, like the body motion: flight data), flaps (held
         # like loads, load_timeout)
@@ -388,6 +435,10 @@ class WingSim:
         self.rejected_by_kind = {k: 0 for k in REJECT_KINDS}
         self.step_total = 0.0
         self.steps_timed = 0
+        #: the whole tick (inputs, substeps, outputs, publishing) and the
+        #: solver's substeps of ticks that stepped, over the run [s]
+        self.tick_times = TimeHistogram()
+        self.step_times = TimeHistogram()
         self.last_iterations = 0
         self.last_residual = 0.0
         self.last_violation = 0.0
@@ -448,12 +499,30 @@ class WingSim:
     def _take_good(self):
         tr = self.transient
         self.state = (tr.t, tr.H, tr.eps)
-        self._take_readings()
+        self._readings_due = True
+
+    @property
+    def has_flight_outputs(self) -> bool:
+        """The stepper gives root wrench and IMU readings (test fakes do not)."""
+        return getattr(self.transient, "outputs", None) is not None
+
+    def current_readings(self):
+        """The root wrench and IMU readings of the last good state
+        (``beam.outputs.Readings``), evaluated now if they are not yet and
+        ``wants("flight")``; None when not evaluated (nothing consumes them,
+        or the stepper has no outputs)."""
+        if self._readings_due and self.wants("flight"):
+            self._readings_due = False
+            self._take_readings()
+        return None if self._readings_due else self.readings
 
     def _take_readings(self):
         """Root wrench and IMU readings of the transient's (good) state;
         steppers without ``outputs`` (test fakes) give none.  A failure
-        keeps the previous readings (they go with the last good state)."""
+        keeps the previous readings (they go with the last good state).
+        Evaluated lazily (:meth:`current_readings`): the transient holds the
+        last good state until the next step, and ticks that publish no
+        flight output skip the evaluation."""
         fn = getattr(self.transient, "outputs", None)
         if fn is None:
             return
@@ -947,7 +1016,8 @@ class WingSim:
         blocked = bool(self.solver_error) and (
             self._failed_version == self.inputs_version
             or now - self._failed_at < RETRY_INTERVAL_S)
-        if not self.paused and not blocked:
+        stepped = not self.paused and not blocked
+        if stepped:
             step_time, advanced = self._advance(now)
         out = self.outputs()
         out.advanced = advanced
@@ -958,7 +1028,11 @@ class WingSim:
         w.ticks += 1
         w.step_sum += step_time
         w.step_max = max(w.step_max, step_time)
-        if timed and self.clock() - now > period_wall:
+        if stepped:
+            self.step_times.add(step_time)
+        took = self.clock() - now
+        self.tick_times.add(took)
+        if timed and took > period_wall:
             self.overruns += 1
             w.overruns += 1
         stop = self.p["stop_after"]
@@ -1003,8 +1077,13 @@ class WingSim:
         t, H, eps = tr.t, tr.H, tr.eps
         if np.all(np.isfinite(H)) and np.all(np.isfinite(eps)) and math.isfinite(t):
             self.state = (t, H, eps)
-            self._take_readings()
+            self._readings_due = True
         else:
+            if self._readings_due:
+                # the held state's readings were never evaluated and the
+                # transient is about to leave it: none rather than wrong ones
+                self._readings_due = False
+                self.readings = None
             self._on_failure("solver returned a non-finite state; it was reset to the "
                              "initial state", now)
             tr.reset()
@@ -1052,9 +1131,9 @@ class WingSim:
             distributed_loads=[(k, w.force, w.follower)
                                for k, w in self.distributed_loads.items()],
             advanced=0.0, tick=self.ticks)
-        if due and self.aero is not None:
+        if due and self.aero is not None and self.wants("lift"):
             out.lift = self.lift_distribution(H)
-        r = self.readings
+        r = self.current_readings()
         if r is not None:
             out.root_members, out.root_force, out.root_moment = (
                 r.root_members, r.root_force, r.root_moment)
@@ -1205,8 +1284,12 @@ class WingSim:
     def summary(self, now: float = None) -> str:
         """One line for the end of a run."""
         now = self.clock() if now is None else now
+        tt, st = self.tick_times, self.step_times
         return (f"{self.ticks} ticks, simulated {self.t:.3f} s in {now - self.started:.3f} s "
                 f"of wall time, tick overruns {self.overruns}, ticks skipped {self.skipped}, "
                 f"rejected messages {self.rejected}, solver failures {self.solver_failures}, "
                 f"step time mean {1e3 * self.step_total / max(self.steps_timed, 1):.2f} ms "
-                "per tick")
+                f"per tick; tick time median {1e3 * tt.quantile(0.5):.3f} p99 "
+                f"{1e3 * tt.quantile(0.99):.3f} max {1e3 * tt.max:.3f} ms, step time median "
+                f"{1e3 * st.quantile(0.5):.3f} p99 {1e3 * st.quantile(0.99):.3f} max "
+                f"{1e3 * st.max:.3f} ms")

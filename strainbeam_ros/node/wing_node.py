@@ -146,6 +146,9 @@ class WingNode(Node):
     def _setup(self):
         p = self.p = self._declare()
         self.core = core = self.make_core(p)
+        # optional outputs are evaluated only when something consumes them
+        core.wants = self._wants
+        self._pubs_ready = False
         model = self.model = core.model
         self.model_file = core.model_file
         self.extent = model_extent(model)
@@ -158,8 +161,8 @@ class WingNode(Node):
                     app_id="strainbeam_ros", recording_id=f"{fq}-{os.getpid()}-{time.time_ns()}",
                     gauge_names=core.gauge_names,
                     root_members=[m.name for m in model.members if m.parent is None]
-                    if core.readings is not None else (),
-                    imu_names=[u.name for u in model.imus] if core.readings is not None
+                    if core.has_flight_outputs else (),
+                    imu_names=[u.name for u in model.imus] if core.has_flight_outputs
                     else ())
             except (RerunUnavailable, ValueError, OSError) as exc:
                 raise StartupError(f"rerun_mode {p['rerun_mode']}: {exc}") from exc
@@ -215,6 +218,8 @@ class WingNode(Node):
         self.lift_scale = None
         self.pub_imu = {u.name: self.create_publisher(Imu, "imu/" + topic_token(u.name),
                                                       QOS_STREAM) for u in model.imus}
+        self._poses_msg = None             # refilled tick after tick (messages.pose_array)
+        self._pubs_ready = True
         self.srv_reset = self.create_service(Trigger, "~/reset", self._srv_reset)
         self.srv_pause = self.create_service(SetBool, "~/pause", self._srv_pause)
         self.srv_static = self.create_service(Trigger, "~/solve_static", self._srv_static)
@@ -308,25 +313,50 @@ class WingNode(Node):
     def _on_timer(self):
         self.core.tick(publish=self._publish)
 
+    def _wants(self, kind: str) -> bool:
+        """The core's ``wants``: the flight outputs (root wrench, IMU
+        readings) and the lift arrows are evaluated only for the rerun
+        mirror or a subscriber (about a solver step each at 1 kHz)."""
+        if self.mirror is not None or not self._pubs_ready:
+            return True
+        if kind == "flight":
+            return any(pub.get_subscription_count() > 0
+                       for pub in (*self.pub_root.values(), *self.pub_imu.values()))
+        if kind == "lift":
+            return self.pub_markers.get_subscription_count() > 0
+        return True
+
     def _publish(self, out):
+        # a topic without a subscriber costs nothing: its message is neither
+        # built nor published (a pose array of 17 nodes is 0.3 ms to build
+        # and 0.2 ms to publish, more than a 1 kHz tick can spare; markers
+        # several ms); the counts are DDS matches, a few us each
         stamp = ros_msgs.time_from_ns(out.stamp_ns)
         if self.pub_clock is not None:
             self.pub_clock.publish(ClockMsg(clock=stamp))
-        self.pub_poses.publish(ros_msgs.pose_array(out.H, self.frame_id, stamp))
-        self.pub_strain.publish(ros_msgs.multiarray(out.eps, ("element", "component")))
-        self.pub_gauges.publish(ros_msgs.multiarray(out.gauges, ("gauge",)))
+        if self.pub_poses.get_subscription_count():
+            self._poses_msg = ros_msgs.pose_array(out.H, self.frame_id, stamp,
+                                                  reuse=self._poses_msg)
+            self.pub_poses.publish(self._poses_msg)
+        if self.pub_strain.get_subscription_count():
+            self.pub_strain.publish(ros_msgs.multiarray(out.eps, ("element", "component")))
+        if self.pub_gauges.get_subscription_count():
+            self.pub_gauges.publish(ros_msgs.multiarray(out.gauges, ("gauge",)))
         if out.root_force is not None:
             for i, name in enumerate(out.root_members):
                 pub = self.pub_root.get(name)
-                if pub is not None:
+                if pub is not None and pub.get_subscription_count():
                     pub.publish(ros_msgs.wrench_stamped(out.root_force[i], out.root_moment[i],
                                                         self.frame_id, stamp))
             for i, name in enumerate(out.imus):
+                pub = self.pub_imu[name]
+                if not pub.get_subscription_count():
+                    continue
                 q = None if out.imu_orientation is None else out.imu_orientation[i]
-                self.pub_imu[name].publish(ros_msgs.imu_message(
+                pub.publish(ros_msgs.imu_message(
                     out.imu_specific_force[i], out.imu_angular_velocity[i], q,
                     f"{self.frame_id}/{name}", stamp))
-        if out.markers_due:
+        if out.markers_due and self.pub_markers.get_subscription_count():
             o, v, kinds = load_arrows(self.model, out.H, out.point_loads, out.distributed_loads)
             ma = MarkerArray()
             ma.markers = ros_msgs.beam_markers(out.H, self.member_nodes, self.frame_id, stamp,

@@ -1,0 +1,358 @@
+#!/usr/bin/env python3
+"""Real-time headroom of wing_node as ROS processes: printed figures only
+(no pass/fail), the machine described as bench/bench.py does.
+
+Three parts (``--only startup,one,three`` picks some):
+
+* ``startup``: launch -> first ``strain`` message received here, for
+  ``--launches`` launches of ``wing_node`` each on the default wing
+  (``config/hale_wing.yaml``, default parameters) and on the flying wing
+  (``config/hale_wing_flight.yaml``); median and range.  One launch before
+  them runs with ``NUMBA_DEBUG_CACHE=1`` and counts the compiled kernels
+  loaded from numba's cache against those compiled (and saved) anew.
+* ``one``: one ``wing_node`` at ``rate_hz`` 1000, ``dt`` 1 ms for
+  ``--seconds`` seconds of simulated time on the flying default wing
+  (``config/hale_wing_flight.yaml``: the default wing with its air loads
+  and Peters inflow, trimmed; ``start_static`` from its static aeroelastic
+  equilibrium) with body motion on: this process publishes a ``body_imu``
+  sample at ``--imu-rate`` Hz (level 1 g flight, specific force (0, 0,
+  9.81) m/s^2, a slow roll and pitch rate (0.05, 0.02, 0) rad/s, no
+  attitude), as a flight stack's IMU driver would.  Reported from the
+  node's own counters (its exit summary): ticks, overruns (fraction),
+  skipped periods, tick time and solver (step) time median / p99 / max.
+* ``three``: three ``wing_node`` processes side by side at 250 Hz (``dt``
+  ``--three-dt``, default 4 ms: one solver step per tick), namespaces
+  ``/left_wing`` (``config/hale_wing_flight_left.yaml``, the mirror image),
+  ``/right_wing`` (``config/hale_wing_flight.yaml``) and ``/tail``
+  (``config/tail.yaml``), each from its static equilibrium and fed
+  ``body_imu`` as above; overruns per node.
+
+``--consume`` subscribes this process to topics of every node (e.g.
+``strain,root_wrench/wing``): a node builds and publishes only topics with
+a subscriber and evaluates the root wrench / IMU readings only when one of
+those topics has one (docs/node.md "Timing"), so the figures without
+consumers are the solver's; with ``root_wrench/...`` or ``imu/...``
+consumed they include the flight outputs (about one more residual
+evaluation per tick).  ROS traffic stays on this host
+(``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, ``ROS_DOMAIN_ID`` from the
+environment or ``--domain``).
+
+Usage:  python3 bench/bench_ros.py [--seconds 60] [--three-seconds 60]
+            [--launches 3] [--imu-rate 250] [--consume TOPICS] [--only PARTS]
+"""
+
+import argparse
+import os
+import re
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.abspath(os.path.join(HERE, ".."))
+CONFIG = os.path.join(REPO, "config")
+
+SUMMARY = re.compile(
+    r"(\d+) ticks, simulated ([\d.]+) s in ([\d.]+) s of wall time, tick overruns (\d+), "
+    r"ticks skipped (\d+), .*step time mean ([\d.]+) ms per tick; tick time median "
+    r"([\d.]+) p99 ([\d.]+) max ([\d.]+) ms, step time median ([\d.]+) p99 ([\d.]+) "
+    r"max ([\d.]+) ms")
+
+
+def machine() -> str:
+    """CPU, cores, load, BLAS, Python, numpy, numba (bench/bench.py's
+    description, without importing the solver here)."""
+    import platform
+
+    import numpy as np
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    blas = "?"
+    try:
+        cfg = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
+        blas = f"{cfg.get('name', '?')} {cfg.get('version', '')}".strip()
+    except Exception:
+        pass
+    try:
+        from importlib.metadata import version
+        nb = version("numba")
+    except Exception:
+        nb = "not installed"
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    return (f"{cpu}, {os.cpu_count()} cores (load average {load:.2f}), BLAS {blas} "
+            f"(wing_node: OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '1')}), "
+            f"python {sys.version.split()[0]}, numpy {np.__version__}, numba {nb}")
+
+
+def child_env(extra=None) -> dict:
+    """The parent's environment (the ROS wheels need its LD_LIBRARY_PATH)
+    with this checkout first on PYTHONPATH."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(
+        [REPO] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    env["PYTHONUNBUFFERED"] = "1"
+    env.update(extra or {})
+    return env
+
+
+def ros_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return repr(v) if isinstance(v, float) else str(v)
+
+
+class NodeProc:
+    """One ``wing_node`` process (stdout and stderr to a log file)."""
+
+    def __init__(self, params: dict, ns: str = "", env=None, log_dir=None):
+        cmd = [sys.executable, "-m", "strainbeam_ros.node.wing_node", "--ros-args"]
+        for k, v in params.items():
+            cmd += ["-p", f"{k}:={ros_value(v)}"]
+        if ns:
+            cmd += ["-r", f"__ns:={ns}"]
+        self.ns = ns
+        self.log_path = os.path.join(log_dir or tempfile.mkdtemp(prefix="bench_ros_"),
+                                     f"wing_node{ns.replace('/', '_') or ''}.log")
+        self._fh = open(self.log_path, "w")
+        self.t_launch = time.monotonic()
+        self.proc = subprocess.Popen(cmd, stdout=self._fh, stderr=subprocess.STDOUT,
+                                     env=child_env(env), cwd=REPO)
+
+    def stop(self, timeout=20.0) -> int:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self._fh.close()
+        return self.proc.returncode
+
+    def log(self) -> str:
+        with open(self.log_path) as fh:
+            return fh.read()
+
+    def summary(self):
+        m = SUMMARY.search(self.log())
+        if not m:
+            return None
+        keys = ("ticks", "sim", "wall", "overruns", "skipped", "step_mean", "tick_p50",
+                "tick_p99", "tick_max", "step_p50", "step_p99", "step_max")
+        return {k: (int(v) if k in ("ticks", "overruns", "skipped") else float(v))
+                for k, v in zip(keys, m.groups())}
+
+
+class Probe:
+    """This process's ROS node: receipt of ``strain``, body_imu publishers."""
+
+    def __init__(self):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self.rclpy = rclpy
+        rclpy.init()
+        self.node = rclpy.create_node("bench_ros_probe")
+        self.ex = SingleThreadedExecutor()
+        self.ex.add_node(self.node)
+        self.subs, self.pubs, self.timers = [], [], []
+
+    def spin_for(self, seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.ex.spin_once(timeout_sec=min(0.05, max(end - time.monotonic(), 0.0)))
+
+    def first_message(self, topic, proc: NodeProc, timeout=60.0):
+        """Seconds from the process launch to the first message on topic."""
+        from rclpy.qos import qos_profile_sensor_data
+        from std_msgs.msg import Float64MultiArray
+        got = []
+        sub = self.node.create_subscription(Float64MultiArray, topic,
+                                            lambda m: got.append(time.monotonic()),
+                                            qos_profile_sensor_data)
+        try:
+            while not got and time.monotonic() - proc.t_launch < timeout:
+                if proc.proc.poll() is not None:
+                    raise RuntimeError(f"wing_node exited with {proc.proc.returncode}:\n"
+                                       + proc.log())
+                self.ex.spin_once(timeout_sec=0.005)
+        finally:
+            self.node.destroy_subscription(sub)
+        return got[0] - proc.t_launch if got else float("nan")
+
+    def consume(self, ns, topics):
+        """Subscribe (best effort) to ``topics`` under namespace ``ns``."""
+        from geometry_msgs.msg import PoseArray, WrenchStamped
+        from rclpy.qos import qos_profile_sensor_data
+        from sensor_msgs.msg import Imu
+        from std_msgs.msg import Float64MultiArray
+        for t in topics:
+            typ = (PoseArray if t == "poses" else WrenchStamped if t.startswith("root_wrench")
+                   else Imu if t.startswith("imu/") else Float64MultiArray)
+            self.subs.append(self.node.create_subscription(
+                typ, f"{ns}/{t}", lambda m: None, qos_profile_sensor_data))
+
+    def release(self):
+        """Drop the subscriptions, publishers and timers of a run."""
+        for s in self.subs:
+            self.node.destroy_subscription(s)
+        for p in self.pubs:
+            self.node.destroy_publisher(p)
+        for t in self.timers:
+            self.node.destroy_timer(t)
+        self.subs, self.pubs, self.timers = [], [], []
+
+    def imu_feed(self, namespaces, rate):
+        """A timer publishing one body_imu sample per namespace at ``rate``."""
+        from rclpy.qos import qos_profile_sensor_data
+        from sensor_msgs.msg import Imu
+        if rate <= 0:
+            return
+        pubs = [self.node.create_publisher(Imu, f"{ns}/body_imu", qos_profile_sensor_data)
+                for ns in namespaces]
+        self.pubs += pubs
+
+        def send():
+            m = Imu()
+            m.header.stamp = self.node.get_clock().now().to_msg()
+            m.header.frame_id = "base_link"
+            m.angular_velocity.x, m.angular_velocity.y = 0.05, 0.02
+            m.linear_acceleration.z = 9.81
+            m.orientation_covariance[0] = -1.0     # no attitude
+            for p in pubs:
+                p.publish(m)
+        self.timers.append(self.node.create_timer(1.0 / rate, send))
+
+    def close(self):
+        self.ex.shutdown()
+        self.node.destroy_node()
+        self.rclpy.try_shutdown()
+
+
+def run_nodes(probe, specs, seconds, imu_rate, consume, log_dir):
+    """Start ``specs`` [(namespace, params)], feed and consume, wait until
+    every node has simulated ``seconds`` (stop_after) or three times that
+    in wall time, stop them; returns [(namespace, summary or None, log path)]."""
+    procs = [NodeProc({**p, "stop_after": float(seconds)}, ns, log_dir=log_dir)
+             for ns, p in specs]
+    for ns, _ in specs:
+        probe.consume(ns, consume)
+    probe.imu_feed([ns for ns, _ in specs], imu_rate)
+    deadline = time.monotonic() + 3.0 * seconds + 60.0
+    try:
+        while any(p.proc.poll() is None for p in procs) and time.monotonic() < deadline:
+            probe.spin_for(0.2)
+    finally:
+        for p in procs:
+            p.stop()
+        probe.release()
+    return [(p.ns, p.summary(), p.log_path) for p in procs]
+
+
+def print_run(name, results, rate):
+    for ns, s, log in results:
+        if s is None:
+            print(f"  {ns or name}: no summary (see {log})")
+            continue
+        print(f"  {ns or name}: {s['ticks']} ticks, simulated {s['sim']:.2f} s in "
+              f"{s['wall']:.2f} s wall (start-up included); overruns {s['overruns']} "
+              f"({100.0 * s['overruns'] / max(s['ticks'], 1):.2f} % of ticks), skipped periods "
+              f"{s['skipped']}")
+        print(f"      tick time median {s['tick_p50']:.3f} p99 {s['tick_p99']:.3f} max "
+              f"{s['tick_max']:.2f} ms; solver per tick median {s['step_p50']:.3f} p99 "
+              f"{s['step_p99']:.3f} max {s['step_max']:.2f} ms (period {1e3 / rate:.1f} ms)")
+
+
+def startup(probe, launches, log_dir):
+    """First strain message after launch, and the numba cache check."""
+    print("start-up: launch -> first 'strain' message received by this process")
+    p = NodeProc({}, env={"NUMBA_DEBUG_CACHE": "1"}, log_dir=log_dir)
+    t = probe.first_message("strain", p)
+    p.stop()
+    log = p.log()
+    loaded = len(re.findall(r"data loaded from '([^']+)'", log))
+    saved = len(re.findall(r"data saved to '([^']+)'", log))
+    where = sorted({os.path.dirname(x) for x in re.findall(r"(?:loaded from|saved to) '([^']+)'",
+                                                           log)})
+    print(f"  numba cache (NUMBA_DEBUG_CACHE launch, {t:.2f} s to the first message): "
+          f"{loaded} kernel(s) loaded from the cache, {saved} compiled and saved; cache in "
+          f"{', '.join(where) or '?'}")
+    for label, params in (("default wing (hale_wing.yaml, defaults)", {}),
+                          ("flying wing (hale_wing_flight.yaml, start_static)",
+                           {"model_file": os.path.join(CONFIG, "hale_wing_flight.yaml"),
+                            "start_static": True})):
+        times = []
+        for _ in range(launches):
+            p = NodeProc(params, log_dir=log_dir)
+            times.append(probe.first_message("strain", p))
+            p.stop()
+        print(f"  {label}: median {statistics.median(times):.2f} s "
+              f"(min {min(times):.2f}, max {max(times):.2f}; {launches} launches)")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=60.0,
+                    help="simulated seconds of the 1 kHz run")
+    ap.add_argument("--three-seconds", type=float, default=60.0,
+                    help="simulated seconds of the three-node run")
+    ap.add_argument("--dt", type=float, default=0.001, help="dt of the 1 kHz run")
+    ap.add_argument("--three-dt", type=float, default=0.004, help="dt of the 250 Hz nodes")
+    ap.add_argument("--launches", type=int, default=3)
+    ap.add_argument("--imu-rate", type=float, default=250.0,
+                    help="body_imu rate [Hz] to every node; 0: no body motion")
+    ap.add_argument("--consume", default="",
+                    help="comma-separated topics to subscribe to on every node")
+    ap.add_argument("--only", default="startup,one,three")
+    ap.add_argument("--domain", default=None, help="ROS_DOMAIN_ID (default: environment)")
+    a = ap.parse_args()
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    if a.domain is not None:
+        os.environ["ROS_DOMAIN_ID"] = str(a.domain)
+    os.environ.setdefault("ROS_DOMAIN_ID", str(90 + os.getpid() % 10))
+    if not os.environ.get("ROS_HOME"):
+        os.environ["ROS_HOME"] = tempfile.mkdtemp(prefix="bench_ros_home_")
+    parts = set(a.only.split(","))
+    consume = [t for t in a.consume.split(",") if t]
+    log_dir = tempfile.mkdtemp(prefix="bench_ros_")
+    print(f"bench_ros: {machine()}; ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}, logs in "
+          f"{log_dir}")
+    probe = Probe()
+    try:
+        if "startup" in parts:
+            startup(probe, a.launches, log_dir)
+        flying = os.path.join(CONFIG, "hale_wing_flight.yaml")
+        if "one" in parts:
+            print(f"one wing_node: hale_wing_flight.yaml (air loads, Peters inflow, trimmed, "
+                  f"start_static), rate_hz 1000, dt {a.dt:g} s, {a.seconds:g} s simulated, "
+                  f"body_imu at {a.imu_rate:g} Hz, consumed: {', '.join(consume) or 'none'}")
+            res = run_nodes(probe, [("", {"model_file": flying, "rate_hz": 1000.0,
+                                          "dt": a.dt, "start_static": True})],
+                            a.seconds, a.imu_rate, consume, log_dir)
+            print_run("wing_node", res, 1000.0)
+        if "three" in parts:
+            print(f"three wing_nodes side by side, one process each: rate_hz 250, dt "
+                  f"{a.three_dt:g} s, {a.three_seconds:g} s simulated, start_static, body_imu "
+                  f"at {a.imu_rate:g} Hz each, consumed: {', '.join(consume) or 'none'}")
+            specs = [("/left_wing", os.path.join(CONFIG, "hale_wing_flight_left.yaml")),
+                     ("/right_wing", flying), ("/tail", os.path.join(CONFIG, "tail.yaml"))]
+            res = run_nodes(probe, [(ns, {"model_file": mf, "rate_hz": 250.0,
+                                          "dt": a.three_dt, "start_static": True})
+                                    for ns, mf in specs],
+                            a.three_seconds, a.imu_rate, consume, log_dir)
+            print_run("", res, 250.0)
+    finally:
+        probe.close()
+
+
+if __name__ == "__main__":
+    main()

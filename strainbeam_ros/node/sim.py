@@ -300,6 +300,8 @@ class TimeHistogram:
         if self.n == 0:
             return 0.0
         k = int(np.searchsorted(np.cumsum(self.counts), q * self.n, side="left"))
+        if k >= self.counts.size - 1:       # the last bin holds everything longer
+            return self.max
         return min((k + 1) * self.width, self.max)
 
     @property

@@ -27,7 +27,8 @@ Three parts (``--only startup,one,three`` picks some):
   (``config/tail.yaml``), each from its static equilibrium and fed
   ``body_imu`` as above; overruns per node.
 
-``--consume`` subscribes this process to topics of every node (e.g.
+``--executor`` (default ``events``) sets the nodes' ``executor`` parameter
+for those runs (``single`` is the node's default).  ``--consume`` subscribes this process to topics of every node (e.g.
 ``strain,root_wrench/wing``): a node builds and publishes only topics with
 a subscriber and evaluates the root wrench / IMU readings only when one of
 those topics has one (docs/node.md "Timing"), so the figures without
@@ -313,6 +314,8 @@ def main():
     ap.add_argument("--consume", default="",
                     help="comma-separated topics to subscribe to on every node")
     ap.add_argument("--only", default="startup,one,three")
+    ap.add_argument("--executor", default="events", choices=("single", "events"),
+                    help="the nodes' executor parameter for the 1 kHz and 250 Hz runs")
     ap.add_argument("--domain", default=None, help="ROS_DOMAIN_ID (default: environment)")
     a = ap.parse_args()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -334,19 +337,23 @@ def main():
         if "one" in parts:
             print(f"one wing_node: hale_wing_flight.yaml (air loads, Peters inflow, trimmed, "
                   f"start_static), rate_hz 1000, dt {a.dt:g} s, {a.seconds:g} s simulated, "
-                  f"body_imu at {a.imu_rate:g} Hz, consumed: {', '.join(consume) or 'none'}")
+                  f"body_imu at {a.imu_rate:g} Hz, executor {a.executor}, consumed: "
+                  f"{', '.join(consume) or 'none'}")
             res = run_nodes(probe, [("", {"model_file": flying, "rate_hz": 1000.0,
-                                          "dt": a.dt, "start_static": True})],
+                                          "dt": a.dt, "start_static": True,
+                                          "executor": a.executor})],
                             a.seconds, a.imu_rate, consume, log_dir)
             print_run("wing_node", res, 1000.0)
         if "three" in parts:
             print(f"three wing_nodes side by side, one process each: rate_hz 250, dt "
                   f"{a.three_dt:g} s, {a.three_seconds:g} s simulated, start_static, body_imu "
-                  f"at {a.imu_rate:g} Hz each, consumed: {', '.join(consume) or 'none'}")
+                  f"at {a.imu_rate:g} Hz each, executor {a.executor}, consumed: "
+                  f"{', '.join(consume) or 'none'}")
             specs = [("/left_wing", os.path.join(CONFIG, "hale_wing_flight_left.yaml")),
                      ("/right_wing", flying), ("/tail", os.path.join(CONFIG, "tail.yaml"))]
             res = run_nodes(probe, [(ns, {"model_file": mf, "rate_hz": 250.0,
-                                          "dt": a.three_dt, "start_static": True})
+                                          "dt": a.three_dt, "start_static": True,
+                                          "executor": a.executor})
                                     for ns, mf in specs],
                             a.three_seconds, a.imu_rate, consume, log_dir)
             print_run("", res, 250.0)

@@ -27,6 +27,9 @@ RETRY_INTERVAL_S = 1.0
 #: that checking a parameter never imports the mirror module; a test pins
 #: that the two agree)
 RERUN_MODES = ("off", "spawn", "connect", "save", "serve")
+#: executor values: rclpy's SingleThreadedExecutor, or its experimental
+#: EventsExecutor (C++; spun from the main thread, as wing_node's run() does)
+EXECUTORS = ("single", "events")
 #: body_axes values: REP-103 FLU (x forward, y left, z up) or FRD (x
 #: forward, y right, z down: PX4, ArduPilot)
 BODY_AXES = ("FLU", "FRD")
@@ -109,6 +112,12 @@ def _rerun_url(v):
 def _body_axes(v):
     if v not in BODY_AXES:
         return f"must be one of {', '.join(BODY_AXES)}, got '{v}'"
+    return None
+
+
+def _executor(v):
+    if v not in EXECUTORS:
+        return f"must be one of {', '.join(EXECUTORS)}, got '{v}'"
     return None
 
 
@@ -239,6 +248,11 @@ TABLE = [
     Param("max_specific_force", 500.0,
           "Largest accepted |specific force| on body_imu [m/s^2] (about 50 g).", True,
           lo=0.0, hi=INF, lo_open=True),
+    # real-time headroom (docs/node.md, "Timing")
+    Param("executor", "single",
+          "Executor that spins the node: single (rclpy's SingleThreadedExecutor) or events "
+          "(rclpy's experimental EventsExecutor: about 0.1 ms of CPU per wake-up against "
+          "0.4-0.5 ms, for rate_hz of several hundred Hz and more).", False, check=_executor),
 ]
 BY_NAME = {p.name: p for p in TABLE}
 #: (name, default, description, runtime) rows, as before the table existed

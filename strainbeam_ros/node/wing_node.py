@@ -40,12 +40,14 @@ from geometry_msgs.msg import (AccelStamped, PoseArray, TwistStamped,  # noqa: E
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange,  # noqa: E402
                                 ParameterDescriptor, SetParametersResult)
 from rclpy.clock import Clock, ClockType  # noqa: E402
+from rclpy.event_handler import (PublisherEventCallbacks,  # noqa: E402
+                                 SubscriptionEventCallbacks)
 from rclpy.exceptions import (InvalidParameterTypeException,  # noqa: E402
                               InvalidParameterValueException, ParameterUninitializedException)
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E402
-                       ReliabilityPolicy, qos_profile_sensor_data)
+                       ReliabilityPolicy, qos_policy_name_from_kind, qos_profile_sensor_data)
 from rosgraph_msgs.msg import Clock as ClockMsg  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray  # noqa: E402
@@ -145,6 +147,12 @@ class WingNode(Node):
 
     def _setup(self):
         p = self.p = self._declare()
+        if p["executor"] == "events":
+            try:
+                from rclpy.experimental import EventsExecutor  # noqa: F401
+            except ImportError as exc:      # older rclpy releases have none
+                raise StartupError(f"executor events: this rclpy has no EventsExecutor "
+                                   f"({first_line(exc)}); use executor single") from exc
         self.core = core = self.make_core(p)
         # optional outputs are evaluated only when something consumes them
         core.wants = self._wants
@@ -173,50 +181,50 @@ class WingNode(Node):
         self.n_prev_load_markers = 0
         self.member_nodes = [np.asarray(model.member_nodes(m.name)) for m in model.members]
         # ROS interfaces (only once everything above succeeded)
-        self.pub_poses = self.create_publisher(PoseArray, "poses", QOS_STREAM)
-        self.pub_strain = self.create_publisher(Float64MultiArray, "strain", QOS_STREAM)
-        self.pub_gauges = self.create_publisher(Float64MultiArray, "gauges", QOS_STREAM)
-        self.pub_markers = self.create_publisher(MarkerArray, "markers", QOS_MARKERS)
-        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS_DIAG)
-        self.pub_clock = (self.create_publisher(ClockMsg, "/clock", QOS_CLOCK)
+        self.pub_poses = self._publisher(PoseArray, "poses", QOS_STREAM)
+        self.pub_strain = self._publisher(Float64MultiArray, "strain", QOS_STREAM)
+        self.pub_gauges = self._publisher(Float64MultiArray, "gauges", QOS_STREAM)
+        self.pub_markers = self._publisher(MarkerArray, "markers", QOS_MARKERS)
+        self.pub_diag = self._publisher(DiagnosticArray, "/diagnostics", QOS_DIAG)
+        self.pub_clock = (self._publisher(ClockMsg, "/clock", QOS_CLOCK)
                           if p["publish_clock"] else None)
         self.station_topics = {n: "loads/" + topic_token(n) for n in model.stations}
         self.member_topics = {m.name: "distributed_loads/" + topic_token(m.name)
                               for m in model.members}
-        self.subs = [self.create_subscription(
+        self.subs = [self._subscription(
             WrenchStamped, topic, lambda msg, n=name, tp=topic: self._on_load(
                 core.receive_point_load, n, tp, msg), QOS_LOADS)
             for name, topic in self.station_topics.items()]
-        self.subs += [self.create_subscription(
+        self.subs += [self._subscription(
             WrenchStamped, topic, lambda msg, n=name, tp=topic: self._on_load(
                 core.receive_distributed_load, n, tp, msg), QOS_LOADS)
             for name, topic in self.member_topics.items()]
         # flight stack (docs/node.md "Flight stack"): best-effort subscriptions
         # match both reliable and best-effort publishers (a PX4 bridge is the
         # latter); nodal_loads is a load like the others (reliable)
-        self.subs.append(self.create_subscription(Imu, "body_imu", self._on_body_imu,
+        self.subs.append(self._subscription(Imu, "body_imu", self._on_body_imu,
                                                   QOS_STREAM))
-        self.subs.append(self.create_subscription(AccelStamped, "body_accel",
+        self.subs.append(self._subscription(AccelStamped, "body_accel",
                                                   self._on_body_accel, QOS_STREAM))
-        self.subs.append(self.create_subscription(Float64MultiArray, "nodal_loads",
+        self.subs.append(self._subscription(Float64MultiArray, "nodal_loads",
                                                   self._on_nodal_loads, QOS_LOADS))
-        self.pub_root = {m.name: self.create_publisher(
+        self.pub_root = {m.name: self._publisher(
             WrenchStamped, "root_wrench/" + topic_token(m.name), QOS_STREAM)
             for m in model.members if m.parent is None}
         self.flap_topics = {}
         if core.aero is not None:
             # air loads (docs/node.md "Air loads"): air data and gust are flight
             # data (sensor QoS); a flap command is a held input like a load
-            self.subs.append(self.create_subscription(
+            self.subs.append(self._subscription(
                 TwistStamped, "air_velocity", self._on_air_velocity, QOS_STREAM))
-            self.subs.append(self.create_subscription(
+            self.subs.append(self._subscription(
                 Vector3Stamped, "gust", self._on_gust, QOS_STREAM))
             self.flap_topics = {n: "flaps/" + topic_token(n) for n in core.aero.flap_names}
-            self.subs += [self.create_subscription(
+            self.subs += [self._subscription(
                 Float64, topic, lambda msg, n=name, tp=topic: self._on_flap(n, tp, msg),
                 QOS_LOADS) for name, topic in self.flap_topics.items()]
         self.lift_scale = None
-        self.pub_imu = {u.name: self.create_publisher(Imu, "imu/" + topic_token(u.name),
+        self.pub_imu = {u.name: self._publisher(Imu, "imu/" + topic_token(u.name),
                                                       QOS_STREAM) for u in model.imus}
         self._poses_msg = None             # refilled tick after tick (messages.pose_array)
         self._pubs_ready = True
@@ -240,6 +248,32 @@ class WingNode(Node):
             f"gauges {len(core.gauges)}; {p['rate_hz']:g} Hz, dt {p['dt']:g} s"
             + (f", /clock lockstep x{p['realtime_factor']:g}" if p["publish_clock"] else "")
             + (f"; rerun {p['rerun_mode']}: {self.mirror.target}" if self.mirror else ""))
+
+    # QoS event handlers: rclpy gives every publisher and subscription two by
+    # default (incompatible QoS, incompatible type) and its executor adds
+    # each to the wait set on every spin in Python: 34 of them cost the
+    # default wing's node about 0.4 ms per wake-up, a 1 kHz timer lost 20 %
+    # of its periods to it.  Kept: the incompatible-QoS warning of the
+    # reliable input subscriptions (a best-effort load publisher would be
+    # ignored silently); the peer of an output or of a best-effort input
+    # (which matches any publisher) reports a mismatch on its side.
+    def _publisher(self, msg_type, topic, qos):
+        return self.create_publisher(
+            msg_type, topic, qos,
+            event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+
+    def _subscription(self, msg_type, topic, callback, qos):
+        cbs = SubscriptionEventCallbacks(use_default_callbacks=False)
+        if qos.reliability == ReliabilityPolicy.RELIABLE:
+            full = self.resolve_topic_name(topic)
+
+            def incompatible(event, topic=full):
+                self.get_logger().warning(
+                    f"a publisher on {topic} offers an incompatible QoS (policy "
+                    f"{qos_policy_name_from_kind(event.last_policy_kind)}): its messages "
+                    "are not received")
+            cbs.incompatible_qos = incompatible
+        return self.create_subscription(msg_type, topic, callback, qos, event_callbacks=cbs)
 
     def make_core(self, params: dict) -> WingSim:
         """The simulation core for the declared parameters (a subclass may
@@ -443,14 +477,28 @@ class WingNode(Node):
             self.mirror = None
 
 
+def make_executor(kind: str = "single"):
+    """The executor of the ``executor`` parameter: ``single`` rclpy's
+    SingleThreadedExecutor; ``events`` its experimental EventsExecutor
+    (it must be spun from the main thread).  Measured here (docs/node.md
+    "Timing"): a 1 kHz timer costs 0.4-0.5 ms of CPU per wake-up in the
+    single-threaded executor's Python wait-set loop, 0.1 ms in the events
+    executor."""
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    from rclpy.executors import SingleThreadedExecutor
+    return SingleThreadedExecutor()
+
+
 def run(node, executor=None) -> int:
-    """Spin ``node`` with a SingleThreadedExecutor until shutdown, SIGINT,
-    SIGTERM or ``stop_after``."""
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    """Spin ``node`` until shutdown, SIGINT, SIGTERM or ``stop_after``, with
+    ``executor`` or the one its ``executor`` parameter names."""
+    from rclpy.executors import ExternalShutdownException
 
     own = executor is None
     if own:
-        executor = SingleThreadedExecutor()
+        executor = make_executor(node.p.get("executor", "single"))
     executor.add_node(node)
     try:
         while rclpy.ok() and not node.finished:

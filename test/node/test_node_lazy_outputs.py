@@ -34,3 +34,22 @@ def test_topics_without_subscribers_cost_nothing(probe, inproc_node, tmp_path, m
     f = wrench[-1][1].wrench.force
     # held at its static equilibrium the 1 m, 1 kg/m wing hangs its weight on the root
     assert np.isfinite([f.x, f.y, f.z]).all() and f.z == pytest.approx(-9.81, rel=1e-4)
+
+
+def test_events_executor_runs_the_node_to_stop_after(start_node, tiny_model, tmp_path):
+    """``executor: events`` spins the process with rclpy's EventsExecutor:
+    the node ticks until stop_after and exits cleanly with its summary;
+    a value outside single | events is refused at start-up."""
+    import subprocess
+    import sys
+
+    from conftest import child_env
+    node = start_node({"model_file": str(tiny_model), "executor": "events",
+                       "stop_after": 0.3})
+    assert node.proc.wait(60) == 0
+    log = node.log()
+    assert "30 ticks, simulated 0.300 s" in log and "tick time median" in log
+    bad = subprocess.run([sys.executable, "-m", "strainbeam_ros.node.wing_node", "--ros-args",
+                          "-p", "executor:=multi", "-p", f"model_file:={tiny_model}"],
+                         capture_output=True, text=True, env=child_env(), timeout=60)
+    assert bad.returncode == 2 and "executor" in bad.stderr

@@ -41,3 +41,5 @@
     max_airspeed: 200.0       # m/s: larger air_velocity / gust messages are rejected
     min_airspeed: 1.0         # m/s: slower air_velocity (or air velocity with gust) is rejected
     max_flap_deflection: 0.6  # rad on flaps/<name>
+    # real-time headroom (docs/node.md "Timing")
+    executor: single          # single (rclpy SingleThreadedExecutor) | events (EventsExecutor, for 1 kHz)

@@ -28,7 +28,8 @@ Three parts (``--only startup,one,three`` picks some):
   ``body_imu`` as above; overruns per node.
 
 ``--executor`` (default ``events``) sets the nodes' ``executor`` parameter
-for those runs (``single`` is the node's default).  ``--consume`` subscribes this process to topics of every node (e.g.
+for those runs (``single`` is the node's default).  ``--consume``
+subscribes this process to topics of every node (e.g.
 ``strain,root_wrench/wing``): a node builds and publishes only topics with
 a subscriber and evaluates the root wrench / IMU readings only when one of
 those topics has one (docs/node.md "Timing"), so the figures without

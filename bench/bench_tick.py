@@ -15,7 +15,16 @@ root wrench and IMU readings, outputs) for:
   Peters inflow) trimmed, config/flight_demo.csv on gust and aileron;
 * ``aero+manoeuvre``: both.
 
+Each row also splits the mean tick into the solver's substeps
+(``Transient.step``), the root wrench and IMU readings
+(``Transient.outputs``, what ``wing_node`` evaluates only when a
+``root_wrench/*`` or ``imu/*`` topic has a subscriber) and the rest of the
+core (inputs, gauges, stamps, outputs).  ``--no-consumers`` runs the core
+as ``wing_node`` does with no subscriber on those topics
+(``WingSim.wants`` false: no readings, no lift arrows).
+
 Usage:  python3 bench/bench_tick.py [--ticks 400] [--dt 0.0025] [--rate 100]
+                                    [--no-consumers]
 """
 
 import argparse
@@ -43,11 +52,30 @@ class Clock:
         return self.t
 
 
-def run(model_file, motion, air, ticks, dt, rate):
+class Timed:
+    """Wraps a stepper method to add its wall time to ``acc[-1]``."""
+
+    def __init__(self, fn, acc):
+        self.fn, self.acc = fn, acc
+
+    def __call__(self, *a, **k):
+        t0 = time.perf_counter()
+        try:
+            return self.fn(*a, **k)
+        finally:
+            self.acc[-1] += time.perf_counter() - t0
+
+
+def run(model_file, motion, air, ticks, dt, rate, consumers=True):
     clock = Clock()
     p = {**defaults(), "model_file": model_file, "start_static": True, "dt": dt,
          "rate_hz": rate}
     sim = WingSim.from_params(p, clock=clock, stamp_clock=lambda: int(clock.t * 1e9))
+    if not consumers:
+        sim.wants = lambda kind: False
+    steps, outs = [], []
+    sim.transient.step = Timed(sim.transient.step, steps)
+    sim.transient.outputs = Timed(sim.transient.outputs, outs)
     costs = []
     for k in range(ticks):
         t = k / rate
@@ -59,12 +87,16 @@ def run(model_file, motion, air, ticks, dt, rate):
             sim.receive_gust(g)
             for name, d in air.flaps_at(t).items():
                 sim.receive_flap(name, d)
+        steps.append(0.0)
+        outs.append(0.0)
         t0 = time.perf_counter()
         sim.tick()
         costs.append(time.perf_counter() - t0)
         clock.t += 1.0 / rate
     c = 1e3 * np.array(costs[10:])
-    return c.mean(), np.percentile(c, 95), c.max(), sim.solver_failures
+    st, ou = 1e3 * np.mean(steps[10:]), 1e3 * np.mean(outs[10:])
+    return c.mean(), np.percentile(c, 95), c.max(), sim.solver_failures, (st, ou,
+                                                                          c.mean() - st - ou)
 
 
 def main():
@@ -72,18 +104,24 @@ def main():
     ap.add_argument("--ticks", type=int, default=400)
     ap.add_argument("--dt", type=float, default=0.0025)
     ap.add_argument("--rate", type=float, default=100.0)
+    ap.add_argument("--no-consumers", action="store_true",
+                    help="no subscriber on root_wrench / imu / markers (WingSim.wants false)")
     a = ap.parse_args()
     man = read_motion_csv(os.path.join(REPO, "config", "manoeuvre.csv"))
     air = read_motion_csv(os.path.join(REPO, "config", "flight_demo.csv"))
     flying = os.path.join(REPO, "config", "hale_wing_flight.yaml")
     period = 1e3 / a.rate
     print(f"{a.ticks} ticks at {a.rate:g} Hz (period {period:.1f} ms), dt {a.dt:g} s "
-          f"({int(round(1 / (a.rate * a.dt)))} substeps), one BLAS thread")
+          f"({int(round(1 / (a.rate * a.dt)))} substeps), one BLAS thread, "
+          f"{'no consumers of the flight outputs' if a.no_consumers else 'all outputs'}")
     for name, mf, m, ai in (("rest", "", None, None), ("manoeuvre", "", man, None),
                             ("aero", flying, None, air), ("aero+manoeuvre", flying, man, air)):
-        mean, p95, mx, fails = run(mf, m, ai, a.ticks, a.dt, a.rate)
+        mean, p95, mx, fails, (st, ou, rest) = run(mf, m, ai, a.ticks, a.dt, a.rate,
+                                                   not a.no_consumers)
         print(f"  {name:15s} mean {mean:6.2f} ms  p95 {p95:6.2f} ms  max {mx:6.2f} ms  "
               f"({100 * mean / period:.0f} % of the period; solver failures {fails})")
+        print(f"  {'':15s} of the mean: step {st:.3f}, flight outputs {ou:.3f}, rest of the "
+              f"core {rest:.3f} ms")
 
 
 if __name__ == "__main__":

@@ -132,7 +132,6 @@ def test_pose_array_refilled_in_place_equals_a_new_one():
     Pose objects) with what a new message would hold; another node count
     gives a new message."""
     from strainbeam_ros.node import messages as ros_msgs
-    from strainbeam_ros.viz.geometry import quaternions_from_axes  # noqa: F401
     rng = np.random.default_rng(1)
 
     def frames(n):

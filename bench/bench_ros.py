@@ -308,6 +308,8 @@ def main():
     ap.add_argument("--three-seconds", type=float, default=60.0,
                     help="simulated seconds of the three-node run")
     ap.add_argument("--dt", type=float, default=0.001, help="dt of the 1 kHz run")
+    ap.add_argument("--one-model", default=os.path.join(CONFIG, "hale_wing_flight.yaml"),
+                    help="model of the 1 kHz run (default: the flying wing)")
     ap.add_argument("--three-dt", type=float, default=0.004, help="dt of the 250 Hz nodes")
     ap.add_argument("--launches", type=int, default=3)
     ap.add_argument("--imu-rate", type=float, default=250.0,
@@ -336,11 +338,14 @@ def main():
             startup(probe, a.launches, log_dir)
         flying = os.path.join(CONFIG, "hale_wing_flight.yaml")
         if "one" in parts:
-            print(f"one wing_node: hale_wing_flight.yaml (air loads, Peters inflow, trimmed, "
-                  f"start_static), rate_hz 1000, dt {a.dt:g} s, {a.seconds:g} s simulated, "
+            what = ("hale_wing_flight.yaml (air loads, Peters inflow, trimmed, start_static)"
+                    if os.path.samefile(a.one_model, flying)
+                    else os.path.basename(a.one_model) + " (start_static)")
+            print(f"one wing_node: {what}, rate_hz 1000, dt {a.dt:g} s, "
+                  f"{a.seconds:g} s simulated, "
                   f"body_imu at {a.imu_rate:g} Hz, executor {a.executor}, consumed: "
                   f"{', '.join(consume) or 'none'}")
-            res = run_nodes(probe, [("", {"model_file": flying, "rate_hz": 1000.0,
+            res = run_nodes(probe, [("", {"model_file": a.one_model, "rate_hz": 1000.0,
                                           "dt": a.dt, "start_static": True,
                                           "executor": a.executor})],
                             a.seconds, a.imu_rate, consume, log_dir)

@@ -252,7 +252,7 @@ TABLE = [
     Param("executor", "single",
           "Executor that spins the node: single (rclpy's SingleThreadedExecutor) or events "
           "(rclpy's experimental EventsExecutor: about 0.1 ms of CPU per wake-up against "
-          "0.4-0.5 ms, for rate_hz of several hundred Hz and more).", False, check=_executor),
+          "0.7 ms here, for rate_hz of several hundred Hz and more).", False, check=_executor),
 ]
 BY_NAME = {p.name: p for p in TABLE}
 #: (name, default, description, runtime) rows, as before the table existed

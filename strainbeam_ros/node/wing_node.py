@@ -40,14 +40,13 @@ from geometry_msgs.msg import (AccelStamped, PoseArray, TwistStamped,  # noqa: E
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange,  # noqa: E402
                                 ParameterDescriptor, SetParametersResult)
 from rclpy.clock import Clock, ClockType  # noqa: E402
-from rclpy.event_handler import (PublisherEventCallbacks,  # noqa: E402
-                                 SubscriptionEventCallbacks)
+from rclpy.event_handler import PublisherEventCallbacks  # noqa: E402
 from rclpy.exceptions import (InvalidParameterTypeException,  # noqa: E402
                               InvalidParameterValueException, ParameterUninitializedException)
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E402
-                       ReliabilityPolicy, qos_policy_name_from_kind, qos_profile_sensor_data)
+                       ReliabilityPolicy, qos_profile_sensor_data)
 from rosgraph_msgs.msg import Clock as ClockMsg  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray  # noqa: E402
@@ -250,30 +249,21 @@ class WingNode(Node):
             + (f"; rerun {p['rerun_mode']}: {self.mirror.target}" if self.mirror else ""))
 
     # QoS event handlers: rclpy gives every publisher and subscription two by
-    # default (incompatible QoS, incompatible type) and its executor adds
-    # each to the wait set on every spin in Python: 34 of them cost the
-    # default wing's node about 0.4 ms per wake-up, a 1 kHz timer lost 20 %
-    # of its periods to it.  Kept: the incompatible-QoS warning of the
-    # reliable input subscriptions (a best-effort load publisher would be
-    # ignored silently); the peer of an output or of a best-effort input
-    # (which matches any publisher) reports a mismatch on its side.
+    # default (incompatible QoS, incompatible type) and its single-threaded
+    # executor adds each to the wait set in Python on every spin (34 of them
+    # cost the default wing's node 0.7-0.85 ms of CPU per wake-up).  The output
+    # publishers get none: a subscriber with an incompatible QoS reports the
+    # mismatch on its side.  The input subscriptions keep rclpy's defaults:
+    # with custom event callbacks on them the process crashed (SIGSEGV) about
+    # once in ten SIGINT stops after load_player traffic here, as in
+    # ros2/rclpy#1644, never with the defaults.
     def _publisher(self, msg_type, topic, qos):
         return self.create_publisher(
             msg_type, topic, qos,
             event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
 
     def _subscription(self, msg_type, topic, callback, qos):
-        cbs = SubscriptionEventCallbacks(use_default_callbacks=False)
-        if qos.reliability == ReliabilityPolicy.RELIABLE:
-            full = self.resolve_topic_name(topic)
-
-            def incompatible(event, topic=full):
-                self.get_logger().warning(
-                    f"a publisher on {topic} offers an incompatible QoS (policy "
-                    f"{qos_policy_name_from_kind(event.last_policy_kind)}): its messages "
-                    "are not received")
-            cbs.incompatible_qos = incompatible
-        return self.create_subscription(msg_type, topic, callback, qos, event_callbacks=cbs)
+        return self.create_subscription(msg_type, topic, callback, qos)
 
     def make_core(self, params: dict) -> WingSim:
         """The simulation core for the declared parameters (a subclass may
@@ -481,7 +471,7 @@ def make_executor(kind: str = "single"):
     """The executor of the ``executor`` parameter: ``single`` rclpy's
     SingleThreadedExecutor; ``events`` its experimental EventsExecutor
     (it must be spun from the main thread).  Measured here (docs/node.md
-    "Timing"): a 1 kHz timer costs 0.4-0.5 ms of CPU per wake-up in the
+    "Timing"): a 1 kHz timer costs 0.7 ms of CPU (0.4 ms for a bare node) per wake-up in the
     single-threaded executor's Python wait-set loop, 0.1 ms in the events
     executor."""
     if kind == "events":

@@ -40,7 +40,6 @@ from geometry_msgs.msg import (AccelStamped, PoseArray, TwistStamped,  # noqa: E
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange,  # noqa: E402
                                 ParameterDescriptor, SetParametersResult)
 from rclpy.clock import Clock, ClockType  # noqa: E402
-from rclpy.event_handler import PublisherEventCallbacks  # noqa: E402
 from rclpy.exceptions import (InvalidParameterTypeException,  # noqa: E402
                               InvalidParameterValueException, ParameterUninitializedException)
 from rclpy.node import Node  # noqa: E402
@@ -248,19 +247,14 @@ class WingNode(Node):
             + (f", /clock lockstep x{p['realtime_factor']:g}" if p["publish_clock"] else "")
             + (f"; rerun {p['rerun_mode']}: {self.mirror.target}" if self.mirror else ""))
 
-    # QoS event handlers: rclpy gives every publisher and subscription two by
-    # default (incompatible QoS, incompatible type) and its single-threaded
-    # executor adds each to the wait set in Python on every spin (34 of them
-    # cost the default wing's node 0.7-0.85 ms of CPU per wake-up).  The output
-    # publishers get none: a subscriber with an incompatible QoS reports the
-    # mismatch on its side.  The input subscriptions keep rclpy's defaults:
-    # with custom event callbacks on them the process crashed (SIGSEGV) about
-    # once in ten SIGINT stops after load_player traffic here, as in
-    # ros2/rclpy#1644, never with the defaults.
+    # rclpy's default QoS event handlers are kept on every publisher and
+    # subscription: its single-threaded executor walks them in Python on
+    # every wake-up (two per entity, part of its 0.7 ms per wake-up here),
+    # but with them off the process crashed (SIGSEGV) at SIGINT in about one
+    # stop in ten here (cf. ros2/rclpy#1644); executor: events avoids the
+    # cost instead.
     def _publisher(self, msg_type, topic, qos):
-        return self.create_publisher(
-            msg_type, topic, qos,
-            event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+        return self.create_publisher(msg_type, topic, qos)
 
     def _subscription(self, msg_type, topic, callback, qos):
         return self.create_subscription(msg_type, topic, callback, qos)

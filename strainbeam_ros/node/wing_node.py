@@ -145,7 +145,16 @@ class WingNode(Node):
 
     def _setup(self):
         p = self.p = self._declare()
+        if p["executor"] == "events":
+            try:
+                from rclpy.experimental import EventsExecutor  # noqa: F401
+            except ImportError as exc:      # older rclpy releases have none
+                raise StartupError(f"executor events: this rclpy has no EventsExecutor "
+                                   f"({first_line(exc)}); use executor single") from exc
         self.core = core = self.make_core(p)
+        # optional outputs are evaluated only when something consumes them
+        core.wants = self._wants
+        self._pubs_ready = False
         model = self.model = core.model
         self.model_file = core.model_file
         self.extent = model_extent(model)
@@ -158,8 +167,8 @@ class WingNode(Node):
                     app_id="strainbeam_ros", recording_id=f"{fq}-{os.getpid()}-{time.time_ns()}",
                     gauge_names=core.gauge_names,
                     root_members=[m.name for m in model.members if m.parent is None]
-                    if core.readings is not None else (),
-                    imu_names=[u.name for u in model.imus] if core.readings is not None
+                    if core.has_flight_outputs else (),
+                    imu_names=[u.name for u in model.imus] if core.has_flight_outputs
                     else ())
             except (RerunUnavailable, ValueError, OSError) as exc:
                 raise StartupError(f"rerun_mode {p['rerun_mode']}: {exc}") from exc
@@ -170,51 +179,53 @@ class WingNode(Node):
         self.n_prev_load_markers = 0
         self.member_nodes = [np.asarray(model.member_nodes(m.name)) for m in model.members]
         # ROS interfaces (only once everything above succeeded)
-        self.pub_poses = self.create_publisher(PoseArray, "poses", QOS_STREAM)
-        self.pub_strain = self.create_publisher(Float64MultiArray, "strain", QOS_STREAM)
-        self.pub_gauges = self.create_publisher(Float64MultiArray, "gauges", QOS_STREAM)
-        self.pub_markers = self.create_publisher(MarkerArray, "markers", QOS_MARKERS)
-        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS_DIAG)
-        self.pub_clock = (self.create_publisher(ClockMsg, "/clock", QOS_CLOCK)
+        self.pub_poses = self._publisher(PoseArray, "poses", QOS_STREAM)
+        self.pub_strain = self._publisher(Float64MultiArray, "strain", QOS_STREAM)
+        self.pub_gauges = self._publisher(Float64MultiArray, "gauges", QOS_STREAM)
+        self.pub_markers = self._publisher(MarkerArray, "markers", QOS_MARKERS)
+        self.pub_diag = self._publisher(DiagnosticArray, "/diagnostics", QOS_DIAG)
+        self.pub_clock = (self._publisher(ClockMsg, "/clock", QOS_CLOCK)
                           if p["publish_clock"] else None)
         self.station_topics = {n: "loads/" + topic_token(n) for n in model.stations}
         self.member_topics = {m.name: "distributed_loads/" + topic_token(m.name)
                               for m in model.members}
-        self.subs = [self.create_subscription(
+        self.subs = [self._subscription(
             WrenchStamped, topic, lambda msg, n=name, tp=topic: self._on_load(
                 core.receive_point_load, n, tp, msg), QOS_LOADS)
             for name, topic in self.station_topics.items()]
-        self.subs += [self.create_subscription(
+        self.subs += [self._subscription(
             WrenchStamped, topic, lambda msg, n=name, tp=topic: self._on_load(
                 core.receive_distributed_load, n, tp, msg), QOS_LOADS)
             for name, topic in self.member_topics.items()]
         # flight stack (docs/node.md "Flight stack"): best-effort subscriptions
         # match both reliable and best-effort publishers (a PX4 bridge is the
         # latter); nodal_loads is a load like the others (reliable)
-        self.subs.append(self.create_subscription(Imu, "body_imu", self._on_body_imu,
+        self.subs.append(self._subscription(Imu, "body_imu", self._on_body_imu,
                                                   QOS_STREAM))
-        self.subs.append(self.create_subscription(AccelStamped, "body_accel",
+        self.subs.append(self._subscription(AccelStamped, "body_accel",
                                                   self._on_body_accel, QOS_STREAM))
-        self.subs.append(self.create_subscription(Float64MultiArray, "nodal_loads",
+        self.subs.append(self._subscription(Float64MultiArray, "nodal_loads",
                                                   self._on_nodal_loads, QOS_LOADS))
-        self.pub_root = {m.name: self.create_publisher(
+        self.pub_root = {m.name: self._publisher(
             WrenchStamped, "root_wrench/" + topic_token(m.name), QOS_STREAM)
             for m in model.members if m.parent is None}
         self.flap_topics = {}
         if core.aero is not None:
             # air loads (docs/node.md "Air loads"): air data and gust are flight
             # data (sensor QoS); a flap command is a held input like a load
-            self.subs.append(self.create_subscription(
+            self.subs.append(self._subscription(
                 TwistStamped, "air_velocity", self._on_air_velocity, QOS_STREAM))
-            self.subs.append(self.create_subscription(
+            self.subs.append(self._subscription(
                 Vector3Stamped, "gust", self._on_gust, QOS_STREAM))
             self.flap_topics = {n: "flaps/" + topic_token(n) for n in core.aero.flap_names}
-            self.subs += [self.create_subscription(
+            self.subs += [self._subscription(
                 Float64, topic, lambda msg, n=name, tp=topic: self._on_flap(n, tp, msg),
                 QOS_LOADS) for name, topic in self.flap_topics.items()]
         self.lift_scale = None
-        self.pub_imu = {u.name: self.create_publisher(Imu, "imu/" + topic_token(u.name),
+        self.pub_imu = {u.name: self._publisher(Imu, "imu/" + topic_token(u.name),
                                                       QOS_STREAM) for u in model.imus}
+        self._poses_msg = None             # refilled tick after tick (messages.pose_array)
+        self._pubs_ready = True
         self.srv_reset = self.create_service(Trigger, "~/reset", self._srv_reset)
         self.srv_pause = self.create_service(SetBool, "~/pause", self._srv_pause)
         self.srv_static = self.create_service(Trigger, "~/solve_static", self._srv_static)
@@ -235,6 +246,18 @@ class WingNode(Node):
             f"gauges {len(core.gauges)}; {p['rate_hz']:g} Hz, dt {p['dt']:g} s"
             + (f", /clock lockstep x{p['realtime_factor']:g}" if p["publish_clock"] else "")
             + (f"; rerun {p['rerun_mode']}: {self.mirror.target}" if self.mirror else ""))
+
+    # rclpy's default QoS event handlers are kept on every publisher and
+    # subscription: its single-threaded executor walks them in Python on
+    # every wake-up (two per entity, part of its 0.7 ms per wake-up here),
+    # but with them off the process crashed (SIGSEGV) at SIGINT in about one
+    # stop in ten here (cf. ros2/rclpy#1644); executor: events avoids the
+    # cost instead.
+    def _publisher(self, msg_type, topic, qos):
+        return self.create_publisher(msg_type, topic, qos)
+
+    def _subscription(self, msg_type, topic, callback, qos):
+        return self.create_subscription(msg_type, topic, callback, qos)
 
     def make_core(self, params: dict) -> WingSim:
         """The simulation core for the declared parameters (a subclass may
@@ -308,25 +331,50 @@ class WingNode(Node):
     def _on_timer(self):
         self.core.tick(publish=self._publish)
 
+    def _wants(self, kind: str) -> bool:
+        """The core's ``wants``: the flight outputs (root wrench, IMU
+        readings) and the lift arrows are evaluated only for the rerun
+        mirror or a subscriber (about a solver step each at 1 kHz)."""
+        if self.mirror is not None or not self._pubs_ready:
+            return True
+        if kind == "flight":
+            return any(pub.get_subscription_count() > 0
+                       for pub in (*self.pub_root.values(), *self.pub_imu.values()))
+        if kind == "lift":
+            return self.pub_markers.get_subscription_count() > 0
+        return True
+
     def _publish(self, out):
+        # a topic without a subscriber costs nothing: its message is neither
+        # built nor published (a pose array of 17 nodes is 0.3 ms to build
+        # and 0.2 ms to publish, more than a 1 kHz tick can spare; markers
+        # several ms); the counts are DDS matches, a few us each
         stamp = ros_msgs.time_from_ns(out.stamp_ns)
         if self.pub_clock is not None:
             self.pub_clock.publish(ClockMsg(clock=stamp))
-        self.pub_poses.publish(ros_msgs.pose_array(out.H, self.frame_id, stamp))
-        self.pub_strain.publish(ros_msgs.multiarray(out.eps, ("element", "component")))
-        self.pub_gauges.publish(ros_msgs.multiarray(out.gauges, ("gauge",)))
+        if self.pub_poses.get_subscription_count():
+            self._poses_msg = ros_msgs.pose_array(out.H, self.frame_id, stamp,
+                                                  reuse=self._poses_msg)
+            self.pub_poses.publish(self._poses_msg)
+        if self.pub_strain.get_subscription_count():
+            self.pub_strain.publish(ros_msgs.multiarray(out.eps, ("element", "component")))
+        if self.pub_gauges.get_subscription_count():
+            self.pub_gauges.publish(ros_msgs.multiarray(out.gauges, ("gauge",)))
         if out.root_force is not None:
             for i, name in enumerate(out.root_members):
                 pub = self.pub_root.get(name)
-                if pub is not None:
+                if pub is not None and pub.get_subscription_count():
                     pub.publish(ros_msgs.wrench_stamped(out.root_force[i], out.root_moment[i],
                                                         self.frame_id, stamp))
             for i, name in enumerate(out.imus):
+                pub = self.pub_imu[name]
+                if not pub.get_subscription_count():
+                    continue
                 q = None if out.imu_orientation is None else out.imu_orientation[i]
-                self.pub_imu[name].publish(ros_msgs.imu_message(
+                pub.publish(ros_msgs.imu_message(
                     out.imu_specific_force[i], out.imu_angular_velocity[i], q,
                     f"{self.frame_id}/{name}", stamp))
-        if out.markers_due:
+        if out.markers_due and self.pub_markers.get_subscription_count():
             o, v, kinds = load_arrows(self.model, out.H, out.point_loads, out.distributed_loads)
             ma = MarkerArray()
             ma.markers = ros_msgs.beam_markers(out.H, self.member_nodes, self.frame_id, stamp,
@@ -413,14 +461,28 @@ class WingNode(Node):
             self.mirror = None
 
 
+def make_executor(kind: str = "single"):
+    """The executor of the ``executor`` parameter: ``single`` rclpy's
+    SingleThreadedExecutor; ``events`` its experimental EventsExecutor
+    (it must be spun from the main thread).  Measured here (docs/node.md
+    "Timing"): a 1 kHz timer costs 0.7 ms of CPU (0.4 ms for a bare node) per wake-up in the
+    single-threaded executor's Python wait-set loop, 0.1 ms in the events
+    executor."""
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    from rclpy.executors import SingleThreadedExecutor
+    return SingleThreadedExecutor()
+
+
 def run(node, executor=None) -> int:
-    """Spin ``node`` with a SingleThreadedExecutor until shutdown, SIGINT,
-    SIGTERM or ``stop_after``."""
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    """Spin ``node`` until shutdown, SIGINT, SIGTERM or ``stop_after``, with
+    ``executor`` or the one its ``executor`` parameter names."""
+    from rclpy.executors import ExternalShutdownException
 
     own = executor is None
     if own:
-        executor = SingleThreadedExecutor()
+        executor = make_executor(node.p.get("executor", "single"))
     executor.add_node(node)
     try:
         while rclpy.ok() and not node.finished:

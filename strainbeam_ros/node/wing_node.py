@@ -329,6 +329,10 @@ class WingNode(Node):
         self._warn_rejected(topic, self.core.receive_flap(name, msg.data))
 
     def _on_timer(self):
+        # a timer that fires while SIGINT shuts the context down would call
+        # into publishers whose context is gone
+        if not self.context.ok():
+            return
         self.core.tick(publish=self._publish)
 
     def _wants(self, kind: str) -> bool:
@@ -408,6 +412,8 @@ class WingNode(Node):
                                    lift=out.lift)
 
     def _publish_diagnostics(self):
+        if not self.context.ok():
+            return
         rep = self.core.report(rerun_dropped=self.mirror.dropped if self.mirror else 0)
         st = DiagnosticStatus(level=LEVELS[rep.level], message=rep.message,
                               name=f"{self.get_fully_qualified_name().lstrip('/')}: simulation",

@@ -11,6 +11,7 @@ sent, the receipt time after it arrives in another process; both clocks
 are the same system clock, read 2 ms apart at most in the wrong order.
 """
 
+import os
 import time
 
 import numpy as np
@@ -64,16 +65,19 @@ def test_outputs_arrive_stamped_never_ahead(probe, start_node, tiny_model):
 
 
 def test_overrunning_ticks_are_counted_not_queued(probe, start_node, tiny_model):
-    """dt = 1e-4 s makes every tick 100 solver steps of the default wing, far longer than the
-    10 ms period: each tick still advances exactly 10 ms of simulated time
+    """dt = 1e-4 s makes every tick 100 solver steps of the flying wing (air loads and
+    inflow states), far longer than the 10 ms period: each tick still advances exactly 10 ms of simulated time
     (simulated time falls behind wall time, never runs ahead), skipped
     ticks are not replayed in a burst (a burst would arrive within a
     millisecond; each message here is at least a tick of work after the
     one before), and diagnostics reports the overruns with WARN.  A busier
     machine only makes ticks slower, which none of this minds."""
-    # the default wing: 100 steps of it take several times the 10 ms period
-    # (the tiny model's compiled steps are now too cheap to overrun reliably)
-    node = start_node({"rate_hz": 100.0, "dt": 1.0e-4})
+    # 100 steps of the flying wing take about 70 ms here (7x the period);
+    # the default wing's, about 8 ms with the compiled Newton loop, no
+    # longer overran reliably
+    flying = os.path.join(os.path.dirname(__file__), "..", "..", "config",
+                          "hale_wing_flight.yaml")
+    node = start_node({"rate_hz": 100.0, "dt": 1.0e-4, "model_file": os.path.abspath(flying)})
     poses = _collect_with_system_time(probe, "poses", PoseArray)
     diags = probe.diagnostics()
     wait_first(probe, poses, node)

@@ -481,9 +481,10 @@ def make_executor(kind: str = "single"):
     return SingleThreadedExecutor()
 
 
-def run(node, executor=None) -> int:
-    """Spin ``node`` until shutdown, SIGINT, SIGTERM or ``stop_after``, with
-    ``executor`` or the one its ``executor`` parameter names."""
+def run(node, executor=None, stop=None) -> int:
+    """Spin ``node`` until shutdown, SIGINT, SIGTERM, ``stop_after`` or
+    ``stop`` (a threading.Event: what :func:`main`'s signal handlers set),
+    with ``executor`` or the one its ``executor`` parameter names."""
     from rclpy.executors import ExternalShutdownException
 
     own = executor is None
@@ -491,7 +492,7 @@ def run(node, executor=None) -> int:
         executor = make_executor(node.p.get("executor", "single"))
     executor.add_node(node)
     try:
-        while rclpy.ok() and not node.finished:
+        while rclpy.ok() and not node.finished and not (stop is not None and stop.is_set()):
             try:
                 executor.spin_once(timeout_sec=0.25)
             except (KeyboardInterrupt, ExternalShutdownException):
@@ -539,12 +540,24 @@ def main(argv=None) -> int:
               "(parameters go after --ros-args, e.g. --ros-args -p rate_hz:=50.0)",
               file=sys.stderr)
         return 2
+    # SIGINT and SIGTERM end the spin loop from Python, and the node and
+    # the context are then torn down in order from this thread.  With
+    # rclpy's own handlers the context was shut down asynchronously under
+    # a waiting executor, which crashed the process (SIGSEGV) in about one
+    # stop in five here once ticks had become short enough for SIGINT to
+    # arrive mostly inside the wait (cf. ros2/rclpy#178, #253).
+    import signal
+    import threading
+    from rclpy.signals import SignalHandlerOptions
+    stop = threading.Event()
     try:
-        rclpy.init(args=args)
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:
         print(f"wing_node: error: cannot initialise ROS (bad --ros-args or params file?): "
               f"{first_line(exc)}", file=sys.stderr)
         return 2
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
     node = None
     rc = 0
     try:
@@ -553,7 +566,8 @@ def main(argv=None) -> int:
         except StartupError as exc:
             print(f"wing_node: error: {exc}", file=sys.stderr)
             return 2
-        rc = run(node)
+        if not stop.is_set():
+            rc = run(node, stop=stop)
     except KeyboardInterrupt:
         rc = 0
     finally:

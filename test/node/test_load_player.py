@@ -115,7 +115,7 @@ def test_sine_load_end_to_end(probe, start_node, tiny_model):
     probe.spin_until(lambda: latest_status(diags, "wing_node") is not None and
                      diag_values(latest_status(diags, "wing_node"))["active_point_loads"]
                      == "0", 10, "no active loads after the player")
-    assert node.stop() == 0
+    assert node.stop() == 0, node.log()
 
 
 def test_use_sim_time_follows_lockstep_clock(probe, start_node, tiny_model):

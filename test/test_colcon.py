@@ -64,7 +64,10 @@ def test_built_wing_node_runs_with_default_model(probe, start_node, colcon_ws):
     env.pop("STRAINBEAM_ROS_SHARE", None)
     node = start_node(cmd=["bash", "-c", f'. "{setup}" && exec "$0" "$@"', str(exe)], env=env)
     poses = probe.collect("poses", PoseArray)
-    wait_first(probe, poses, node, timeout=60, what="poses from the colcon-built wing_node")
+    # the installed copy has no kernel cache of its own yet: its first run
+    # compiles every numba kernel (about 30 s here idle, several times that
+    # with other jobs on the two cores; README "Performance")
+    wait_first(probe, poses, node, timeout=300, what="poses from the colcon-built wing_node")
     n_nodes = len(poses[-1][1].poses)
     assert n_nodes > 2
     assert node.stop() == 0, node.log()

@@ -846,8 +846,8 @@ class Transient:
         while True:
             has_lu = self._lu is not None
             status = _eom.newton_kernel(*eom.newton_topo, *terms, *eom.mass, q, v, qdd,
-                                        *(self._lu if has_lu else _NO_LU), has_lu, bp, gp, self.tol, self.max_iter, info, resume,
-                                        *bufs, d)
+                                        *(self._lu if has_lu else _NO_LU), has_lu, bp, gp,
+                                        self.tol, self.max_iter, info, resume, *bufs, d)
             if status != _eom.NEED_TANGENT:
                 break
             self._lu = self._tangent(q, h, bp, gp)

@@ -123,14 +123,10 @@ def test_compiled_loop_matches_python_loop():
             its_s.append(slow.stats["iterations"])
         assert its_f == its_s
         assert fast.stats["factorizations"] == slow.stats["factorizations"] > 1
-        span = np.abs(fast.q - model_eps0(fast)).max()
+        span = np.abs(fast.q - fast.sys.eps0).max()
         assert span > 1e-3
         np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-12 * span)
         np.testing.assert_allclose(fast.v, slow.v, rtol=0, atol=1e-10 * np.abs(fast.v).max())
-
-
-def model_eps0(sim):
-    return sim.sys.eps0
 
 
 def test_outputs_reuse_the_last_evaluation():

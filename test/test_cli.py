@@ -5,7 +5,7 @@ subprocess and check: non-zero exit (2 input, 3 solver), exactly one line
 on stderr naming the file, key and reason, no traceback.  Success paths
 check the documented JSON keys and CSV columns; their physics is checked
 loosely here against Euler-Bernoulli (Table 1 beam, first flap frequency
-1.8751^2 sqrt(EI_y/(m L^4)) / 2 pi = 12.52 Hz, formulation.md Sec. 8) and
+1.8751^2 sqrt(EI_y/(m L^4)) / 2 pi = 12.52 Hz, docs/validation.md) and
 in depth by the solver tests.
 """
 
@@ -249,7 +249,7 @@ def test_transient_csv_to_stdout_subprocess():
                 "root_upper.strain", "iterations"):
         assert col in rows[0], col
     assert float(rows[0]["tip.x"]) == pytest.approx(1.0)
-    # F_z = 30 sin(20 t) pushes the tip up: z > 0 and k_y < 0 (formulation.md Sec. 2)
+    # F_z = 30 sin(20 t) pushes the tip up: z > 0 and k_y < 0 (docs/theory/beam.md Sec. 2)
     assert float(rows[-1]["tip.z"]) > 0 and float(rows[-1]["beam.root.k_y"]) < 0
 
 
@@ -300,7 +300,7 @@ def test_constraint_reactions_in_json(tmp_path, capsys):
 
 
 def test_progress_bar_only_on_a_terminal():
-    from strainbeam_ros.cli import _Progress
+    from strainbeam_ros.cli import Progress as _Progress
 
     class Tty(io.StringIO):
         def isatty(self):

@@ -33,12 +33,14 @@ ALLOWED = {
     "formats": {"errors", "beam"},
     "viz": {"errors", "beam"},
     "node": {"errors", "beam", "formats", "viz", "resources"},
+    "cli": {"errors", "beam", "formats", "resources", "__version__"},
 }
 #: third-party packages a layer must never import, at any depth
 FORBIDDEN = {
     "beam": {"rclpy", "rerun", "yaml"},
     "formats": {"rclpy", "rerun"},
     "viz": {"rclpy"},
+    "cli": {"rclpy", "rerun"},
 }
 
 
@@ -66,7 +68,7 @@ def _imports(path: Path):
 
 
 def _layer_files(layer):
-    return sorted((PKG / layer).glob("*.py"))
+    return sorted((PKG / layer).rglob("*.py"))
 
 
 @pytest.mark.parametrize("layer", sorted(ALLOWED))
@@ -90,9 +92,9 @@ def test_every_module_is_in_a_layer():
     """New modules go into a layer; the top level keeps only the entry
     points and what every layer shares."""
     top = sorted(p.name for p in PKG.glob("*.py"))
-    assert top == ["__init__.py", "__main__.py", "cli.py", "errors.py", "resources.py"]
+    assert top == ["__init__.py", "__main__.py", "errors.py", "resources.py"]
     assert sorted(p.name for p in PKG.iterdir() if p.is_dir() and p.name != "__pycache__") == \
-        ["beam", "formats", "node", "viz"]
+        ["beam", "cli", "formats", "node", "viz"]
 
 
 def _loaded_after_import(modules):

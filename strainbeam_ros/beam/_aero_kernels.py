@@ -4,7 +4,7 @@ The only implementation of the node-level load function of a strip and of
 its derivatives; :mod:`.aero` holds the model (strips, inflow matrices,
 generalized matrices) and the Python API, this module the loops over
 strips.  Formulas, frames and symbols as in the :mod:`.aero` module
-docstring (aeroelastic-notes.md Secs. 2.2-2.3).
+docstring (docs/theory/aerodynamics.md Secs. 2-3).
 
 One strip's loads depend only on its own node's H, H', H'', its own inflow
 states, the flap deflections, the gust at the strip and the (real) body

@@ -4,7 +4,7 @@ The only implementation of the residual of one state,
 
     r = J^T (M (J qdd + J' qd + H_b) - f(H)) + K (q - eps0) + C qd,
 
-(formulation.md Sec. 4; H_b the body-motion acceleration of
+(docs/theory/equations-of-motion.md; H_b the body-motion acceleration of
 beam/body_motion.py, f the applied loads of ``BeamSystem.node_load_matrix``)
 and of the Newton iterations of one generalized-alpha step of an
 unconstrained structural model (beam/transient.py).  Both are built from

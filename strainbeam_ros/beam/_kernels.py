@@ -1,4 +1,4 @@
-"""Compiled (numba) kernels of the kinematics (formulation.md Secs. 2-3).
+"""Compiled (numba) kernels of the kinematics (docs/theory/beam.md Secs. 2-3).
 
 The only implementation of the element exponentials and of the tree
 recursions behind :mod:`.kinematics`; that module holds the topology and

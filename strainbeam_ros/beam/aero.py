@@ -1,12 +1,12 @@
 """Strip-theory aerodynamics that follow the deformation.
 
-Implements ``/work/shared/reference/aeroelastic-notes.md`` Secs. 1-2, 4-5:
+Implements ``docs/theory/aerodynamics.md``:
 one strip per node of every lifting member, each strip seeing the air
 velocity relative to its own section (freestream, body motion, the node's
 elastic velocity, gust), with thin-airfoil unsteady loads in the
-large-motion lift/drag form (notes Sec. 2.2) and Peters' finite-state
+large-motion lift/drag form (docs/theory/aerodynamics.md Sec. 2) and Peters' finite-state
 inflow (Peters, Karunamoorthy & Cao 1995) in the acceleration-free ``mu``
-form (notes Sec. 2.3), or quasi-steady (``lambda_0 = 0``).
+form (docs/theory/aerodynamics.md Sec. 3), or quasi-steady (``lambda_0 = 0``).
 
 Frames and signs
 ----------------
@@ -44,7 +44,7 @@ x p) + 2 w_B x p' + p''``.  The structural ``linear_acceleration`` of a
 BodyMotion is *not* fed to the air: it loads the structure only (what the
 air sees of B's translation is ``V_inf`` and ``v_B``).
 
-Loads (per unit span, notes Sec. 2.2; N, N m per m)::
+Loads (per unit span, docs/theory/aerodynamics.md Sec. 2; N, N m per m)::
 
     Gamma_v = V (alpha - alpha_0) + b (1/2 - a) omega - lambda_0
     L = rho b cl_alpha V Gamma_v + q c cl_delta delta           along e_L
@@ -180,7 +180,7 @@ REST = BodyVelocity()
 
 
 # --------------------------------------------------------------------------
-# Peters finite-state inflow (notes Sec. 2.3)
+# Peters finite-state inflow (docs/theory/aerodynamics.md Sec. 3)
 # --------------------------------------------------------------------------
 
 def peters_matrices(N: int):
@@ -452,7 +452,7 @@ class AeroModel:
 
     def steady_states(self, H, v_gust=None, body: BodyVelocity = None):
         """Inflow states of the steady state at rest (lambda = 0):
-        mu = -g w34 (notes Sec. 2.3: *not* mu = 0)."""
+        mu = -g w34 (docs/theory/aerodynamics.md Sec. 3: *not* mu = 0)."""
         _, _, d = self.strip_loads(H, steady=True, details=True, v_gust=v_gust, body=body)
         mu = -np.outer(d["w34"], self.g)
         mu[self.quasi] = 0.0
@@ -519,7 +519,7 @@ class AeroModel:
                       v_gust=None, vdot_gust=None, body: BodyVelocity = None):
         """Linearization about the state at rest ``st`` (order 2) with inflow
         states ``mu0`` (default the steady ones).  Generalized matrices
-        (notes Sec. 8): ``K_A = dR_A/d eps``, ``C_A = dR_A/d eps'``,
+        (docs/theory/linearization.md): ``K_A = dR_A/d eps``, ``C_A = dR_A/d eps'``,
         ``M_A = -dR_A/d eps''`` (n_s, n_s), ``G_mu = dR_A/d mu`` (n_s, n_mu)
         and the inflow rows ``mu' = W_eps d eps + W_epsd d eps' + A_mu mu``
         over the unsteady strips' states (n_mu = N n_unsteady, strip-major),

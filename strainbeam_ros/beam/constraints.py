@@ -1,4 +1,4 @@
-"""Displacement constraints (paper Sec. 2.7, formulation.md Sec. 6).
+"""Displacement constraints (paper Sec. 2.7; docs/theory/constraints.md).
 
 Each constraint contributes an independent set of equations Phi(eps) = 0:
 

@@ -1,6 +1,6 @@
 """Linear aeroelastic model about a static equilibrium; flutter and divergence.
 
-Notes Sec. 8 (``aeroelastic-notes.md``): about the static aeroelastic
+``docs/theory/linearization.md``: about the static aeroelastic
 equilibrium ``eps_s`` at a flight speed (steady air loads, lambda = 0, at
 rest), the perturbation state ``x = [d eps; d eps'; d mu]`` obeys
 ``E x' = F x + G u`` with

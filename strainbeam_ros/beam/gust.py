@@ -1,4 +1,4 @@
-"""Gusts and turbulence frozen in the air (notes Sec. 7), and flap
+"""Gusts and turbulence frozen in the air (docs/theory/gusts.md), and flap
 deflection schedules, as given in a load file.
 
 A gust is a velocity field ``v_gust = w_g(t - delay_i) n_g`` [m/s] along a

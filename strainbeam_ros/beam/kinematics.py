@@ -1,4 +1,4 @@
-"""Strain -> positions and orientations (formulation.md Secs. 2-3).
+"""Strain -> positions and orientations (docs/theory/beam.md Secs. 2-3).
 
 A node is held as ``H = [p; w_x; w_y; w_z]`` (4x3, rows resolved in the
 body frame B).  Inside an element of constant strain ``eps_e`` the exact
@@ -20,7 +20,7 @@ attachment node (``T = blockdiag(1, C)``, the paper's kink ``D_nm``), and a
 root member's root node is clamped (``H = H_root``).  Visiting the nodes
 parent before child (``Kinematics.order``) gives ``H`` and the cumulative
 transfers ``G_n`` (``H_n = G_n H_root``) in one O(N) pass.  The strain
-derivatives are recursions over the same order (formulation.md Sec. 3):
+derivatives are recursions over the same order (docs/theory/beam.md Sec. 3):
 
     H_n' = T_n H_p' + [n ends joint k] dE_k[eps'] H_start(k)        (J eps')
     Y_p += T_n^T Y_n  (children first),  (J^T y)_{e,j} = sum_k <Y_k, dE_k,j H_start(k)>
@@ -50,7 +50,7 @@ OMEGA_J = A_J[1:, 1:, 1:]           # (3, 3, 3): dOmega/dk_j, j = x, y, z
 
 
 def a_matrix(eps: np.ndarray) -> np.ndarray:
-    """a(eps) of formulation.md Sec. 2 for strains (..., 4) -> (..., 4, 4)."""
+    """a(eps) of docs/theory/beam.md Sec. 2 for strains (..., 4) -> (..., 4, 4)."""
     eps = np.asarray(eps, float)
     a = np.einsum("...j,jab->...ab", eps, A_J)
     a[..., 0, 1] += 1.0
@@ -326,7 +326,7 @@ class KinState:
     def accel_quadratic(self, eps_dot=None, Hdot=None) -> np.ndarray:
         """J_he' eps' (N, 4, 3): the part of H'' that is quadratic in the
         strain rate (the second directional derivative of H along eps').
-        Exact, O(N) recursion (formulation.md Sec. 4): out_n = T_n out_p +
+        Exact, O(N) recursion (docs/theory/equations-of-motion.md): out_n = T_n out_p +
         d2E_k[eps', eps'] H_start + 2 dE_k[eps'] H_start'.  The state must
         have been evaluated with ``direction=eps_dot``."""
         kin = self.kin

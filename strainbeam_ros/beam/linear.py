@@ -1,4 +1,4 @@
-"""Linear state-space model for controller design (notes Sec. 8).
+"""Linear state-space model for controller design (docs/theory/linearization.md).
 
 About the static aeroelastic equilibrium at a speed (beam/flutter.py):
 ``x' = A x + B u``, ``y = C x + D u`` with the state ``x = [d eps (n_s);

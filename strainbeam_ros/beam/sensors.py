@@ -3,7 +3,7 @@
 The strain-based formulation solves directly for the quantities a strain
 gauge measures.  A gauge bonded along the span at the surface point (y, z)
 of the cross section (local frame, m) reads the axial surface strain
-(formulation.md Sec. 2)
+(docs/theory/beam.md Sec. 2)
 
     eps_axial = eps_x - y k_z + z k_y                     [-]
 

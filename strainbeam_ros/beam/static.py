@@ -11,7 +11,7 @@ Solves ``K (eps - eps0) = R_ext(eps)`` (plus ``A^T lambda`` and
 * ``fixed_point``: the paper's iteration ``eps_{k+1} = alpha_N eps_k +
   (1 - alpha_N) K^-1 R(eps_k)`` (Eq. 70) with a single factorization of
   ``K`` (constraints: the saddle-point matrix of Eq. 69 is refactored each
-  iteration).  It stalls for large loads (formulation.md Sec. 5).
+  iteration).  It stalls for large loads (docs/theory/statics.md).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The discrete system of Eq. 68: mass, stiffness, damping and loads.
 
 ``BeamSystem`` assembles the constant matrices once (paper Eqs. 14-24 and
-formulation.md Sec. 4) and evaluates, at any state, the generalized load
+docs/theory/equations-of-motion.md) and evaluates, at any state, the generalized load
 ``R_F`` with its exact strain derivative (the load stiffness) and the
 inertia terms ``M_FF eps''`` and ``C_FF eps'``.  No time integration or
 iteration lives here; the analyses (static, modal, transient) call it.

@@ -1,7 +1,7 @@
 """Transient solution of Eq. 68: generalized-alpha with Newton iterations.
 
 The integrator is the Chung-Hulbert generalized-alpha method (parameters
-from ``rho_inf``, formulation.md Sec. 7) in the form of Arnold & Bruls
+from ``rho_inf``, docs/theory/time-integration.md Sec. 1) in the form of Arnold & Bruls
 (2007, Multibody Syst. Dyn. 18:185) for nonlinear second-order systems:
 the equations of motion hold exactly at the end of every step,
 
@@ -18,7 +18,7 @@ unconditionally stable, energy conserving at rho_inf = 1).
 Newton iterations use the tangent ``beta' M_FF + gamma' C + K - dR_ext/d
 eps`` evaluated at the predictor (modified Newton; refactored when the
 convergence slows); the residual itself is exact, including the ``C_FF``
-term ``J_he^T M J_he' eps'`` (formulation.md Sec. 4).  A step converges
+term ``J_he^T M J_he' eps'`` (docs/theory/equations-of-motion.md).  A step converges
 when the relative residual is below ``tol``, or (unconstrained models)
 when the measured contraction rate of the last two residuals is below 0.1
 and predicts the residual after the current correction below tol/2: the
@@ -34,7 +34,7 @@ Aeroelastic models (a model with ``aero``, beam/aero.py) are stepped by
 the same class: the unknowns per step are then the strain acceleration and
 the Peters inflow states ``mu`` of the unsteady strips, the latter a
 first-order variable with its own auxiliary rate ``b`` in the same
-Chung-Hulbert scheme (notes Sec. 5.3):
+Chung-Hulbert scheme (docs/theory/time-integration.md Sec. 3):
 
     (1 - alpha_m) b_{n+1} + alpha_m b_n = (1 - alpha_f) mu'_{n+1} + alpha_f mu'_n
     mu_{n+1} = mu_n + h (1 - gamma) b_n + h gamma b_{n+1}

@@ -40,7 +40,7 @@ _FLAP_KEYS = ("name", "s_range", "cl_delta")
 _FLAP_OPTIONAL = ("cm_delta",)
 #: relative tolerance of a section chord agreeing with the surface's
 AGREE_RTOL = 1e-9
-#: most Peters states accepted (notes Sec. 2.4: N > 10 gets worse)
+#: most Peters states accepted (docs/theory/aerodynamics.md Sec. 3: N > 10 gets worse)
 MAX_INFLOW_STATES = 10
 
 

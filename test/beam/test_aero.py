@@ -234,7 +234,7 @@ def test_linear_blocks_match_central_differences():
     for got, ref in ((blk["K_A"], K), (blk["C_A"], C), (blk["M_A"], Mm), (blk["G_mu"], G),
                      (blk["W_eps"], We), (blk["W_epsd"], Wd)):
         assert np.abs(got - ref).max() <= 1e-6 * np.abs(ref).max()
-    # apparent mass is symmetric (notes Sec. 5.2)
+    # apparent mass is symmetric (docs/theory/aerodynamics.md Sec. 5)
     assert np.abs(blk["M_A"] - blk["M_A"].T).max() < 1e-10 * np.abs(blk["M_A"]).max()
 
 
@@ -243,7 +243,7 @@ def test_linear_blocks_match_central_differences():
 class TypicalSection:
     """Plunge h (down) and pitch theta (nose up) of one strip of the beam's
     own AeroModel, b = 1, at reference axis a: the 2-DOF harness that
-    drives the beam's section-load and inflow code (notes Sec. 9.3)."""
+    drives the beam's section-load and inflow code (docs/validation.md)."""
 
     def __init__(self, a, U, rho=1.0, N=8, model="unsteady"):
         m = wing(n=1, chord=2.0, ref=(a + 1) / 2, V=U, rho=rho, theta=0.0,
@@ -408,7 +408,7 @@ def test_typical_section_flutter_hodges_pierce():
     the crossing by ~0.2%); Hodges & Pierce give U_F/(b w_theta) ~ 2.17-2.18
     and omega/omega_theta ~ 0.65 for this case.  Divergence
     sqrt(mu r^2/(1 + 2a)) = sqrt(8) exactly (static, any inflow model).
-    Quasi-steady strips flutter far too early (notes Sec. 4)."""
+    Quasi-steady strips flutter far too early (docs/theory/aerodynamics.md Sec. 4)."""
     Uk, wk = theodorsen_k_method(**HP)
     assert 2.15 < Uk < 2.22 and 0.6 < wk < 0.7
     Uf, wf = section_flutter(8)
@@ -437,7 +437,7 @@ def test_mirrored_left_wing_lifts_the_same_way():
     """A left wing (w_x = +y, so w_z points down) at the same incidence,
     cl0, cm0 and flap deflection as the right wing is its mirror image:
     same upward lift and drag, same tip rise (static, flexible), mirrored
-    spanwise force (strip frame sign s = -1, notes Sec. 1)."""
+    spanwise force (strip frame sign s = -1, docs/theory/aerodynamics.md Sec. 1)."""
     th = 0.05
     c, s_ = math.cos(th), math.sin(th)
     res = {}

@@ -6,7 +6,7 @@ speed (137 m/s, see test_flutter.py).
 
 References: Chung & Hulbert, J. Appl. Mech. 60 (1993) and Arnold & Bruls,
 Multibody Syst. Dyn. 18 (2007): the scheme is second-order accurate, so the
-error against expm falls by 4 when dt halves (notes Sec. 5.3 and 9.7).
+error against expm falls by 4 when dt halves (docs/theory/time-integration.md Sec. 3; docs/validation.md).
 The initial state is the real part of the flutter-mode eigenvector
 (strain, strain rate, inflow states), scaled to a tip twist of ~1e-4 rad,
 so the nonlinear terms are ~1e-4 of the response and the unresolved high
@@ -86,7 +86,7 @@ def test_above_flutter_grows_like_the_linear_model():
 def test_static_aeroelastic_equilibrium_is_a_rest_state():
     """Started at the static equilibrium of the HALE wing at 3 deg root
     incidence with the steady inflow states (lambda = 0, i.e. mu = -g w34,
-    notes Sec. 2.3), the transient stays there: the air loads with inflow
+    docs/theory/aerodynamics.md Sec. 3), the transient stays there: the air loads with inflow
     equal the static ones.  With mu = 0 instead it does not (the check can
     fail)."""
     data, _ = read_yaml(CONFIG / "hale_wing_aero.yaml")

@@ -1,4 +1,4 @@
-"""Displacement constraints (paper Sec. 2.7; formulation.md Sec. 6).
+"""Displacement constraints (paper Sec. 2.7; docs/theory/constraints.md).
 
 Every check compares against a reference that needs no trust in the
 constraint code: Euler-Bernoulli closed forms (statically indeterminate

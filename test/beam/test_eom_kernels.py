@@ -4,7 +4,7 @@ its last evaluation by the flight outputs.
 
 The references here are independent of the kernels: dense linear algebra
 (numpy.linalg.solve), the residual assembled from its parts by the dense
-Jacobian J_he (formulation.md Sec. 4: r = J^T (M H'' - f) + K (q - eps0)
+Jacobian J_he (docs/theory/equations-of-motion.md: r = J^T (M H'' - f) + K (q - eps0)
 + C qd), and the same stepper with its compiled loop bypassed.
 """
 

@@ -12,7 +12,7 @@ References:
   were not available here to re-check the last digit).
 * Strip-theory torsional divergence of a uniform clamped wing:
   q_D = pi^2 GJ / (4 L^2 c e cl_alpha), e = b (1/2 + a) (Bisplinghoff,
-  Ashley & Halfman 1955, Sec. 8-2; notes Sec. 9.5).
+  Ashley & Halfman 1955, Sec. 8-2; docs/validation.md).
 
 Tolerances: 2% on flutter speed and frequency (the Peters N = 8
 truncation shifts the typical-section flutter speed by 0.2%, the codes the

@@ -1,4 +1,4 @@
-"""Kinematics (formulation.md Secs. 2-3) against independent references.
+"""Kinematics (docs/theory/beam.md Secs. 2-3) against independent references.
 
 * The closed-form element exponential and its Frechet derivative against
   scipy.linalg.expm / expm_frechet (Al-Mohy & Higham), to 1e-12: both are

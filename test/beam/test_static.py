@@ -242,7 +242,7 @@ def test_follower_vs_dead_tip_force(alpha):
 
 def test_fixed_point_agrees_with_newton_and_stalls_for_large_loads():
     """Paper Eq. 69/70 iteration: same answer as Newton at a moderate load;
-    at P L^2 / EI = 10 it does not converge (formulation.md Sec. 5), which
+    at P L^2 / EI = 10 it does not converge (docs/theory/statics.md), which
     is reported as a SolverError, never a silent answer."""
     m = cantilever(16)
     loads = tip_load(m, force=(0, 200.0 / 50, 30.0 / 50))

@@ -1,4 +1,4 @@
-"""Transient solution of Eq. 68 (generalized-alpha, formulation.md Sec. 7).
+"""Transient solution of Eq. 68 (generalized-alpha, docs/theory/time-integration.md Sec. 1).
 
 References: the static and modal solutions (themselves validated against
 closed forms), the linear single-degree-of-freedom results for the

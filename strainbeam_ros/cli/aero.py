@@ -1,0 +1,174 @@
+"""``strainbeam flutter`` and ``strainbeam linearize``, and the air-load
+report of ``strainbeam static``."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from ..errors import ModelError
+from ._common import dump_json, load_inputs, table
+
+
+def _speeds(text):
+    try:
+        parts = [float(x) for x in text.split(":")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected V0:V1:dV (m/s), got {text!r}")
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"expected V0:V1:dV (m/s), got {text!r}")
+    v0, v1, dv = parts
+    if not (np.isfinite(parts).all() and v0 > 0 and v1 > v0 and dv > 0):
+        raise argparse.ArgumentTypeError(f"need 0 < V0 < V1 and dV > 0, got {text!r}")
+    n = int(np.floor((v1 - v0) / dv + 1e-9)) + 1
+    if n < 2 or n > 2000:
+        raise argparse.ArgumentTypeError(f"V0:V1:dV must give 2..2000 speeds, got {n}")
+    return v0 + dv * np.arange(n)
+
+
+def add_parsers(sub) -> dict:
+    """Register ``flutter`` and ``linearize``; returns {name: command function}."""
+    f = sub.add_parser("flutter", help="flutter and divergence speed sweep (model with aero)",
+                       description="Linearize the coupled structure + inflow system about the "
+                                   "static aeroelastic equilibrium at every speed (the "
+                                   "freestream vector scaled to that magnitude) and report "
+                                   "the eigenvalues, the flutter speed and frequency and the "
+                                   "divergence speed.")
+    f.add_argument("model", metavar="MODEL", help="model file (YAML) with an 'aero' block")
+    f.add_argument("--loads", metavar="LOADS", help="load file (YAML) applied in addition")
+    f.add_argument("--speeds", metavar="V0:V1:dV", type=_speeds, required=True,
+                   help="airspeeds [m/s]: from V0 to V1 in steps of dV")
+    f.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    li = sub.add_parser("linearize", help="linear state-space model A, B, C, D (model with aero)",
+                        description="Linear model about the static aeroelastic equilibrium "
+                                    "(strains, strain rates, inflow states) with named inputs "
+                                    "and outputs, written to .npz or .mat.")
+    li.add_argument("model", metavar="MODEL", help="model file (YAML) with an 'aero' block")
+    li.add_argument("--loads", metavar="LOADS", help="load file (YAML) of the equilibrium")
+    li.add_argument("--speed", metavar="V", type=float, default=None,
+                    help="airspeed [m/s] (default: |freestream| of the file)")
+    li.add_argument("--inputs", metavar="LIST", default=None,
+                    help="comma-separated: force:<station>:<x|y|z>, moment:<station>:<x|y|z>, "
+                         "flap:<name>, gust:<x|y|z>, gust_rate:<x|y|z> (default: every flap "
+                         "and gust:z)")
+    li.add_argument("--outputs", metavar="LIST", default=None,
+                    help="comma-separated: gauge:<name>, station:<name>:<x|y|z>, "
+                         "root:<member>:<N|Mx|My|Mz> (default: every gauge and station z)")
+    li.add_argument("--out", metavar="FILE", required=True, help="output .npz or .mat")
+    return {"flutter": cmd_flutter, "linearize": cmd_linearize}
+
+
+def _surface_roots(model):
+    return {s.member: model.member_root_node[model.member_index[s.member]]
+            for s in model.aero.surfaces}
+
+
+def aero_loads(model, H, loads=None):
+    """Steady air loads of the static state H (N, 4, 3): a dict for the JSON
+    report.  Per strip (node) of every surface: member, s [m], lift, drag
+    [N/m] (per unit span, normal to and along the relative wind), moment
+    [N m/m] about the beam line (nose up), alpha [rad]; totals: force (3,)
+    [N, body frame], lift [N] (sum of lift per unit span times strip width),
+    and per surface the moment (3,) [N m, body frame] of its air loads about
+    its root node."""
+    from ..beam.aero import AeroModel
+    from ..beam.gust import flap_deflections
+    aero = AeroModel(model)
+    Hn = np.asarray(H)[aero.nodes]
+    delta = flap_deflections(loads, aero.flap_names, 0.0)    # the static case's flaps
+    # a steady body rotation of the load case moves the strips through the air
+    bm = getattr(loads, "body_motion", None)
+    body = aero.air_motion(None if bm is None else bm.state(0.0, model.gravity))
+    fs, _, d = aero.strip_loads(Hn, delta=delta, steady=True, details=True, body=body)
+    strips = []
+    for i, n in enumerate(aero.nodes):
+        strips.append(dict(member=model.members[model.node_member[n]].name,
+                           s=float(model.node_s[n]), lift=float(d["lift"][i]),
+                           drag=float(d["drag"][i]), moment=float(d["moment"][i]),
+                           alpha=float(d["alpha"][i])))
+    force = fs[:, 0].sum(axis=0)
+    roots = {}
+    for name, rn in _surface_roots(model).items():
+        sel = model.node_member[aero.nodes] == model.member_index[name]
+        r = Hn[sel, 0] - np.asarray(H)[rn, 0]
+        # f[2] = w M a_z, so (f[2] . w_z) w_x = w M a_x, the strip's moment vector
+        mom_vec = (fs[sel, 2] * Hn[sel, 3]).sum(axis=1)[:, None] * Hn[sel, 1]
+        roots[name] = (np.cross(r, fs[sel, 0]).sum(axis=0) + mom_vec.sum(axis=0)).tolist()
+    return dict(air_density=aero.rho, freestream=aero.V_inf.tolist(),
+                total_force=force.tolist(),
+                total_lift=float((d["lift"] * aero.width).sum()),
+                root_moment=roots, strips=strips)
+
+
+def static_report(model, H, loads=None):
+    """(JSON dict, text lines) of the air loads, or (None, []) without aero."""
+    if getattr(model, "aero", None) is None:
+        return None, []
+    doc = aero_loads(model, H, loads)
+    lines = ["", f"air loads at freestream {np.round(doc['freestream'], 6).tolist()} m/s, "
+                 f"rho {doc['air_density']:g} kg/m^3: total lift {doc['total_lift']:.6g} N, "
+                 f"force {' '.join(f'{v:.6g}' for v in doc['total_force'])} N"]
+    for name, mvec in doc["root_moment"].items():
+        lines.append(f"root moment of '{name}' air loads: "
+                     f"{' '.join(f'{v:.6g}' for v in mvec)} N m (body frame)")
+    rows = [[s["member"], f"{s['s']:.4g}", f"{s['lift']:.6g}", f"{s['drag']:.6g}",
+             f"{s['moment']:.6g}", f"{np.degrees(s['alpha']):.4g}"] for s in doc["strips"]]
+    lines += ["", table(["member", "s [m]", "lift [N/m]", "drag [N/m]", "moment [N m/m]",
+                          "alpha [deg]"], rows)]
+    return doc, lines
+
+
+def cmd_flutter(args, out) -> int:
+    """``strainbeam flutter``: root locus over the speeds, flutter and divergence."""
+    model, loads = load_inputs(args)
+    if getattr(model, "aero", None) is None:
+        raise ModelError(args.model, "aero", "flutter needs a model with an 'aero' block")
+    from ..beam.flutter import NEUTRAL, flutter_sweep
+    res = flutter_sweep(model, args.speeds, loads=loads)
+    if args.json:
+        out.write(dump_json(res.to_json()) + "\n")
+        return 0
+    rows = []
+    for p in res.sweep:
+        g = p["growth_oscillatory"]
+        rows.append([f"{p['speed']:.6g}", f"{g + NEUTRAL:.4g}" if np.isfinite(g) else "-",
+                     f"{p['frequency'] / (2 * np.pi):.6g}", f"{p['growth_real']:.4g}"])
+    lines = [f"{args.model}: aeroelastic eigenvalues over {len(res.sweep)} speeds",
+             table(["speed [m/s]", "largest sigma/|s|", "its frequency [Hz]",
+                     "largest real root [1/s]"], rows), ""]
+    fl = (f"{res.flutter_speed:.6g} m/s at {res.flutter_frequency_hz:.6g} Hz "
+          f"({2 * np.pi * res.flutter_frequency_hz:.6g} rad/s)"
+          if res.flutter_speed is not None else "none in the sweep")
+    dv = (f"{res.divergence_speed:.6g} m/s" if res.divergence_speed is not None
+          else "none in the sweep")
+    lines += [f"flutter: {fl}", f"divergence: {dv}"]
+    quasi = [s.member for s in model.aero.surfaces if s.model == "quasi_steady"]
+    if quasi:
+        # docs/theory/aerodynamics.md Sec. 4: without the circulatory lag the aerodynamic damping is wrong
+        lines.append(f"note: quasi_steady surfaces ({', '.join(quasi)}): their aerodynamic "
+                     f"damping is wrong; do not use this sweep to declare stability")
+    out.write("\n".join(lines) + "\n")
+    return 0
+
+
+def cmd_linearize(args, out) -> int:
+    """``strainbeam linearize``: named A, B, C, D to .npz / .mat."""
+    model, loads = load_inputs(args)
+    if getattr(model, "aero", None) is None:
+        raise ModelError(args.model, "aero", "linearize needs a model with an 'aero' block")
+    if not str(args.out).endswith((".npz", ".mat")):
+        raise ModelError("<arguments>", "--out", f"expected a .npz or .mat file, got "
+                                                 f"{args.out!r}")
+    if args.speed is not None and not (np.isfinite(args.speed) and args.speed > 0):
+        raise ModelError("<arguments>", "--speed", f"must be > 0, got {args.speed}")
+    from ..beam.linear import save, state_space
+    split = lambda t: [x.strip() for x in t.split(",") if x.strip()] if t else None  # noqa
+    ssm = state_space(model, loads, split(args.inputs), split(args.outputs), args.speed)
+    save(ssm, args.out)
+    ev = np.linalg.eigvals(ssm.A)
+    out.write(f"{args.model}: linear model at {ssm.speed:.6g} m/s: {ssm.A.shape[0]} states, "
+              f"{len(ssm.input_names)} inputs ({', '.join(ssm.input_names)}), "
+              f"{len(ssm.output_names)} outputs; largest eigenvalue real part "
+              f"{ev.real.max():.4g} 1/s; wrote {args.out}\n")
+    return 0

@@ -1,0 +1,192 @@
+"""``strainbeam static`` and ``strainbeam modes``."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import SolverError
+from ._common import (COMPONENTS, COMPONENT_NAMES, dump_json, gauge_values, load_inputs,
+                      model_summary, positive_int, stations_json, table)
+from .aero import static_report
+
+
+def add_parsers(sub) -> dict:
+    """Register ``static`` and ``modes``; returns {name: command function}."""
+
+    s = sub.add_parser("static", help="static equilibrium under loads and gravity",
+                       description="Static equilibrium of MODEL under LOADS (signals "
+                                   "evaluated at t = 0) and the model's gravity.")
+    s.add_argument("model", metavar="MODEL", help="model file (YAML)")
+    s.add_argument("--loads", metavar="LOADS", help="load file (YAML); default: no loads")
+    s.add_argument("--method", choices=("newton", "fixed_point"), default="newton",
+                   help="newton (default: Newton with load stepping) or fixed_point "
+                        "(the paper's Eq. 69/70 iteration)")
+    s.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+    m = sub.add_parser("modes", help="natural frequencies and mode shapes",
+                       description="Natural frequencies and mode shapes about the "
+                                   "undeformed state or, with --loads, about the static "
+                                   "equilibrium under LOADS (and gravity).")
+    m.add_argument("model", metavar="MODEL", help="model file (YAML)")
+    m.add_argument("--loads", metavar="LOADS",
+                   help="load file: linearize about this static equilibrium")
+    m.add_argument("--count", metavar="K", type=positive_int, default=6,
+                   help="number of modes (default 6)")
+    m.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    return {"static": cmd_static, "modes": cmd_modes}
+
+
+def _undeformed_H(model):
+    """Node positions and frames at the initial strain (for displacements);
+    None when the kinematics module is unavailable."""
+    try:
+        from ..beam.kinematics import Kinematics
+        return Kinematics(model).evaluate(np.asarray(model.eps0, float).reshape(-1, 4),
+                                          order=0).H
+    except Exception:            # optional information only
+        return None
+
+
+def _dominant(model, shape) -> str:
+    """Name of the strain component carrying most of a strain shape's
+    diagonal strain energy sum(ds k_jj eps_j^2)."""
+    shape = np.asarray(shape, float).reshape(-1, 4)
+    kdiag = np.array([np.diag(sec.stiffness) for sec in model.sections])
+    energy = (np.asarray(model.ds)[:, None] * kdiag * shape ** 2).sum(axis=0)
+    if not np.any(energy > 0):
+        return "-"
+    return COMPONENT_NAMES[int(np.argmax(energy))]
+
+
+# --------------------------------------------------------------------------
+# commands
+
+
+def cmd_static(args, out) -> int:
+    model, loads = load_inputs(args)        # before the solver import: fast errors
+    from ..beam.static import solve_static
+
+    res = solve_static(model, loads, method=args.method)
+    H = np.asarray(res.H)
+    eps = np.asarray(res.eps).reshape(-1, 4)
+    if not (np.all(np.isfinite(H)) and np.all(np.isfinite(eps))):
+        raise SolverError("static solution contains NaN or Inf")
+    aero_doc, aero_lines = static_report(model, H, loads)
+    if args.json:
+        doc = {
+            "converged": bool(res.converged),
+            "iterations": int(res.iterations),
+            "method": args.method,
+            "residual": float(res.residual),
+            "stations": stations_json(model, H),
+            "strain": eps,
+            "nodes": H[:, 0],
+            "gauges": gauge_values(model, eps),
+            "constraints": [
+                {"name": r.get("name"), "force": r.get("force"), "moment": r.get("moment"),
+                 "violation": r.get("violation")} for r in (res.reactions or [])],
+            "root_wrench": res.outputs.root_wrench(),
+            "imus": res.outputs.imu_dict(),
+        }
+        if aero_doc is not None:
+            doc["aero"] = aero_doc
+        out.write(dump_json(doc) + "\n")
+        return 0
+    H0 = _undeformed_H(model)
+    lines = [model_summary(model, args.model, loads, args.loads),
+             f"static ({args.method}): {'converged' if res.converged else 'NOT converged'} "
+             f"in {res.iterations} iterations, relative residual {res.residual:.2g}", ""]
+    rows = []
+    for name, st in model.stations.items():
+        p = H[st.node, 0]
+        row = [name, st.member, f"{st.s:.4g}"] + [f"{v:.6g}" for v in p]
+        if H0 is not None:
+            row.append(f"{np.linalg.norm(p - H0[st.node, 0]):.6g}")
+        rows.append(row)
+    if rows:
+        hdr = ["station", "member", "s [m]", "x [m]", "y [m]", "z [m]"]
+        if H0 is not None:
+            hdr.append("|u| [m]")
+        lines.append(table(hdr, rows))
+    else:
+        tip = H[-1, 0]
+        lines.append(f"(no stations) last node at x, y, z = {tip[0]:.6g}, {tip[1]:.6g}, "
+                     f"{tip[2]:.6g} m")
+    gauges = gauge_values(model, eps)
+    if gauges:
+        lines += ["", table(["gauge", "strain [-]"],
+                             [[k, f"{v:.6g}"] for k, v in gauges.items()])]
+    if res.reactions:
+        rows = [[r["name"], " ".join(f"{v:.4g}" for v in r["force"]),
+                 " ".join(f"{v:.4g}" for v in r["moment"]), f"{r['violation']:.2g}"]
+                for r in res.reactions]
+        lines += ["", table(["constraint", "force [N]", "moment [N m]", "violation [m]"],
+                             rows)]
+    wrench = res.outputs.root_wrench()
+    lines += ["", table(["root of", "force [N]", "moment [N m]"],
+                         [[k, " ".join(f"{v:.6g}" for v in w["force"]),
+                           " ".join(f"{v:.6g}" for v in w["moment"])]
+                          for k, w in wrench.items()])]
+    if model.imus:
+        lines += ["", table(["imu", "specific force [m/s^2]", "angular velocity [rad/s]"],
+                             [[k, " ".join(f"{v:.6g}" for v in r["specific_force"]),
+                               " ".join(f"{v:.6g}" for v in r["angular_velocity"])]
+                              for k, r in res.outputs.imu_dict().items()])]
+    root_rows = []
+    for mem in model.members:
+        e = eps[model.member_elements(mem.name)[0]]
+        root_rows.append([mem.name] + [f"{v:.6g}" for v in e])
+    lines += ["", "root element strain of each member:",
+              table(["member"] + list(COMPONENTS), root_rows)] + aero_lines
+    out.write("\n".join(lines) + "\n")
+    return 0
+
+
+def cmd_modes(args, out) -> int:
+    model, loads = load_inputs(args)
+    from ..beam.modal import solve_modes
+
+    res = solve_modes(model, loads if args.loads else None, count=args.count)
+    f = np.asarray(res.frequencies_hz, float)
+    if not np.all(np.isfinite(f)):
+        raise SolverError("modal solution contains NaN or Inf")
+    strain = np.asarray(res.strain_shapes, float)
+    nodes = np.asarray(res.node_shapes, float)
+    kinds = [_dominant(model, strain[i]) for i in range(len(f))]
+    static = getattr(res, "static", None)
+    if args.json:
+        doc = {
+            "frequencies_hz": f,
+            "about": ("static equilibrium" if args.loads or model.aero is not None
+                      else "undeformed state"),
+            "finite_modes": int(res.finite_modes),
+            "massless_dofs": int(res.massless_dofs),
+            "mode_shapes": [{"frequency_hz": f[i], "dominant_strain": kinds[i],
+                             "strain": strain[i], "nodes": nodes[i]}
+                            for i in range(len(f))],
+        }
+        if static is not None:
+            doc["static"] = {"converged": bool(static.converged),
+                             "iterations": int(static.iterations),
+                             "stations": stations_json(model, np.asarray(static.H))}
+        out.write(dump_json(doc) + "\n")
+        return 0
+    about = (f"about the static equilibrium under {args.loads}" if args.loads
+             else "about the undeformed state")
+    if model.aero is not None:
+        about = (about.replace("about the undeformed state", "about the static equilibrium")
+                 + " with the air loads at the freestream")
+    lines = [model_summary(model, args.model, loads, args.loads),
+             f"{len(f)} modes {about}"]
+    if res.massless_dofs:
+        lines.append(f"the model has {res.finite_modes} finite-frequency modes; "
+                     f"{res.massless_dofs} strain directions move no mass (massless "
+                     f"elements: infinite frequencies, not listed)")
+    lines.append("")
+    rows = [[str(i + 1), f"{fi:.6g}", f"{2 * math.pi * fi:.6g}", kinds[i]]
+            for i, fi in enumerate(f)]
+    lines.append(table(["mode", "frequency [Hz]", "omega [rad/s]", "dominant strain"], rows))
+    out.write("\n".join(lines) + "\n")
+    return 0

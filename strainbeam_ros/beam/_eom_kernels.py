@@ -16,7 +16,7 @@ The residual is split in two stages so that the aeroelastic path can put
 the air loads (computed in Python from the node rates) between them:
 ``rates_kernel`` (kinematics, H', relative H'') and ``loads_kernel`` (body
 acceleration, applied loads, inertia, the adjoint pass and the elastic
-forces).  ``residual_kernel`` is the two in sequence.
+forces); ``newton_kernel`` calls the two in sequence.
 """
 
 from __future__ import annotations

@@ -102,7 +102,7 @@ def _exp_buffers(n, order, directional):
 
 
 class Kinematics:
-    """Node tree of a :class:`~strainbeam_ros.model.Model`, evaluated for
+    """Node tree of a :class:`~strainbeam_ros.beam.model.Model`, evaluated for
     any strain vector.  Holds only the topology; :meth:`evaluate` returns a
     :class:`KinState`."""
 

@@ -4,7 +4,7 @@ A load's components are either *dead* (``follower=False``: fixed in the
 body frame B) or *follower* (``follower=True``: fixed in the local frame w
 of the node, turning with it).  Forces in N (point) or N/m (distributed),
 moments in N m or N m/m.  Each load is scaled by its signal s(t)
-(dimensionless).  Parsing from YAML lives in :mod:`strainbeam_ros.load_file`.
+(dimensionless).  Parsing from YAML lives in :mod:`strainbeam_ros.formats.load_file`.
 """
 
 from __future__ import annotations

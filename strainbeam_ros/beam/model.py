@@ -1,6 +1,6 @@
 """Model description: members, sections, lumped masses, stations, constraints.
 
-Plain data, validated on construction by :mod:`strainbeam_ros.model_file`
+Plain data, validated on construction by :mod:`strainbeam_ros.formats.model_file`
 (YAML parsing) and indexed here into the node/element numbering the solver
 uses.  Units are SI throughout (m, kg, N, s, rad).
 
@@ -194,7 +194,7 @@ class Imu:
 class Model:
     """A validated beam model plus its node/element topology.
 
-    Build it with :func:`strainbeam_ros.model_file.load_model` (from YAML)
+    Build it with :func:`strainbeam_ros.formats.model_file.load_model` (from YAML)
     or directly, then call :meth:`index` (done by the loader) to resolve
     node numbers.
     """

@@ -102,7 +102,7 @@ def dump_json(obj) -> str:
 
 def gauge_values(model, eps, matrix=None) -> dict:
     """Surface strain eps_x - y k_z + z k_y at every gauge (local frame y, z),
-    as the node publishes it (strainbeam_ros.sensors: mean of the two
+    as the node publishes it (strainbeam_ros.beam.sensors: mean of the two
     elements at a shared node).  ``matrix``: a precomputed gauge matrix."""
     if not model.gauges:
         return {}

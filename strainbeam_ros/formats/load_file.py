@@ -1,4 +1,4 @@
-"""Load file (YAML) -> :class:`~strainbeam_ros.loads.LoadSet`.
+"""Load file (YAML) -> :class:`~strainbeam_ros.beam.loads.LoadSet`.
 
 The format is documented in ``docs/file-formats.md``.  A load file refers
 to a model: point loads name one of its stations, distributed loads one of
@@ -58,7 +58,7 @@ def loads_from_dict(data, model: Model, source: str = "<dict>") -> LoadSet:
 
 def parse_signal(data, path: str = "signal", source: str = "<dict>") -> Signal:
     """Validate one signal mapping ``{type: ..., ...}`` (see
-    :class:`~strainbeam_ros.loads.Signal`); ``None`` gives the constant
+    :class:`~strainbeam_ros.beam.loads.Signal`); ``None`` gives the constant
     signal.  Useful for the load player's command line."""
     return _parse_signal(data, path, Checker(source))
 

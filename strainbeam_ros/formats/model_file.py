@@ -1,4 +1,4 @@
-"""Model file (YAML) -> validated, indexed :class:`~strainbeam_ros.model.Model`.
+"""Model file (YAML) -> validated, indexed :class:`~strainbeam_ros.beam.model.Model`.
 
 The format is documented key by key in ``docs/file-formats.md``.  Units are
 SI (m, kg, N, s, rad); positions and root axes of root members are given in

@@ -92,8 +92,8 @@ import numpy as np
 
 from . import _aero_kernels as _ak
 
-#: Peters inflow states per strip unless the surface says otherwise (notes
-#: Sec. 2.4: N = 6-8; the truncation stops improving near N = 10)
+#: Peters inflow states per strip unless the surface says otherwise (docs/theory/
+#: aerodynamics.md Sec. 3: N = 6-8; the truncation stops improving near N = 10)
 DEFAULT_INFLOW_STATES = 8
 
 MODELS = ("unsteady", "quasi_steady")

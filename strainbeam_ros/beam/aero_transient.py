@@ -2,8 +2,8 @@
 
 The beam and its Peters inflow states are stepped together by
 :class:`~strainbeam_ros.beam.transient.Transient` itself (one
-generalized-alpha step for every model; see its module docstring, notes
-Sec. 5.3).  :class:`AeroTransient` is that class, refusing a model without
+generalized-alpha step for every model; see its module docstring and
+docs/theory/time-integration.md Sec. 3).  :class:`AeroTransient` is that class, refusing a model without
 ``aero`` as it always did; new code can call ``Transient`` directly.
 """
 

@@ -50,10 +50,13 @@ def main():
         t2 = re.sub(r"- \[[^\]]*\]\s*# w_x.*\n\s*- \[[^\]]*\]\s*# w_y.*\n\s*- \[[^\]]*\]\s*# w_z.*",
                     f"- [0.0, -1.0, 0.0]  # w_x\n        - [{c!r}, 0.0, {s!r}]  # w_y\n"
                     f"        - [{-s!r}, 0.0, {c!r}]  # w_z", text, count=1)
-        path = "/tmp/_trim_model.yaml"
-        with open(path, "w") as fh:
-            fh.write(t2)
-        model = load_model(path)
+        import tempfile
+        # a private temporary file (no fixed path outside the repository)
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "trim_model.yaml")
+            with open(path, "w") as fh:
+                fh.write(t2)
+            model = load_model(path)
         sys_ = BeamSystem(model)
         if a.speed is not None:
             sys_.aero.set_speed(a.speed)

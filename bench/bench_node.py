@@ -12,7 +12,7 @@ Starts ``wing_node`` (``python -m strainbeam_ros.node.wing_node``) for
 
 These are the figures the tests used to assert as wall-clock windows
 (100 Hz +- 5 %); they depend on the machine and its load, so they are
-measured here and written into the README, not tested.  Usage:
+measured here and written into docs/performance.md, not tested.  Usage:
 
     python3 bench/bench_node.py [--ticks 1000] [--rate 100] [--dt 0.0025]
                                 [--model config/hale_wing.yaml] [--rerun save]

@@ -7,7 +7,7 @@
 #
 # Interpreter: $PYTHON if set, else python3 if it is 3.11, else python3.11
 # on PATH.  3.11 is the version CI runs; the suite also passed on 3.12 with
-# the same PyPI wheels (README), which PYTHON=python3.12 selects.
+# the same PyPI wheels (docs/dependencies.md), which PYTHON=python3.12 selects.
 
 _sb_fail() {
     echo "$(basename "$0"): $*" >&2

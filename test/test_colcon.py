@@ -66,7 +66,7 @@ def test_built_wing_node_runs_with_default_model(probe, start_node, colcon_ws):
     poses = probe.collect("poses", PoseArray)
     # the installed copy has no kernel cache of its own yet: its first run
     # compiles every numba kernel (about 30 s here idle, several times that
-    # with other jobs on the two cores; README "Performance")
+    # with other jobs on the two cores; docs/performance.md)
     wait_first(probe, poses, node, timeout=300, what="poses from the colcon-built wing_node")
     n_nodes = len(poses[-1][1].poses)
     assert n_nodes > 2

@@ -156,6 +156,29 @@ def test_docs_paths_named_anywhere_exist():
     assert not missing, f"docs paths that do not exist (path: first file naming it): {missing}"
 
 
+SEC_CITE = re.compile(r"docs/theory/([\w\-]+\.md)`*\s+Secs?\.\s+(\d+)(?:\s*-\s*(\d+))?")
+
+
+def test_cited_theory_sections_exist():
+    """``docs/theory/<page>.md Sec. n`` (or ``Secs. m-n``) names a numbered
+    section ``## n. ...`` of that page."""
+    bad = []
+    cited = 0
+    for rel, text in _text_files(ROOTS):
+        for m in SEC_CITE.finditer(text.replace("\n", " ")):
+            page = REPO / "docs" / "theory" / m.group(1)
+            lo = int(m.group(2))
+            hi = int(m.group(3) or lo)
+            heads = (set(re.findall(r"^## (\d+)\.", page.read_text(), re.M))
+                     if page.is_file() else set())
+            cited += 1
+            for n in range(lo, hi + 1):
+                if str(n) not in heads:
+                    bad.append(f"{rel}: {m.group(0)} (no '## {n}.' in {m.group(1)})")
+    assert cited > 10
+    assert not bad, bad
+
+
 MD_LINK = re.compile(r"\]\(([^)\s]+)\)")
 
 

@@ -18,13 +18,20 @@ never be ahead of.
 
 Held inputs
 -----------
-:class:`HeldInputs` is one named table of inputs with the time each was
-last renewed; the core keeps one per kind (``loads`` keyed by station,
-``distributed_loads`` keyed by member) in :attr:`WingSim.inputs`, and any
-change bumps :attr:`WingSim.inputs_version`, which the retry policy keys
-on.  Body motion (``body_imu``, ``body_accel``; timeout
-``body_motion_timeout``) and ``nodal_loads`` (timeout ``load_timeout``) are
-further tables of the same kind.
+One :class:`~strainbeam_ros.node.inputs.HeldInputs` table per kind in
+:attr:`WingSim.inputs`; any change bumps :attr:`WingSim.inputs_version`,
+which the retry policy keys on.  Loads, ``nodal_loads`` and flaps time out
+after ``load_timeout``; body motion (``body_imu``, ``body_accel``) and air
+data after ``body_motion_timeout``.  Every message is checked first by the
+pure functions of :mod:`~strainbeam_ros.node.inputs`.
+
+Module layout: :mod:`.inputs` (input types and checks),
+:mod:`.diagnostics` (histograms, report window, values and levels),
+:mod:`.startup` (model and stepper from the parameters), :mod:`.stepper`
+(the :class:`~strainbeam_ros.node.stepper.Stepper` protocol),
+:mod:`.drive` (how held inputs reach the stepper), :mod:`.outputs`
+(:class:`~strainbeam_ros.node.outputs.TickOutput`); this module is
+:class:`WingSim` itself (tick, inputs, commands, outputs).
 
 Flight stack
 ------------
@@ -46,334 +53,47 @@ import logging
 import math
 import time
 import traceback
-from dataclasses import dataclass, replace
-from typing import Callable, Dict, List, Optional
+from typing import Callable, Optional
 
 import numpy as np
 
-from ..beam.loads import DistributedLoad, LoadSet, PointLoad
-from ..errors import ModelError, SolverError, StrainbeamError
+from ..beam.loads import LoadSet
+from ..errors import ModelError, SolverError
 from . import flight
-from .params import RETRY_INTERVAL_S, StartupError, validate
-
-#: what the core treats as a failed solver call (anything else is a bug)
-SOLVER_ERRORS = (StrainbeamError, ArithmeticError, ValueError, np.linalg.LinAlgError)
-
-
-# ---------------------------------------------------------------- inputs
-@dataclass(frozen=True)
-class Wrench:
-    """A checked wrench: force [N or N/m] and moment [N m or N m/m], shape
-    (3,); ``follower``: components in the node's (or member's) local frame,
-    else body-frame components (a dead load)."""
-
-    force: np.ndarray
-    moment: np.ndarray
-    follower: bool
-
-    def is_zero(self) -> bool:
-        return not np.any(self.force) and not np.any(self.moment)
-
-    def same_as(self, other) -> bool:
-        return (other is not None and other.follower == self.follower
-                and np.array_equal(other.force, self.force)
-                and np.array_equal(other.moment, self.moment))
-
-
-@dataclass
-class Held:
-    """One held input: its value and the clock time it was last renewed [s]."""
-
-    value: object
-    received: float
-
-
-class HeldInputs:
-    """Inputs by key (a station, a member, ...) held until replaced,
-    removed, or not renewed within a timeout.
-
-    ``timeout``: seconds after which an input not renewed is dropped; None
-    uses the core's ``load_timeout`` parameter, 0 holds forever.
-    ``version`` counts the changes (a renewal with the same value is not one).
-    """
-
-    def __init__(self, name: str, timeout: Optional[float] = None,
-                 timeout_param: Optional[str] = None):
-        self.name = name
-        self.timeout = timeout
-        #: the parameter that holds the timeout (read on every tick), if any
-        self.timeout_param = timeout_param
-        self.version = 0
-        self._held: Dict[str, Held] = {}
-
-    def put(self, key, value, now: float, same: Callable = None) -> bool:
-        """Hold ``value`` under ``key`` (renewed at ``now``).  ``same(old,
-        new)`` says whether the value is unchanged (default ``==``).  Returns
-        True when that changed the inputs."""
-        old = self._held.get(key)
-        unchanged = old is not None and (same(old.value, value) if same
-                                         else old.value == value)
-        self._held[key] = Held(value, now)
-        if not unchanged:
-            self.version += 1
-        return not unchanged
-
-    def remove(self, key) -> bool:
-        """Drop ``key``; True if it was held."""
-        if self._held.pop(key, None) is None:
-            return False
-        self.version += 1
-        return True
-
-    def expire(self, now: float, timeout: float) -> List[str]:
-        """Drop every input not renewed for more than ``timeout`` seconds
-        (``timeout <= 0``: none); returns their keys."""
-        if timeout is None or timeout <= 0.0:
-            return []
-        gone = [k for k, h in self._held.items() if now - h.received > timeout]
-        for k in gone:
-            del self._held[k]
-        if gone:
-            self.version += 1
-        return gone
-
-    def clear(self):
-        if self._held:
-            self._held.clear()
-            self.version += 1
-
-    def __contains__(self, key):
-        return key in self._held
-
-    def __len__(self):
-        return len(self._held)
-
-    def __getitem__(self, key):
-        return self._held[key].value
-
-    def get(self, key, default=None):
-        h = self._held.get(key)
-        return default if h is None else h.value
-
-    def received(self, key) -> float:
-        return self._held[key].received
-
-    def keys(self):
-        return list(self._held)
-
-    def items(self):
-        """``[(key, value), ...]`` in the order the keys were first held."""
-        return [(k, h.value) for k, h in self._held.items()]
-
-
-class Rejected(ValueError):
-    """An input refused before it reaches the solver.  ``kind``: one of
-    :data:`REJECT_KINDS`; ``str(exc)``: the reason for the log."""
-
-    def __init__(self, kind: str, reason: str):
-        super().__init__(reason)
-        self.kind = kind
-
-
-#: rejection reasons counted separately (WingSim.rejected_by_kind): a frame
-#: rule, NaN/Inf, force or moment magnitude, an unknown station/member or a
-#: model without that input, a range (absurd magnitudes, a non-unit
-#: quaternion, no flow), a nodal_loads layout, and ``undecodable`` (a
-#: message the middleware could not hand over, counted by the adapter)
-REJECT_KINDS = ("frame", "non_finite", "force", "moment", "unknown_target", "range", "layout",
-                "undecodable")
-
-
-def wrench_is_follower(frame: str, body_frame: str, own_frame: str) -> bool:
-    """The load frame rule of docs/node.md for a ``header.frame_id``: empty
-    or ``body_frame``: a dead load (False); ``own_frame`` (e.g.
-    ``base_link/tip``): a follower load (True); a leading '/' is ignored;
-    anything else raises :class:`Rejected`."""
-    frame = frame.lstrip("/")
-    if frame in ("", body_frame):
-        return False
-    if frame == own_frame:
-        return True
-    raise Rejected("frame", f"frame '{frame}' is neither '{body_frame}' (dead, body frame), "
-                            f"empty, nor '{own_frame}' (follower)")
-
-
-def check_wrench(force, moment, frame: str, *, body_frame: str, own_frame: str,
-                 max_force: float, max_moment: float, per_length: bool = False) -> Wrench:
-    """A received wrench as a :class:`Wrench`, or :class:`Rejected`: the
-    frame rule (:func:`wrench_is_follower`), then finite components, then
-    ``|force| <= max_force`` [N; N/m with ``per_length``] and ``|moment| <=
-    max_moment`` [N m; N m/m]."""
-    follower = wrench_is_follower(frame, body_frame, own_frame)
-    f = np.array(force, float).reshape(3)
-    m = np.array(moment, float).reshape(3)
-    if not (np.all(np.isfinite(f)) and np.all(np.isfinite(m))):
-        raise Rejected("non_finite", "NaN or Inf in the wrench")
-    unit = "/m" if per_length else ""
-    fn, mn = float(np.linalg.norm(f)), float(np.linalg.norm(m))
-    if fn > max_force:
-        raise Rejected("force", f"|force| = {fn:.4g} N{unit} exceeds max_force {max_force:.4g}")
-    if mn > max_moment:
-        raise Rejected("moment", f"|moment| = {mn:.4g} N m{unit} exceeds max_moment "
-                                 f"{max_moment:.4g}")
-    return Wrench(f, m, follower)
-
-
-# ---------------------------------------------------------------- outputs
-@dataclass
-class TickOutput:
-    """What one tick publishes.
-
-    t: simulated time [s]; H: (N, 4, 3) node positions and local axes in
-    the body frame (last good state); eps: (n_e, 4) strains; gauges: (n_g,)
-    readings with bias and noise [strain]; stamp_ns: the stamp [ns] on the
-    stamp clock (simulated time from 0 with ``publish_clock``);
-    markers_due: markers are to be published on this tick; point_loads:
-    ``[(node, force, follower)]`` and distributed_loads: ``[(member, force,
-    follower)]`` of the held loads (for load arrows); advanced: simulated
-    seconds this tick advanced (0 paused or held); tick: its number from 0.
-    Flight outputs of the last good state (body frame ``frame_id``):
-    root_members (names), root_force / root_moment (n_roots, 3) [N, N m]
-    (the wing on the body at each root, moment about the root point);
-    imus (names), imu_specific_force [m/s^2] / imu_angular_velocity [rad/s]
-    (n_imus, 3) in each IMU's local frame, imu_orientation (n_imus, 4) x, y,
-    z, w (IMU frame in the world of the held body attitude) or None when no
-    attitude is held.  lift: on marker ticks of a model with ``aero``, the
-    strips' positions (n, 3) [m] and air force per unit span (n, 3) [N/m],
-    body frame; else None."""
-
-    t: float
-    H: np.ndarray
-    eps: np.ndarray
-    gauges: np.ndarray
-    stamp_ns: int
-    markers_due: bool
-    point_loads: list
-    distributed_loads: list
-    advanced: float
-    tick: int
-    root_members: list = ()
-    root_force: np.ndarray = None
-    root_moment: np.ndarray = None
-    imus: list = ()
-    imu_specific_force: np.ndarray = None
-    imu_angular_velocity: np.ndarray = None
-    imu_orientation: Optional[np.ndarray] = None
-    lift: Optional[tuple] = None
-
-
-@dataclass
-class Report:
-    """One diagnostics report: level ``OK`` | ``WARN`` | ``ERROR``, a message
-    and the values (the keys of docs/node.md, in that order)."""
-
-    level: str
-    message: str
-    values: dict
-
-
-class TimeHistogram:
-    """Durations [s] counted in bins of ``width`` seconds (the last bin
-    takes everything longer), for the run-long median and p99 of the tick
-    and step times at a cost of one increment per tick (a node runs for
-    days: no list of every tick).  Quantiles are bin upper edges (within
-    ``width``); mean and max are exact."""
-
-    def __init__(self, width: float = 1e-5, bins: int = 50_000):
-        self.width = float(width)
-        self.counts = np.zeros(int(bins), np.int64)
-        self.n = 0
-        self.total = 0.0
-        self.max = 0.0
-
-    def add(self, seconds: float):
-        i = int(seconds / self.width)
-        self.counts[i if i < self.counts.size else -1] += 1
-        self.n += 1
-        self.total += seconds
-        if seconds > self.max:
-            self.max = seconds
-
-    def quantile(self, q: float) -> float:
-        """The q-quantile [s] (0 with nothing counted): the upper edge of
-        the bin holding it, at most the largest duration."""
-        if self.n == 0:
-            return 0.0
-        k = int(np.searchsorted(np.cumsum(self.counts), q * self.n, side="left"))
-        if k >= self.counts.size - 1:       # the last bin holds everything longer
-            return self.max
-        return min((k + 1) * self.width, self.max)
-
-    @property
-    def mean(self) -> float:
-        return self.total / self.n if self.n else 0.0
-
-
-@dataclass
-class _Window:
-    t0: float
-    sim0: float
-    ticks: int = 0
-    step_sum: float = 0.0
-    step_max: float = 0.0
-    overruns: int = 0
-    skipped: int = 0
+from .drive import StepperDrive
+from .diagnostics import (Report, TimeHistogram, Window, diagnostics_values, report_level,
+                          summary_line)
+from .inputs import (REJECT_KINDS, HeldInputs, Rejected, Wrench, check_air_vector,
+                     check_airspeed, check_body_accel, check_body_imu, check_flap,
+                     check_nodal_loads, check_wrench)
+from .outputs import TickOutput
+from .params import RETRY_INTERVAL_S, StartupError
+from .startup import make_transient, model_from_params
+from .stepper import SOLVER_ERRORS, FlightStepper, Stepper
 
 
 def _python_log(level, text, throttle=False):
     getattr(logging.getLogger("strainbeam_ros.wing_node"), level)(text)
 
 
-def override_damping(model, alpha: float):
-    """The model with every section's stiffness-proportional damping alpha
-    [s] set to ``alpha`` (the ``damping`` parameter)."""
-    model.members = [replace(m, sections=tuple(replace(s, damping=float(alpha))
-                                               for s in m.sections))
-                     for m in model.members]
-    model.sections = [s for m in model.members for s in m.sections]
-    return model
-
-
-def extra_gauges(model, entries) -> list:
-    """Gauges from the ``gauges`` parameter (``'name member s y z'``, s on a
-    node); StartupError for a bad member or arc length."""
-    from ..beam.model import Gauge
-    out = []
-    for i, g in enumerate(entries or []):
-        name, member, s, y, z = g.split()
-        try:
-            node = model.node_at(member, float(s), f"gauges[{i}]")
-        except ModelError as exc:
-            raise StartupError(f"parameter 'gauges' entry '{g}': {exc.reason}") from exc
-        out.append(Gauge(name, member, float(s), float(y), float(z), node))
-    return out
-
-
-def make_transient(model, params: dict):
-    """The stepper for a model from the node parameters: one ``Transient``
-    for every model (with ``aero`` it also steps the inflow states)."""
-    from ..beam.transient import Transient
-    return Transient(model, loads=LoadSet(), rho_inf=params["rho_inf"],
-                     tol=params["newton_tol"], max_iter=params["newton_max_iter"])
-
-
 # ---------------------------------------------------------------- the core
-class WingSim:
+class WingSim(StepperDrive):
     """The simulation driven tick by tick.  See the module docstring.
 
     model: a Model; params: a complete, valid parameter dict (the node's
     parameters, ``node.params.defaults()`` plus changes; the core keeps
     this dict and reads run-time parameters from it on every tick);
     model_file: a label for diagnostics; gauges: the gauges read (default
-    the model's); transient: the stepper (default a new ``Transient``;
-    tests pass a fake with ``t, H, eps, loads, stats, step(h), reset(),
-    solve_static()``); clock, stamp_clock, log: see the module docstring
+    the model's); transient: the stepper, a
+    :class:`~strainbeam_ros.node.stepper.Stepper` (default a new
+    ``Transient``; tests pass fakes); clock, stamp_clock, log: see the module docstring
     (``log(level, text, throttle=False)``, level a logging method name).
     ``start_static`` is not applied here (see :meth:`from_params`).
     """
 
     def __init__(self, model, params: dict, *, model_file: str = "", gauges=None,
-                 transient=None, clock: Callable[[], float] = time.monotonic,
+                 transient: Optional[Stepper] = None,
+                 clock: Callable[[], float] = time.monotonic,
                  stamp_clock: Callable[[], int] = time.time_ns, log: Callable = None):
         self.model = model
         self.p = params
@@ -385,7 +105,7 @@ class WingSim:
         self.gauge_names = [g.name for g in self.gauges]
         if transient is None:
             transient = make_transient(model, params)
-        self.transient = transient
+        self.transient: Stepper = transient
         if self.gauges:
             from ..beam.sensors import gauge_matrix
             # readings = G @ eps (linear): the matrix is built once
@@ -417,7 +137,7 @@ class WingSim:
         # like loads, load_timeout)
         self.inputs["air"] = HeldInputs("air", timeout_param="body_motion_timeout")
         self.inputs["flaps"] = HeldInputs("flaps")
-        self.aero = getattr(transient, "aero", None)
+        self.aero = transient.aero
         if self.aero is not None:
             self._aero_model = (self.aero.V_inf.copy(), self.aero.delta.copy(),
                                 float(self.aero.rho))
@@ -451,7 +171,7 @@ class WingSim:
         self._markers_next = 0
         self._reported_rejected = 0
         self._take_good()
-        self._window = _Window(self.started, self.t)
+        self._window = Window(self.started, self.t)
 
     # ------------------------------------------------------------ creation
     @classmethod
@@ -462,27 +182,7 @@ class WingSim:
         with ``start_static`` the static equilibrium under gravity.  Raises
         :class:`StartupError` with one line for anything wrong.  ``kw``: as
         for the constructor (clock, stamp_clock, log, transient)."""
-        errs = validate(params)
-        if errs:
-            raise StartupError("invalid parameter " + errs[0]
-                               + (f" (and {len(errs) - 1} more)" if len(errs) > 1 else ""))
-        model_file = params["model_file"]
-        if not model_file:
-            from ..resources import default_model
-            try:
-                model_file = str(default_model())
-            except FileNotFoundError as exc:
-                raise StartupError(f"model_file: {exc}") from exc
-        try:
-            from ..formats.model_file import load_model
-            model = load_model(model_file)
-        except ModelError as exc:
-            raise StartupError(f"model_file: {exc}") from exc
-        except OSError as exc:
-            raise StartupError(f"model_file: {model_file}: {exc.strerror or exc}") from exc
-        if params["damping"] >= 0.0:
-            model = override_damping(model, params["damping"])
-        gauges = list(model.gauges) + extra_gauges(model, params["gauges"])
+        model, model_file, gauges = model_from_params(params)
         try:
             sim = cls(model, params, model_file=model_file, gauges=gauges, **kw)
         except (ModelError, SolverError) as exc:
@@ -505,8 +205,9 @@ class WingSim:
 
     @property
     def has_flight_outputs(self) -> bool:
-        """The stepper gives root wrench and IMU readings (test fakes do not)."""
-        return getattr(self.transient, "outputs", None) is not None
+        """The stepper gives root wrench and IMU readings (a
+        :class:`~strainbeam_ros.node.stepper.FlightStepper`; test fakes are not)."""
+        return isinstance(self.transient, FlightStepper)
 
     def current_readings(self):
         """The root wrench and IMU readings of the last good state
@@ -520,16 +221,16 @@ class WingSim:
 
     def _take_readings(self):
         """Root wrench and IMU readings of the transient's (good) state;
-        steppers without ``outputs`` (test fakes) give none.  A failure
+        steppers that are no FlightStepper (test fakes) give none.  A failure
         keeps the previous readings (they go with the last good state).
         Evaluated lazily (:meth:`current_readings`): the transient holds the
         last good state until the next step, and ticks that publish no
         flight output skip the evaluation."""
-        fn = getattr(self.transient, "outputs", None)
-        if fn is None:
+        tr = self.transient
+        if not isinstance(tr, FlightStepper):
             return
         try:
-            r = fn()
+            r = tr.outputs()
         except SOLVER_ERRORS as exc:
             self.log("debug", f"flight outputs not evaluated: {exc}")
             return
@@ -649,30 +350,11 @@ class WingSim:
         (orientation_covariance[0] == -1), its header stamp [s] (0: none,
         the receive clock is used).  Held until replaced or
         ``body_motion_timeout``.  Returns None or the reason it was rejected
-        (counted)."""
+        (counted; checks: :func:`~strainbeam_ros.node.inputs.check_body_imu`)."""
         axes = self.p["body_axes"]
         try:
-            self._check_body_frame(frame)
-            w = np.array(angular_velocity, float).reshape(3)
-            f = np.array(specific_force, float).reshape(3)
-            q = None if orientation is None else np.array(orientation, float).reshape(4)
-            if q is not None and np.all(np.isfinite(q)) and not np.any(q):
-                q = None                # all zeros: drivers without an attitude send that
-            if not (np.all(np.isfinite(w)) and np.all(np.isfinite(f))
-                    and (q is None or np.all(np.isfinite(q)))):
-                raise Rejected("non_finite", "NaN or Inf in body_imu")
-            wn, fn = float(np.linalg.norm(w)), float(np.linalg.norm(f))
-            if wn > self.p["max_angular_velocity"]:
-                raise Rejected("range", f"|angular velocity| = {wn:.4g} rad/s exceeds "
-                                        "max_angular_velocity "
-                                        f"{self.p['max_angular_velocity']:.4g}")
-            if fn > self.p["max_specific_force"]:
-                raise Rejected("range", f"|specific force| = {fn:.4g} m/s^2 exceeds "
-                                        "max_specific_force "
-                                        f"{self.p['max_specific_force']:.4g}")
-            if q is not None and abs(float(np.linalg.norm(q)) - 1.0) > 0.1:
-                raise Rejected("range", f"orientation |q| = {np.linalg.norm(q):.4g} is not "
-                                        "a unit quaternion")
+            w, f, q = check_body_imu(angular_velocity, specific_force, orientation, frame,
+                                     self.p)
         except Rejected as exc:
             return self._reject(exc)
         now = self.clock() if now is None else now
@@ -696,29 +378,12 @@ class WingSim:
         IMU rate while held (``body_motion_timeout``).  Returns None or the
         reason it was rejected (counted)."""
         try:
-            self._check_body_frame(frame)
-            a = np.array(angular_acceleration, float).reshape(3)
-            if not np.all(np.isfinite(a)):
-                raise Rejected("non_finite", "NaN or Inf in body_accel")
-            an = float(np.linalg.norm(a))
-            if an > self.p["max_angular_acceleration"]:
-                raise Rejected("range", f"|angular acceleration| = {an:.4g} rad/s^2 exceeds "
-                                        "max_angular_acceleration "
-                                        f"{self.p['max_angular_acceleration']:.4g}")
+            a = check_body_accel(angular_acceleration, frame, self.p)
         except Rejected as exc:
             return self._reject(exc)
         self.body_motion.put("accel", flight.to_flu(a, self.p["body_axes"]),
                              self.clock() if now is None else now, same=np.array_equal)
         return None
-
-    def _check_body_frame(self, frame: str):
-        frame = frame.lstrip("/")
-        ok = ("", self.p["frame_id"])
-        if self.p["body_axes"] == "FRD":
-            ok += (self.p["frame_id"] + "_frd",)
-        if frame not in ok:
-            raise Rejected("frame", f"frame '{frame}' is not the body frame "
-                                    f"{' or '.join(repr(x) for x in ok[1:])} (or empty)")
 
     def receive_nodal_loads(self, data, sizes, offset: int = 0,
                             now: float = None) -> Optional[str]:
@@ -729,23 +394,8 @@ class WingSim:
         checked against max_force and max_moment.  Returns None or the
         reason it was rejected (counted)."""
         try:
-            data = np.asarray(data, float)
-            why = flight.nodal_layout_problem(sizes, data.size, int(offset),
-                                              self.model.n_nodes)
-            if why:
-                raise Rejected("layout", why)
-            a = data[int(offset):].reshape(self.model.n_nodes, 6)
-            if not np.all(np.isfinite(a)):
-                raise Rejected("non_finite", "NaN or Inf in nodal_loads")
-            fn = np.linalg.norm(a[:, :3], axis=1)
-            mn = np.linalg.norm(a[:, 3:], axis=1)
-            if fn.max() > self.p["max_force"]:
-                raise Rejected("force", f"node {int(fn.argmax())}: |force| = {fn.max():.4g} N "
-                                        f"exceeds max_force {self.p['max_force']:.4g}")
-            if mn.max() > self.p["max_moment"]:
-                raise Rejected("moment", f"node {int(mn.argmax())}: |moment| = "
-                                         f"{mn.max():.4g} N m exceeds max_moment "
-                                         f"{self.p['max_moment']:.4g}")
+            a = check_nodal_loads(data, sizes, offset, self.model.n_nodes,
+                                  self.p["max_force"], self.p["max_moment"])
         except Rejected as exc:
             return self._reject(exc)
         if not np.any(a):
@@ -760,18 +410,6 @@ class WingSim:
         if self.aero is None:
             raise Rejected("unknown_target", "the model has no 'aero' block")
 
-    def _air_vector(self, v, frame, what):
-        self._no_aero()
-        self._check_body_frame(frame)
-        v = np.array(v, float).reshape(3)
-        if not np.all(np.isfinite(v)):
-            raise Rejected("non_finite", f"NaN or Inf in {what}")
-        vn = float(np.linalg.norm(v))
-        if vn > self.p["max_airspeed"]:
-            raise Rejected("range", f"|{what}| = {vn:.4g} m/s exceeds max_airspeed "
-                                    f"{self.p['max_airspeed']:.4g}")
-        return flight.to_flu(v, self.p["body_axes"])
-
     def receive_air_velocity(self, velocity, frame: str = "",
                              now: float = None) -> Optional[str]:
         """An ``air_velocity`` message's linear part: the body's velocity
@@ -781,12 +419,9 @@ class WingSim:
         back to the model's freestream.  Returns None or the reason it was
         rejected (counted)."""
         try:
-            v = self._air_vector(velocity, frame, "air velocity")
-            vn = float(np.linalg.norm(v))
-            if vn < self.p["min_airspeed"]:
-                raise Rejected("range", f"airspeed {vn:.4g} m/s is below min_airspeed "
-                                        f"{self.p['min_airspeed']:.4g} (strip theory needs "
-                                        "flow)")
+            self._no_aero()
+            v = check_air_vector(velocity, frame, "air velocity", self.p)
+            check_airspeed(v, self.p["min_airspeed"])
         except Rejected as exc:
             return self._reject(exc)
         self.inputs["air"].put("freestream", -v, self.clock() if now is None else now,
@@ -798,13 +433,12 @@ class WingSim:
         freestream, uniform over the wing; ``body_axes`` axes).  Zero
         removes it; held until ``body_motion_timeout``."""
         try:
-            v = self._air_vector(velocity, frame, "gust")
+            self._no_aero()
+            v = check_air_vector(velocity, frame, "gust", self.p)
             V0 = self.inputs["air"].get("freestream")
             V0 = self._aero_model[0] if V0 is None else V0
-            vn = float(np.linalg.norm(np.asarray(V0, float) + v))
-            if np.any(v) and vn < self.p["min_airspeed"]:
-                raise Rejected("range", f"the gust leaves an airspeed of {vn:.4g} m/s, below "
-                                        f"min_airspeed {self.p['min_airspeed']:.4g}")
+            if np.any(v):
+                check_airspeed(np.asarray(V0, float) + v, self.p["min_airspeed"], gust=True)
         except Rejected as exc:
             return self._reject(exc)
         if not np.any(v):
@@ -820,147 +454,11 @@ class WingSim:
         Returns None or the reason it was rejected (counted)."""
         try:
             self._no_aero()
-            if name not in self.aero.flap_names:
-                raise Rejected("unknown_target", f"no flap '{name}'")
-            d = float(delta)
-            if not math.isfinite(d):
-                raise Rejected("non_finite", f"NaN or Inf on flaps/{name}")
-            if abs(d) > self.p["max_flap_deflection"]:
-                raise Rejected("range", f"|deflection| = {abs(d):.4g} rad exceeds "
-                                        "max_flap_deflection "
-                                        f"{self.p['max_flap_deflection']:.4g}")
+            d = check_flap(name, delta, self.aero.flap_names, self.p["max_flap_deflection"])
         except Rejected as exc:
             return self._reject(exc)
         self.inputs["flaps"].put(name, d, self.clock() if now is None else now)
         return None
-
-    def _apply_air(self):
-        """Held air data, gust and flaps into the stepper's AeroModel (only
-        when they changed), and the air_density parameter (every tick)."""
-        ae = self.aero
-        V0, d0, rho0 = self._aero_model
-        rho = self.p["air_density"]
-        ae.rho = rho0 if rho < 0 else float(rho)
-        ver = (self.inputs["air"].version, self.inputs["flaps"].version)
-        if ver == self._air_version:
-            return
-        self._air_version = ver
-        air = self.inputs["air"]
-        ae.V_inf = np.array(air.get("freestream", V0), float)
-        delta = d0.copy()
-        for name, d in self.inputs["flaps"].items():
-            delta[ae.flap_names.index(name)] = d
-        ae.delta = delta
-        g = air.get("gust")
-        if g is None:
-            self.transient.gust = None
-        else:
-            g = np.array(g, float)
-
-            def uniform(t, p, g=g):
-                # the same gust velocity at every strip, constant in time
-                return np.broadcast_to(g, p.shape).copy(), np.zeros(p.shape)
-            self.transient.gust = uniform
-
-    def lift_distribution(self, H):
-        """(positions (n, 3) [m], air force per unit span (n, 3) [N/m]) of
-        every strip at the current state, body frame: the stepper's air
-        loads with its inflow states and the strips' elastic velocity (the
-        apparent-mass term of their acceleration left out), or None
-        without aero."""
-        ae, tr = self.aero, self.transient
-        if ae is None:
-            return None
-        try:
-            st = tr.sys.kin.evaluate(tr.q.reshape(-1, 4), order=1,
-                                     direction=tr.v.reshape(-1, 4))
-            Hd = st.forward(tr.v)
-            nd = ae.nodes
-            vg = None
-            if tr.gust is not None:
-                vg = tr.gust(tr.t, st.H[nd, 0])[0]
-            # the body's rotation as the strips see it (as in the stepper)
-            body = ae.air_motion(tr.body_state(tr.t))
-            f = ae.strip_loads(st.H[nd], Hd[nd], None, tr.mu, v_gust=vg, body=body)[0]
-        except SOLVER_ERRORS:
-            return None
-        pos, lift = H[nd, 0].copy(), f[:, 0] / ae.width[:, None]
-        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(lift))):
-            return None                 # never publish NaN (e.g. a failed step)
-        return pos, lift
-
-    def current_body_motion(self):
-        """The held body motion as a sample-and-hold ``BodyMotion`` (or None:
-        the model's gravity, no motion)."""
-        s = self.body_motion.get("imu")
-        if s is None:
-            return None
-        from ..beam.body_motion import BodyMotion
-        alpha = self.body_motion.get("accel")
-        return BodyMotion.hold(s.w, s.alpha if alpha is None else alpha, s.f)
-
-    def _nodal_point_loads(self):
-        a = self.nodal_loads.get("nodes")
-        if a is None:
-            return []
-        rows = np.flatnonzero(np.any(a != 0.0, axis=1))
-        return [PointLoad(node=int(n), force=a[n, :3].copy(), moment=a[n, 3:].copy(),
-                          follower=False, name=f"nodal_loads[{n}]") for n in rows]
-
-    def current_loadset(self) -> LoadSet:
-        """The held loads as a LoadSet (copies); ``nodal_loads`` rows are
-        dead point loads at their nodes."""
-        st = self.model.stations
-        point = [PointLoad(node=st[k].node, force=w.force.copy(), moment=w.moment.copy(),
-                           follower=w.follower, name=k) for k, w in self.point_loads.items()]
-        point += self._nodal_point_loads()
-        dist = [DistributedLoad(member=k, force=w.force.copy(), moment=w.moment.copy(),
-                                follower=w.follower)
-                for k, w in self.distributed_loads.items()]
-        return LoadSet(point=point, distributed=dist)
-
-    def apply_inputs(self, now: float = None):
-        """Drop inputs past their timeout and hand changed loads to the
-        solver (every tick does this first)."""
-        now = self.clock() if now is None else now
-        for held in self.inputs.values():
-            if held.timeout_param is not None:
-                timeout = self.p[held.timeout_param]
-            else:
-                timeout = self.p["load_timeout"] if held.timeout is None else held.timeout
-            gone = held.expire(now, timeout)
-            if held is self.inputs["air"]:
-                for key in gone:
-                    self.log("warning", f"{'air_velocity' if key == 'freestream' else key}: "
-                                        f"no message for {timeout:g} s: back to the model's "
-                                        f"{'freestream' if key == 'freestream' else 'still air'}",
-                                        throttle=True)
-                continue
-            if held is self.body_motion:
-                if "imu" in gone:
-                    self.body_motion_timeouts += 1
-                    self._rate_filter.reset()
-                    self.log("warning", f"body_imu: no message for {timeout:g} s: back to "
-                                        "the model's gravity and no body motion",
-                                        throttle=True)
-                if "accel" in gone:
-                    self.log("info", f"body_accel: no message for {timeout:g} s: angular "
-                                     "acceleration from the body_imu rate", throttle=True)
-                continue
-            for key in gone:
-                self.log("info", f"{held.name}/{key}: no message for {timeout:g} s, "
-                                 "load removed", throttle=True)
-        version = self._loads_version
-        if version != self._applied_version:
-            self.transient.loads = self.current_loadset()
-            self._applied_version = version
-        if self.aero is not None:
-            self._apply_air()
-        bv = self.body_motion.version
-        if bv != self._body_version:
-            # sample and hold: the stepper reads this BodyMotion at any time
-            self.transient.body_motion = self.current_body_motion()
-            self._body_version = bv
 
     # ------------------------------------------------------------ clock policy
     def timer_period(self) -> float:
@@ -1066,7 +564,7 @@ class WingSim:
         step_time = self.clock() - t0
         self.step_total += step_time
         self.steps_timed += 1
-        st = getattr(tr, "stats", {}) or {}
+        st = tr.stats or {}
         self.last_iterations = st.get("iterations", 0)
         self.last_residual = st.get("residual", 0.0)
         self.last_violation = st.get("constraint_violation", 0.0)
@@ -1200,9 +698,8 @@ class WingSim:
         self.solver_error = ""
         self._failed_version = None
         self._last_tick_at = None
-        iters = getattr(res, "iterations", None)
-        return True, (f"static equilibrium in {self.clock() - t0:.3f} s"
-                      + (f", {iters} iterations" if iters is not None else ""))
+        return True, (f"static equilibrium in {self.clock() - t0:.3f} s, "
+                      f"{res.iterations} iterations")
 
     # ------------------------------------------------------------ parameters
     def set_params(self, changes: dict) -> bool:
@@ -1222,40 +719,7 @@ class WingSim:
         """The diagnostics values over the current window (since the last
         :meth:`report`), keys as in docs/node.md; does not start a new
         window."""
-        w = self._window
-        now = self.clock() if now is None else now
-        wall = max(now - w.t0, 1e-9)
-        t = self.t
-        sim_adv = t - w.sim0
-        step_mean = w.step_sum / w.ticks if w.ticks else 0.0
-        period = 1.0 / self.p["rate_hz"]
-        return {
-            "sim_time": t,
-            "tick_rate_hz": w.ticks / wall,
-            "real_time_factor": sim_adv / wall if sim_adv >= 0 else 0.0,
-            "compute_real_time_factor": (period / step_mean) if step_mean > 0 else 0.0,
-            "step_time_mean_ms": 1e3 * step_mean,
-            "step_time_max_ms": 1e3 * w.step_max,
-            "newton_iterations": self.last_iterations,
-            "residual": self.last_residual,
-            "constraint_violation": self.last_violation,
-            "substeps_per_tick": self.last_substeps,
-            "tick_overruns": self.overruns,
-            "ticks_skipped": self.skipped,
-            "rejected_messages": self.rejected,
-            "solver_failures": self.solver_failures,
-            "paused": self.paused,
-            "active_point_loads": len(self.point_loads),
-            "active_distributed_loads": len(self.distributed_loads),
-            "solver_error": self.solver_error,
-            "rerun_dropped": rerun_dropped,
-            "model_file": self.model_file,
-            "body_motion_held": "imu" in self.body_motion,
-            "body_motion_timeouts": self.body_motion_timeouts,
-            "active_nodal_loads": len(self._nodal_point_loads()),
-            "air_velocity_held": "freestream" in self.inputs["air"],
-            "active_flaps": len(self.inputs["flaps"]),
-        }
+        return diagnostics_values(self, self.clock() if now is None else now, rerun_dropped)
 
     def report(self, now: float = None, rerun_dropped: int = 0) -> Report:
         """The diagnostics of the window since the last report, with its
@@ -1264,34 +728,12 @@ class WingSim:
         window started."""
         now = self.clock() if now is None else now
         vals = self.diagnostics(now, rerun_dropped)
-        w = self._window
         new_rejects = self.rejected - self._reported_rejected
         self._reported_rejected = self.rejected
-        if self.solver_error:
-            level = "ERROR"
-            msg = "solver failure, holding the last good state: " + self.solver_error[:200]
-        elif w.overruns or w.skipped:
-            level = "WARN"
-            msg = (f"{w.overruns} tick overrun(s), {w.skipped} skipped tick(s) in the last "
-                   "second")
-        elif new_rejects:
-            level = "WARN"
-            msg = f"{new_rejects} message(s) rejected in the last second"
-        else:
-            level = "OK"
-            msg = "paused" if self.paused else "running"
-        self._window = _Window(now, self.t)
+        level, msg = report_level(self._window, self.solver_error, new_rejects, self.paused)
+        self._window = Window(now, self.t)
         return Report(level, msg, vals)
 
     def summary(self, now: float = None) -> str:
         """One line for the end of a run."""
-        now = self.clock() if now is None else now
-        tt, st = self.tick_times, self.step_times
-        return (f"{self.ticks} ticks, simulated {self.t:.3f} s in {now - self.started:.3f} s "
-                f"of wall time, tick overruns {self.overruns}, ticks skipped {self.skipped}, "
-                f"rejected messages {self.rejected}, solver failures {self.solver_failures}, "
-                f"step time mean {1e3 * self.step_total / max(self.steps_timed, 1):.2f} ms "
-                f"per tick; tick time median {1e3 * tt.quantile(0.5):.3f} p99 "
-                f"{1e3 * tt.quantile(0.99):.3f} max {1e3 * tt.max:.3f} ms, step time median "
-                f"{1e3 * st.quantile(0.5):.3f} p99 {1e3 * st.quantile(0.99):.3f} max "
-                f"{1e3 * st.max:.3f} ms")
+        return summary_line(self, self.clock() if now is None else now)

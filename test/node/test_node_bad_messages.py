@@ -11,6 +11,7 @@ from std_msgs.msg import Float64MultiArray
 from conftest import diag_values, latest_status, wait_first
 from strainbeam_ros.node import messages as ros_msgs
 from strainbeam_ros.errors import SolverError
+from strainbeam_ros.node.stepper import Stepper
 from strainbeam_ros.node.wing_node import WingNode
 
 BAD = [
@@ -56,10 +57,11 @@ def test_bad_messages_rejected_counted_node_alive(probe, start_node, tiny_model)
     assert node.stop() == 0
 
 
-class FlakyTransient:
+class FlakyTransient(Stepper):
     """The real stepper, failing while ``broken`` (the engine itself is
     trusted to raise SolverError; here the failure is injected through the
-    core's stepper, not by patching the node)."""
+    core's stepper, not by patching the node).  Implements the Stepper
+    protocol (and FlightStepper) by handing everything else to the real one."""
 
     def __init__(self, real):
         self.real = real
@@ -72,14 +74,25 @@ class FlakyTransient:
             raise SolverError("injected failure", t=self.real.t)
         self.real.step(h)
 
-    def __getattr__(self, name):        # t, H, eps, stats, reset, solve_static
-        return getattr(self.real, name)
+    def reset(self):
+        self.real.reset()
 
-    def __setattr__(self, name, value):
-        if name == "loads":
-            self.real.loads = value
-        else:
-            object.__setattr__(self, name, value)
+    def solve_static(self):
+        return self.real.solve_static()
+
+    def outputs(self):
+        return self.real.outputs()
+
+    t = property(lambda self: self.real.t)
+    H = property(lambda self: self.real.H)
+    eps = property(lambda self: self.real.eps)
+    stats = property(lambda self: self.real.stats)
+    aero = property(lambda self: self.real.aero)
+    loads = property(lambda self: self.real.loads,
+                     lambda self, v: setattr(self.real, "loads", v))
+    body_motion = property(lambda self: self.real.body_motion,
+                           lambda self, v: setattr(self.real, "body_motion", v))
+    gust = property(lambda self: self.real.gust, lambda self, v: setattr(self.real, "gust", v))
 
 
 class FlakyNode(WingNode):

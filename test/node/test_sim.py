@@ -19,8 +19,10 @@ from strainbeam_ros.errors import SolverError
 from strainbeam_ros.formats.model_file import load_model
 from strainbeam_ros.node.params import (RETRY_INTERVAL_S, StartupError, check_change,
                                         defaults)
-from strainbeam_ros.node.sim import (HeldInputs, Rejected, WingSim, Wrench, check_wrench,
-                                     wrench_is_follower)
+from strainbeam_ros.node.inputs import (HeldInputs, Rejected, Wrench, check_wrench,
+                                        wrench_is_follower)
+from strainbeam_ros.node.sim import WingSim
+from strainbeam_ros.node.stepper import Stepper
 
 ZERO = (0.0, 0.0, 0.0)
 
@@ -41,10 +43,15 @@ class FakeClock:
         return int(round(self.t * 1e9))
 
 
-class FakeTransient:
-    """The stepper interface the core uses.  ``cost``: clock seconds one
-    step takes; ``fail``: exception raised by step (None: steps succeed);
-    ``nan``: step returns a non-finite state."""
+class FakeTransient(Stepper):
+    """The stepper interface the core uses (the Stepper protocol; no
+    flight outputs, no aero).  ``cost``: clock seconds one step takes;
+    ``fail``: exception raised by step (None: steps succeed); ``nan``: step
+    returns a non-finite state."""
+
+    aero = None
+    gust = None
+    body_motion = None
 
     def __init__(self, model, clock, cost=0.0):
         self.clock = clock

@@ -12,7 +12,7 @@ the histogram (its quantiles are bin upper edges, so within one bin width).
 import numpy as np
 import pytest
 
-from strainbeam_ros.node.sim import TimeHistogram
+from strainbeam_ros.node.diagnostics import TimeHistogram
 
 from test_sim_flight import flight_model, real_sim
 

@@ -29,6 +29,7 @@ from strainbeam_ros.beam.sensors import gauge_matrix  # noqa: E402
 from strainbeam_ros.beam.transient import Transient  # noqa: E402
 from strainbeam_ros.formats.load_file import load_loads  # noqa: E402
 from strainbeam_ros.formats.model_file import load_model  # noqa: E402
+from strainbeam_ros.viz.frame import MirrorFrame  # noqa: E402
 from strainbeam_ros.viz.rerun_mirror import RerunMirror  # noqa: E402
 
 
@@ -42,8 +43,8 @@ def states(n):
     for _ in range(n):
         sim.step(0.01)
         f = [0.0, 0.0, 20.0 * np.sin(sim.t)]
-        out.append((sim.t, sim.H.copy(), sim.eps.copy(), G @ sim.eps.ravel(),
-                    [(tip, f, False)], []))
+        out.append(MirrorFrame(sim.t, sim.H.copy(), sim.eps.copy(), G @ sim.eps.ravel(),
+                               [(tip, f, False)]))
     return model, out
 
 
@@ -56,7 +57,7 @@ def run(model, items, batch, tmp, **kw):
             m.log_batch(items[k:k + batch])
     else:
         for it in items:
-            m.log(*it)
+            m.log(it)
     dt = time.perf_counter() - t0
     m.close()
     return 1e3 * dt / len(items)

@@ -99,6 +99,7 @@ def make_recording(path, duration=10.0, extra=3.0, rate=100.0):
     from strainbeam_ros.beam.transient import Transient
     from strainbeam_ros.formats.load_file import load_loads
     from strainbeam_ros.formats.model_file import load_model
+    from strainbeam_ros.viz.frame import MirrorFrame
     from strainbeam_ros.viz.rerun_mirror import RerunMirror
 
     model = load_model(REPO / "config" / "hale_wing.yaml")
@@ -118,7 +119,7 @@ def make_recording(path, duration=10.0, extra=3.0, rate=100.0):
         # what the node mirrors: the loads held at this tick, in N (body frame)
         pl = [(pl.node, np.asarray(pl.force, float) * pl.signal(sim.t), pl.follower)
               for pl in loads.point] if on else []
-        mirror.submit(sim.t, sim.H.copy(), sim.eps.copy(), G @ sim.eps.ravel(), pl, [])
+        mirror.submit(MirrorFrame(sim.t, sim.H.copy(), sim.eps.copy(), G @ sim.eps.ravel(), pl))
     mirror.close()
     if mirror.errors:
         fail(f"writing {path}: {mirror.errors[0]}")

@@ -25,24 +25,19 @@ stands still for 5 s (its node has gone).
 from __future__ import annotations
 
 import argparse
-import signal as _signal
 import sys
-import time
 
 import rclpy
 import rclpy.duration
 import rclpy.parameter
 from geometry_msgs.msg import WrenchStamped
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from . import messages as ros_msgs
-from .common import first_line
 from .load_schedule import (Channel, PlayerError, Schedule, channels,  # noqa: F401
                             loadset_from_args, loadset_from_file, schedule_from_args)
-
-CLOCK_STALL_S = 5.0      # --use-sim-time: give up when /clock stops this long
+from .player import play, player_clock, spin_timer, wait_for_clock, wait_for_subscribers
 
 
 def build_parser():
@@ -124,41 +119,15 @@ class LoadPlayer(Node):
             self.pubs[ch.topic].publish(ros_msgs.wrench_stamped(f, m, ch.frame, stamp))
             self.sent += 1
 
-    def _wait_for_subscribers(self, ex, stop):
-        t_end = time.monotonic() + self.wait
-        while time.monotonic() < t_end and not stop():
-            if all(p.get_subscription_count() >= self.subscribers
-                   for p in self.pubs.values()):
-                break
-            ex.spin_once(timeout_sec=0.02)
-        missing = [self.resolve_topic_name(t) for t, p in self.pubs.items()
-                   if p.get_subscription_count() < self.subscribers]
-        if missing:
-            self.get_logger().warning(
-                f"fewer than {self.subscribers} subscriber(s) on {', '.join(missing)} "
-                f"after {self.wait:g} s; publishing anyway (is wing_node running in this "
-                "namespace and ROS_DOMAIN_ID?)")
-
-    def _wait_for_clock(self, ex, clock, stop):
-        t_end = time.monotonic() + max(self.wait, 1.0)
-        while clock.now().nanoseconds == 0 and not stop():
-            if time.monotonic() > t_end:
-                self.get_logger().error(
-                    f"no /clock after {max(self.wait, 1.0):g} s (--use-sim-time needs a "
-                    "node with publish_clock: true)")
-                self.stalled = True
-                return
-            ex.spin_once(timeout_sec=0.05)
-
     def run(self, ex, stop) -> str:
         """Wait for subscribers (and /clock), play the schedule, send the
         zero wrenches and wait for their acknowledgement.  ``stop()``:
         True once a signal asks to stop."""
-        self._wait_for_subscribers(ex, stop)
-        clock = (self.get_clock() if self.use_sim_time
-                 else Clock(clock_type=ClockType.STEADY_TIME))
+        wait_for_subscribers(self, ex, self.pubs.values(), self.subscribers, self.wait, stop,
+                             " (is wing_node running in this namespace and ROS_DOMAIN_ID?)")
+        clock = player_clock(self, self.use_sim_time)
         if self.use_sim_time:
-            self._wait_for_clock(ex, clock, stop)
+            wait_for_clock(self, ex, clock, self.wait, stop)
         start = clock.now().nanoseconds
 
         def tick():
@@ -170,21 +139,7 @@ class LoadPlayer(Node):
                 return
             self.publish(self.schedule.at(self.t))
 
-        timer = self.create_timer(1.0 / self.rate, tick, clock=clock)
-        if not self.stalled:
-            tick()
-        last = (clock.now().nanoseconds, time.monotonic())
-        while not self.done and not stop() and not self.stalled and rclpy.ok():
-            ex.spin_once(timeout_sec=0.05)
-            if self.use_sim_time:       # the clock's owner may have gone: do not hang
-                now_ns = clock.now().nanoseconds
-                if now_ns != last[0]:
-                    last = (now_ns, time.monotonic())
-                elif time.monotonic() - last[1] > CLOCK_STALL_S:
-                    self.get_logger().warning(
-                        f"/clock has not moved for {CLOCK_STALL_S:g} s; stopping")
-                    self.stalled = True
-        self.destroy_timer(timer)
+        spin_timer(self, ex, clock, self.rate, tick, stop, self.use_sim_time)
         self.publish(self.schedule.zeros())
         for p in self.pubs.values():
             p.wait_for_all_acked(rclpy.duration.Duration(seconds=2.0))
@@ -193,60 +148,6 @@ class LoadPlayer(Node):
                 f"{self.t:.2f} s; zero wrenches sent"
                 + (" (interrupted)" if stop() else "")
                 + (" (clock stalled)" if self.stalled else ""))
-
-
-def play(prog: str, argv, prepare) -> int:
-    """The command-line frame both players share: strip ``--ros-args``,
-    ``prepare(rest)`` (parses the remaining arguments, raises PlayerError
-    for bad input, returns ``(make_node, quiet)``), initialise ROS without
-    its signal handlers (SIGINT/SIGTERM end playback cleanly: the player
-    still zeroes what it published), run the node, print its summary line.
-    Exit codes: 0, 2 for bad input, 130 when interrupted."""
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
-    from rclpy.utilities import remove_ros_args
-
-    argv = list(sys.argv if argv is None else argv)
-    try:
-        rest = remove_ros_args(argv)[1:]
-    except Exception as exc:
-        print(f"{prog}: error: bad --ros-args: {first_line(exc)}", file=sys.stderr)
-        return 2
-    try:
-        make_node, quiet = prepare(rest)
-    except PlayerError as exc:
-        print(f"{prog}: error: {exc}", file=sys.stderr)
-        return 2
-    try:
-        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    except Exception as exc:
-        print(f"{prog}: error: cannot initialise ROS: {first_line(exc)}", file=sys.stderr)
-        return 2
-    stop = {"flag": False}
-
-    def on_signal(signum, frame):
-        stop["flag"] = True
-
-    old = {s: _signal.signal(s, on_signal) for s in (_signal.SIGINT, _signal.SIGTERM)}
-    node = None
-    rc = 0
-    try:
-        node = make_node()
-        ex = SingleThreadedExecutor()
-        ex.add_node(node)
-        line = node.run(ex, lambda: stop["flag"])
-        if not quiet:
-            print(f"{prog}: {line}", flush=True)
-        ex.shutdown()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        rc = 130
-    finally:
-        for s, h in old.items():
-            _signal.signal(s, h)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return rc
 
 
 def main(argv=None) -> int:

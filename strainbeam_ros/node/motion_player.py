@@ -30,14 +30,12 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 
 import numpy as np
 import rclpy
 import rclpy.duration
 import rclpy.parameter
 from geometry_msgs.msg import AccelStamped, Vector3Stamped
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu
@@ -46,8 +44,8 @@ from std_msgs.msg import Float64
 from .common import topic_token
 from .flight import FRD_TO_FLU
 from .load_schedule import PlayerError
-from .load_player import CLOCK_STALL_S, play
 from .motion_schedule import MotionTable, check_rate, read_motion_csv
+from .player import play, player_clock, spin_timer, wait_for_clock, wait_for_subscribers
 
 
 def build_parser():
@@ -157,28 +155,10 @@ class MotionPlayer(Node):
         self.sent += 1
 
     def run(self, ex, stop) -> str:
-        t_end = time.monotonic() + self.wait
-
-        def missing():
-            return [p.topic_name for p in self.publishers
-                    if p.get_subscription_count() < self.subscribers]
-        while time.monotonic() < t_end and not stop() and missing():
-            ex.spin_once(timeout_sec=0.02)
-        if missing():
-            self.get_logger().warning(f"fewer than {self.subscribers} subscriber(s) on "
-                                      f"{', '.join(missing())} after {self.wait:g} s; "
-                                      "publishing anyway")
-        clock = (self.get_clock() if self.use_sim_time
-                 else Clock(clock_type=ClockType.STEADY_TIME))
+        wait_for_subscribers(self, ex, self.publishers, self.subscribers, self.wait, stop)
+        clock = player_clock(self, self.use_sim_time)
         if self.use_sim_time:
-            t_wait = time.monotonic() + max(self.wait, 1.0)
-            while clock.now().nanoseconds == 0 and not stop():
-                if time.monotonic() > t_wait:
-                    self.get_logger().error("no /clock (--use-sim-time needs a node with "
-                                            "publish_clock: true)")
-                    self.stalled = True
-                    break
-                ex.spin_once(timeout_sec=0.05)
+            wait_for_clock(self, ex, clock, self.wait, stop)
         start = clock.now().nanoseconds
 
         def tick():
@@ -195,21 +175,7 @@ class MotionPlayer(Node):
             # stamp with this node's clock (ROS time): wall or simulated
             self.publish_at(self.t, self.get_clock().now().to_msg())
 
-        timer = self.create_timer(1.0 / self.rate, tick, clock=clock)
-        if not self.stalled:
-            tick()
-        last = (clock.now().nanoseconds, time.monotonic())
-        while not self.done and not stop() and not self.stalled and rclpy.ok():
-            ex.spin_once(timeout_sec=0.05)
-            if self.use_sim_time:
-                now_ns = clock.now().nanoseconds
-                if now_ns != last[0]:
-                    last = (now_ns, time.monotonic())
-                elif time.monotonic() - last[1] > CLOCK_STALL_S:
-                    self.get_logger().warning(
-                        f"/clock has not moved for {CLOCK_STALL_S:g} s; stopping")
-                    self.stalled = True
-        self.destroy_timer(timer)
+        spin_timer(self, ex, clock, self.rate, tick, stop, self.use_sim_time)
         if self.pub_gust is not None or self.pub_flaps:
             # back to trim: still air, flaps neutral (held inputs otherwise stay)
             self.publish_gust_flaps(np.zeros(3), {k: 0.0 for k in self.pub_flaps},

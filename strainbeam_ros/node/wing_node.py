@@ -53,13 +53,12 @@ from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
 from . import messages as ros_msgs  # noqa: E402
-from ..viz.geometry import load_arrows, model_extent  # noqa: E402
-from .common import first_line, topic_token  # noqa: E402,F401
-from .params import (NODE_NAME, PARAM_NAMES, PARAMS, RUNTIME, TABLE,  # noqa: E402,F401
-                     StartupError, check_change, validate)
+from ..viz.frame import MirrorFrame  # noqa: E402
+from ..viz.geometry import lift_scale, load_arrows, model_extent  # noqa: E402
+from .common import first_line, topic_token  # noqa: E402
+from .params import (NODE_NAME, PARAM_NAMES, RUNTIME, TABLE, StartupError,  # noqa: E402
+                     check_change)
 from .sim import WingSim  # noqa: E402
-
-_first_line = first_line          # older name
 
 # QoS (documented in docs/node.md)
 QOS_LOADS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -106,10 +105,6 @@ class WingNode(Node):
             self.close()
             self.destroy_node()
             raise
-
-    @property
-    def finished(self) -> bool:
-        return self.core is not None and self.core.finished
 
     # ------------------------------------------------------------------ set-up
     def _declare(self) -> dict:
@@ -178,51 +173,57 @@ class WingNode(Node):
         self.frame_id = p["frame_id"]
         self.n_prev_load_markers = 0
         self.member_nodes = [np.asarray(model.member_nodes(m.name)) for m in model.members]
-        # ROS interfaces (only once everything above succeeded)
-        self.pub_poses = self._publisher(PoseArray, "poses", QOS_STREAM)
-        self.pub_strain = self._publisher(Float64MultiArray, "strain", QOS_STREAM)
-        self.pub_gauges = self._publisher(Float64MultiArray, "gauges", QOS_STREAM)
-        self.pub_markers = self._publisher(MarkerArray, "markers", QOS_MARKERS)
-        self.pub_diag = self._publisher(DiagnosticArray, "/diagnostics", QOS_DIAG)
-        self.pub_clock = (self._publisher(ClockMsg, "/clock", QOS_CLOCK)
+        # ROS interfaces (only once everything above succeeded).  rclpy's
+        # default QoS event handlers are kept on every publisher and
+        # subscription: its single-threaded executor walks them in Python on
+        # every wake-up (two per entity, part of its 0.7 ms per wake-up here),
+        # but with them off the process crashed (SIGSEGV) at SIGINT in about
+        # one stop in ten here (cf. ros2/rclpy#1644); executor: events avoids
+        # the cost instead.
+        self.pub_poses = self.create_publisher(PoseArray, "poses", QOS_STREAM)
+        self.pub_strain = self.create_publisher(Float64MultiArray, "strain", QOS_STREAM)
+        self.pub_gauges = self.create_publisher(Float64MultiArray, "gauges", QOS_STREAM)
+        self.pub_markers = self.create_publisher(MarkerArray, "markers", QOS_MARKERS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS_DIAG)
+        self.pub_clock = (self.create_publisher(ClockMsg, "/clock", QOS_CLOCK)
                           if p["publish_clock"] else None)
         self.station_topics = {n: "loads/" + topic_token(n) for n in model.stations}
         self.member_topics = {m.name: "distributed_loads/" + topic_token(m.name)
                               for m in model.members}
-        self.subs = [self._subscription(
+        self.subs = [self.create_subscription(
             WrenchStamped, topic, lambda msg, n=name, tp=topic: self._on_load(
                 core.receive_point_load, n, tp, msg), QOS_LOADS)
             for name, topic in self.station_topics.items()]
-        self.subs += [self._subscription(
+        self.subs += [self.create_subscription(
             WrenchStamped, topic, lambda msg, n=name, tp=topic: self._on_load(
                 core.receive_distributed_load, n, tp, msg), QOS_LOADS)
             for name, topic in self.member_topics.items()]
         # flight stack (docs/node.md "Flight stack"): best-effort subscriptions
         # match both reliable and best-effort publishers (a PX4 bridge is the
         # latter); nodal_loads is a load like the others (reliable)
-        self.subs.append(self._subscription(Imu, "body_imu", self._on_body_imu,
+        self.subs.append(self.create_subscription(Imu, "body_imu", self._on_body_imu,
                                                   QOS_STREAM))
-        self.subs.append(self._subscription(AccelStamped, "body_accel",
+        self.subs.append(self.create_subscription(AccelStamped, "body_accel",
                                                   self._on_body_accel, QOS_STREAM))
-        self.subs.append(self._subscription(Float64MultiArray, "nodal_loads",
+        self.subs.append(self.create_subscription(Float64MultiArray, "nodal_loads",
                                                   self._on_nodal_loads, QOS_LOADS))
-        self.pub_root = {m.name: self._publisher(
+        self.pub_root = {m.name: self.create_publisher(
             WrenchStamped, "root_wrench/" + topic_token(m.name), QOS_STREAM)
             for m in model.members if m.parent is None}
         self.flap_topics = {}
         if core.aero is not None:
             # air loads (docs/node.md "Air loads"): air data and gust are flight
             # data (sensor QoS); a flap command is a held input like a load
-            self.subs.append(self._subscription(
+            self.subs.append(self.create_subscription(
                 TwistStamped, "air_velocity", self._on_air_velocity, QOS_STREAM))
-            self.subs.append(self._subscription(
+            self.subs.append(self.create_subscription(
                 Vector3Stamped, "gust", self._on_gust, QOS_STREAM))
             self.flap_topics = {n: "flaps/" + topic_token(n) for n in core.aero.flap_names}
-            self.subs += [self._subscription(
+            self.subs += [self.create_subscription(
                 Float64, topic, lambda msg, n=name, tp=topic: self._on_flap(n, tp, msg),
                 QOS_LOADS) for name, topic in self.flap_topics.items()]
         self.lift_scale = None
-        self.pub_imu = {u.name: self._publisher(Imu, "imu/" + topic_token(u.name),
+        self.pub_imu = {u.name: self.create_publisher(Imu, "imu/" + topic_token(u.name),
                                                       QOS_STREAM) for u in model.imus}
         self._poses_msg = None             # refilled tick after tick (messages.pose_array)
         self._pubs_ready = True
@@ -246,18 +247,6 @@ class WingNode(Node):
             f"gauges {len(core.gauges)}; {p['rate_hz']:g} Hz, dt {p['dt']:g} s"
             + (f", /clock lockstep x{p['realtime_factor']:g}" if p["publish_clock"] else "")
             + (f"; rerun {p['rerun_mode']}: {self.mirror.target}" if self.mirror else ""))
-
-    # rclpy's default QoS event handlers are kept on every publisher and
-    # subscription: its single-threaded executor walks them in Python on
-    # every wake-up (two per entity, part of its 0.7 ms per wake-up here),
-    # but with them off the process crashed (SIGSEGV) at SIGINT in about one
-    # stop in ten here (cf. ros2/rclpy#1644); executor: events avoids the
-    # cost instead.
-    def _publisher(self, msg_type, topic, qos):
-        return self.create_publisher(msg_type, topic, qos)
-
-    def _subscription(self, msg_type, topic, callback, qos):
-        return self.create_subscription(msg_type, topic, callback, qos)
 
     def make_core(self, params: dict) -> WingSim:
         """The simulation core for the declared parameters (a subclass may
@@ -387,11 +376,8 @@ class WingNode(Node):
             self.n_prev_load_markers = len(v)
             if out.lift is not None:
                 o, f = out.lift
-                if self.lift_scale is None:
-                    # fixed for the run: the first largest strip force is a
-                    # tenth of the model's size
-                    peak = float(np.abs(f).max()) if f.size else 0.0
-                    self.lift_scale = 0.1 * self.extent / peak if peak > 0 else None
+                if self.lift_scale is None:      # fixed for the run, as in the mirror
+                    self.lift_scale = lift_scale(f, self.extent)
                 if self.lift_scale is not None:
                     ma.markers += ros_msgs.lift_markers(o, f, self.frame_id, stamp,
                                                         self.extent, self.lift_scale)
@@ -403,13 +389,11 @@ class WingNode(Node):
                 self.mirror.close()
                 self.mirror = None
             else:
-                flight = (None if out.root_force is None else
-                          (out.root_force, out.root_moment, out.imu_specific_force,
-                           out.imu_angular_velocity))
-                self.mirror.submit(out.t, out.H, out.eps,
-                                   out.gauges if self.core.gauges else None,
-                                   out.point_loads, out.distributed_loads, flight=flight,
-                                   lift=out.lift)
+                self.mirror.submit(MirrorFrame(
+                    out.t, out.H, out.eps, out.gauges if self.core.gauges else None,
+                    out.point_loads, out.distributed_loads, root_force=out.root_force,
+                    root_moment=out.root_moment, imu_specific_force=out.imu_specific_force,
+                    imu_angular_velocity=out.imu_angular_velocity, lift=out.lift))
 
     def _publish_diagnostics(self):
         if not self.context.ok():
@@ -492,7 +476,8 @@ def run(node, executor=None, stop=None) -> int:
         executor = make_executor(node.p.get("executor", "single"))
     executor.add_node(node)
     try:
-        while rclpy.ok() and not node.finished and not (stop is not None and stop.is_set()):
+        while rclpy.ok() and not node.core.finished and not (stop is not None
+                                                            and stop.is_set()):
             try:
                 executor.spin_once(timeout_sec=0.25)
             except (KeyboardInterrupt, ExternalShutdownException):

@@ -12,6 +12,8 @@
 
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 
 
@@ -57,16 +59,6 @@ def quaternions_from_axes(axes: np.ndarray) -> np.ndarray:
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     q[q[:, 3] < 0] *= -1.0
     return q
-
-
-def rotation_from_quaternion(q) -> np.ndarray:
-    """(x, y, z, w) -> 3x3 rotation matrix (for tests and consumers)."""
-    x, y, z, w = np.asarray(q, float) / np.linalg.norm(q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
 
 
 def model_extent(model) -> float:
@@ -116,6 +108,22 @@ def arrow_scale(vectors, extent, fraction=0.25) -> float:
     if not np.isfinite(fmax) or fmax <= 0.0:
         return 0.0
     return fraction * extent / fmax
+
+
+#: lift arrows: the largest strip force of the first frame with any is
+#: drawn this fraction of the model's extent
+LIFT_FRACTION = 0.1
+
+
+def lift_scale(force_per_span, extent: float) -> Optional[float]:
+    """The lift-arrow rule of the RViz markers and the rerun mirror: metres
+    per N/m such that the largest component of ``force_per_span`` (n, 3)
+    [N/m] is :data:`LIFT_FRACTION` of ``extent`` [m]; None when there is no
+    positive largest component (no scale yet).  Callers fix the first
+    scale they get for the whole run, so arrows compare over time."""
+    f = np.asarray(force_per_span, float)
+    peak = float(np.abs(f).max()) if f.size else 0.0
+    return LIFT_FRACTION * extent / peak if peak > 0 else None
 
 
 # ---------------------------------------------------------------- wing drawing

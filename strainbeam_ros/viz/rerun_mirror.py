@@ -67,12 +67,14 @@ import datetime as _dt
 import os
 import re
 import uuid
+from dataclasses import replace
 
 import numpy as np
 
+from .frame import MirrorFrame
 from .geometry import (WingSurface, camera, default_load_scale, diverging_colors,
-                       element_positions, gradient_colors, load_arrows, model_extent,
-                       model_name, nice_ceil, undeformed_H)
+                       element_positions, gradient_colors, lift_scale, load_arrows,
+                       model_extent, model_name, nice_ceil, undeformed_H)
 
 MODES = ("off", "spawn", "connect", "save", "serve")
 STRAIN_COMPONENTS = ("eps_x", "k_x", "k_y", "k_z")
@@ -147,11 +149,11 @@ class RerunMirror:
     (None: grows with the data in steps of LIMIT_STEPS);
     ``notes``: markdown appended to the text panel (e.g. the loads played);
     ``root_members`` / ``imu_names``: flight outputs plotted when given
-    (``flight`` of :meth:`log`): root wrench per root member under
-    ``/flight/root_wrench/<member>`` (fx fy fz [N], mx my mz [N m], body
-    frame) and IMU readings under ``/flight/imu/<name>`` (specific force
-    [m/s^2], angular velocity [rad/s], the IMU's frame), one ``Scalars``
-    vector per entity and tick.
+    (the flight fields of a :class:`~strainbeam_ros.viz.frame.MirrorFrame`):
+    root wrench per root member under ``/flight/root_wrench/<member>``
+    (fx fy fz [N], mx my mz [N m], body frame) and IMU readings under
+    ``/flight/imu/<name>`` (specific force [m/s^2], angular velocity
+    [rad/s], the IMU's frame), one ``Scalars`` vector per entity and tick.
     """
 
     def __init__(self, model, mode="save", url="", path="", app_id="strainbeam_ros",
@@ -185,6 +187,11 @@ class RerunMirror:
         self.surface_limit = float(surface_limit) if surface_limit is not None else 0.0
         self.notes = notes
         self._had_loads = False
+        self._lift_scale = None
+        # the worker (start_worker): none yet, frames are logged at once
+        self._queue = self._worker = None
+        self.dropped = 0
+        self.errors = []
         self._H0 = undeformed_H(model)
         self._wing = WingSurface(model)
         chords = model.chords()
@@ -416,23 +423,16 @@ class RerunMirror:
             colors=[[20, 20, 20]], show_labels=True), static=static)
 
     # ---------------------------------------------------------------- per tick
-    def log(self, t, H, eps, gauges=None, point_loads=(), distributed_loads=(),
-            flight=None, lift=None):
-        """Log one tick.  ``H`` (n_nodes, 4, 3) positions [m] and frames in
-        the body frame, ``eps`` (n_e, 4) strains (eps_x [-], k_x, k_y, k_z
-        [1/m]), ``gauges`` (n_g,) [strain] or None; loads as for
-        :func:`strainbeam_ros.viz.geometry.load_arrows` [N, N/m];
-        ``flight``: None or a tuple (root force, root moment (n_roots, 3),
-        IMU specific force, IMU angular velocity (n_imus, 3)) in the order
-        of ``root_members`` and ``imu_names``; ``lift``: None or (strip
-        positions (n, 3) [m], air force per unit span (n, 3) [N/m]), drawn
-        as arrows ``/world/lift`` (fixed scale: the first one's largest is a
-        tenth of the model) and plotted as the vertical force per unit span
-        ``/flight/lift`` [N/m] by strip."""
+    def log(self, frame: MirrorFrame):
+        """Log one tick (a :class:`~strainbeam_ros.viz.frame.MirrorFrame`).
+        The lift arrows ``/world/lift`` keep the scale of the first
+        (:func:`~strainbeam_ros.viz.geometry.lift_scale`); the vertical force
+        per unit span is plotted as ``/flight/lift`` [N/m] by strip."""
         # one tick: plain log calls (a one-row send_columns costs more)
         rr, rec = self.rr, self.rec
+        t = frame.t
         rec.set_time("sim_time", duration=float(t))
-        H = np.asarray(H, float)
+        H = np.asarray(frame.H, float)
         pos = H[:, 0]
         rec.log("/world/beam", rr.LineStrips3D.from_fields(strips=[pos[s] for s in self._strips]))
         if self._frame_nodes.size:
@@ -443,7 +443,7 @@ class RerunMirror:
         if self._station_nodes.size:
             rec.log("/world/stations", rr.Points3D.from_fields(
                 positions=pos[self._station_nodes]))
-        eps = np.asarray(eps, float)
+        eps = np.asarray(frame.eps, float)
         sf = self._surface_values(eps[None], float(t))[0]
         rec.log("/world/surface", rr.Mesh3D.from_fields(
             vertex_positions=self._wing.vertices(H), vertex_normals=self._wing.normals(H),
@@ -451,31 +451,32 @@ class RerunMirror:
         for j, c in enumerate(STRAIN_COMPONENTS):
             f = UNITS[c][1]
             rec.log(f"/strain/{c}", rr.Scalars(eps[:, j] * f if f != 1.0 else eps[:, j]))
-        if gauges is not None and self.gauge_names:
-            rec.log("/gauges", rr.Scalars(np.asarray(gauges, float) * GAUGE_UNIT[1]))
-        if point_loads or distributed_loads or self._had_loads:
-            self._log_loads(H, point_loads, distributed_loads)
-        if flight is not None:
-            for path, row in self._flight_rows(flight):
+        if frame.gauges is not None and self.gauge_names:
+            rec.log("/gauges", rr.Scalars(np.asarray(frame.gauges, float) * GAUGE_UNIT[1]))
+        if frame.has_loads or self._had_loads:
+            self._log_loads(H, frame.point_loads, frame.distributed_loads)
+        if frame.has_flight:
+            for path, row in self._flight_rows(frame):
                 rec.log(path, rr.Scalars(row))
-        if lift is not None:
-            self._log_lift(lift)
+        if frame.lift is not None:
+            self._log_lift(frame.lift)
 
     def _log_lift(self, lift):
         rr, rec = self.rr, self.rec
         o, f = (np.asarray(v, float) for v in lift)
-        if getattr(self, "_lift_scale", None) is None:
-            peak = float(np.abs(f).max()) if f.size else 0.0
-            if not peak > 0:
+        if self._lift_scale is None:
+            self._lift_scale = lift_scale(f, self.extent)
+            if self._lift_scale is None:
                 return
-            self._lift_scale = 0.1 * self.extent / peak
         rec.log("/world/lift", rr.Arrows3D(origins=o, vectors=f * self._lift_scale,
                                            colors=[[50, 180, 255]]))
         rec.log("/flight/lift", rr.Scalars(f[:, 2]))
 
-    def _flight_rows(self, flight):
-        """[(entity, (6,) values)] of one tick's flight outputs."""
-        F, M, fi, wi = (np.asarray(v, float).reshape(-1, 3) for v in flight)
+    def _flight_rows(self, frame: MirrorFrame):
+        """[(entity, (6,) values)] of one frame's flight outputs."""
+        F, M, fi, wi = (np.zeros((0, 3)) if v is None else np.asarray(v, float).reshape(-1, 3)
+                        for v in (frame.root_force, frame.root_moment,
+                                  frame.imu_specific_force, frame.imu_angular_velocity))
         rows = [(f"/flight/root_wrench/{m}", np.r_[F[i], M[i]])
                 for i, m in enumerate(self.root_members) if i < len(F)]
         rows += [(f"/flight/imu/{u}", np.r_[fi[i], wi[i]])
@@ -494,22 +495,22 @@ class RerunMirror:
                 self._log_legend_labels()
         return sf
 
-    def log_batch(self, items):
+    def log_batch(self, frames):
         """Log several ticks at once as columns (``send_columns``), one call
-        per entity for the whole batch.  ``items``: tuples of :meth:`log`'s
-        arguments."""
+        per entity for the whole batch.  ``frames``: MirrorFrames in time
+        order."""
         rr, rec = self.rr, self.rec
-        K = len(items)
+        K = len(frames)
         if K == 0:
             return
         if K == 1:
-            self.log(*items[0])
+            self.log(frames[0])
             return
-        ts = np.array([float(it[0]) for it in items])
+        ts = np.array([float(fr.t) for fr in frames])
         # whole nanoseconds, rounded (float seconds would be truncated: 0.1 s
         # would become 99999999 ns)
         idx = [rr.TimeColumn("sim_time", duration=np.round(ts * 1e9).astype("timedelta64[ns]"))]
-        Hs = np.stack([np.asarray(it[1], float) for it in items])           # (K, N, 4, 3)
+        Hs = np.stack([np.asarray(fr.H, float) for fr in frames])           # (K, N, 4, 3)
         pos = Hs[:, :, 0]                                                  # (K, N, 3)
         rec.send_columns("/world/beam", indexes=idx, columns=rr.LineStrips3D.columns(
             strips=[pos[k][s] for k in range(K) for s in self._strips]).partition(
@@ -524,7 +525,7 @@ class RerunMirror:
             ns = self._station_nodes.size
             rec.send_columns("/world/stations", indexes=idx, columns=rr.Points3D.columns(
                 positions=pos[:, self._station_nodes].reshape(-1, 3)).partition([ns] * K))
-        eps = np.stack([np.asarray(it[2], float) for it in items])         # (K, n_e, 4)
+        eps = np.stack([np.asarray(fr.eps, float) for fr in frames])         # (K, n_e, 4)
         ne = eps.shape[1]
         # surface: colour limit first (it may grow with this batch), then
         # vertices, normals and colours of every tick
@@ -540,19 +541,19 @@ class RerunMirror:
             vals = eps[:, :, j] * f if f != 1.0 else eps[:, :, j]
             rec.send_columns(f"/strain/{c}", indexes=idx, columns=rr.Scalars.columns(
                 scalars=vals.ravel()).partition([ne] * K))
-        if self.gauge_names and all(it[3] is not None for it in items):
-            g = np.stack([np.asarray(it[3], float) for it in items]) * GAUGE_UNIT[1]
+        if self.gauge_names and all(fr.gauges is not None for fr in frames):
+            g = np.stack([np.asarray(fr.gauges, float) for fr in frames]) * GAUGE_UNIT[1]
             rec.send_columns("/gauges", indexes=idx, columns=rr.Scalars.columns(
                 scalars=g.ravel()).partition([g.shape[1]] * K))
         # load arrows: one column call for the ticks with loads (their
         # number may change from tick to tick), a Clear when they go
-        self._send_loads(items, ts)
-        for k, it in enumerate(items):
+        self._send_loads(frames, ts)
+        for k, fr in enumerate(frames):
             # lift: at the marker rate only (a few per batch), plain log calls
-            if len(it) > 7 and it[7] is not None:
+            if fr.lift is not None:
                 rec.set_time("sim_time", duration=float(ts[k]))
-                self._log_lift(it[7])
-        fl = [(k, it[6]) for k, it in enumerate(items) if len(it) > 6 and it[6] is not None]
+                self._log_lift(fr.lift)
+        fl = [(k, fr) for k, fr in enumerate(frames) if fr.has_flight]
         if fl:
             fidx = [rr.TimeColumn("sim_time", duration=np.round(
                 ts[[k for k, _ in fl]] * 1e9).astype("timedelta64[ns]"))]
@@ -562,13 +563,14 @@ class RerunMirror:
                 rec.send_columns(path, indexes=fidx, columns=rr.Scalars.columns(
                     scalars=vals.ravel()).partition([6] * len(per)))
 
-    def _send_loads(self, items, ts):
+    def _send_loads(self, frames, ts):
         rr, rec = self.rr, self.rec
         rows, times = [], []
-        for it, t in zip(items, ts):
-            if not (it[4] or it[5] or self._had_loads):
+        for fr, t in zip(frames, ts):
+            if not (fr.has_loads or self._had_loads):
                 continue
-            o, v, kinds = load_arrows(self.model, np.asarray(it[1], float), it[4], it[5])
+            o, v, kinds = load_arrows(self.model, np.asarray(fr.H, float), fr.point_loads,
+                                      fr.distributed_loads)
             if len(v):
                 rows.append((o, v, kinds))
                 times.append(t)
@@ -648,24 +650,24 @@ class RerunMirror:
                 if not self.errors:
                     self.errors.append(f"{type(exc).__name__}: {exc}")
 
-    def submit(self, t, H, eps, gauges=None, point_loads=(), distributed_loads=(),
-               flight=None, lift=None):
+    def submit(self, frame: MirrorFrame):
         """Queue one tick for the worker (or log it now without one).  The
-        arrays must not be modified afterwards."""
-        q = getattr(self, "_queue", None)
+        frame's arrays must not be modified afterwards (its load lists are
+        copied)."""
+        q = self._queue
         if q is None:
-            self.log(t, H, eps, gauges, point_loads, distributed_loads, flight, lift)
+            self.log(frame)
             return
         try:
-            q.put_nowait((t, H, eps, gauges, list(point_loads), list(distributed_loads),
-                          flight, lift))
+            q.put_nowait(replace(frame, point_loads=list(frame.point_loads),
+                                 distributed_loads=list(frame.distributed_loads)))
         except Exception:
             self.dropped += 1
 
     def close(self):
         """Drain the worker, flush everything (the .rrd file is complete
         afterwards)."""
-        worker = getattr(self, "_worker", None)
+        worker = self._worker
         if worker is not None:
             self._queue.put(None)
             worker.join(timeout=30.0)

@@ -10,8 +10,7 @@ from geometry_msgs.msg import PoseArray
 from rclpy.parameter import Parameter
 
 from conftest import child_env, wait_first
-from strainbeam_ros.node.params import TABLE, defaults
-from strainbeam_ros.node.wing_node import PARAMS, validate
+from strainbeam_ros.node.params import PARAMS, TABLE, defaults, validate
 
 DEFAULTS = {name: default for name, default, _, _ in PARAMS if default is not None}
 

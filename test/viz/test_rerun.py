@@ -16,6 +16,7 @@ import pytest
 import rerun as rr  # noqa: E402  (a requirement: a broken install must fail, not skip)
 
 from strainbeam_ros.formats.model_file import load_model  # noqa: E402
+from strainbeam_ros.viz.frame import MirrorFrame  # noqa: E402
 from strainbeam_ros.viz.rerun_mirror import RerunMirror, parse_serve_address  # noqa: E402
 from strainbeam_ros.beam.transient import Transient  # noqa: E402
 
@@ -77,8 +78,8 @@ def test_mirror_save_contains_beam_and_strain(tmp_path, tiny_model):
     n = 20
     for k in range(n):
         sim.step(0.01)
-        mirror.log(sim.t, sim.H, sim.eps, gauges=[1e-4 * k, -1e-4 * k],
-                   point_loads=[(tip, [0.0, 0.0, 5.0], False)])
+        mirror.log(MirrorFrame(sim.t, sim.H, sim.eps, gauges=[1e-4 * k, -1e-4 * k],
+                               point_loads=[(tip, [0.0, 0.0, 5.0], False)]))
     mirror.close()
     cols, values, times = read_rrd(path)
     joined = " ".join(cols)
@@ -236,7 +237,7 @@ def test_surface_mesh_is_the_chord_turned_with_the_frames(tmp_path):
     H = Kinematics(model).evaluate(eps, order=0).H
     path = tmp_path / "surf.rrd"
     m = RerunMirror(model, "save", path=str(path))
-    m.log(0.1, H, eps)
+    m.log(MirrorFrame(0.1, H, eps))
     m.close()
     _, values, _ = read_rrd(path)
     v = np.array(values["/world/surface:Mesh3D:vertex_positions"][-1])
@@ -275,7 +276,7 @@ def test_surface_colours_and_legend_follow_the_strain(tmp_path):
     eps = np.zeros((model.n_elements, 4))
     eps[:4, 2] = 0.23       # root half bent one way
     eps[4:, 2] = -0.05      # tip half a little the other way
-    m.log(0.1, kin.evaluate(eps, order=0).H, eps)
+    m.log(MirrorFrame(0.1, kin.evaluate(eps, order=0).H, eps))
     m.close()
     _, values, _ = read_rrd(path)
     col = np.array(values["/world/surface:Mesh3D:vertex_colors"][-1], dtype=np.int64)
@@ -301,8 +302,9 @@ def test_load_arrows_have_one_scale_per_recording(tmp_path):
     m = RerunMirror(model, "save", path=str(path))
     forces = [0.8, 5.0, 20.0]
     for k, f in enumerate(forces):
-        m.log(0.01 * (k + 1), sim.H, sim.eps, None, [(tip, [0.0, 0.0, f], False)])
-    m.log(0.04, sim.H, sim.eps, None, [])                      # load gone: arrows cleared
+        m.log(MirrorFrame(0.01 * (k + 1), sim.H, sim.eps,
+                          point_loads=[(tip, [0.0, 0.0, f], False)]))
+    m.log(MirrorFrame(0.04, sim.H, sim.eps))                 # load gone: arrows cleared
     m.close()
     _, values, times = read_rrd(path)
     vecs = [np.array(v) for v in values["/world/loads:Arrows3D:vectors"] if v]
@@ -326,7 +328,8 @@ def test_load_arrows_batched_like_tick_by_tick(tmp_path):
              [(tip, [0.0, 0.0, -7.0], False)]]
     path = tmp_path / "batched.rrd"
     m = RerunMirror(model, "save", path=str(path))
-    m.log_batch([(0.01 * (k + 1), sim.H, sim.eps, None, pl, []) for k, pl in enumerate(loads)])
+    m.log_batch([MirrorFrame(0.01 * (k + 1), sim.H, sim.eps, point_loads=pl)
+                 for k, pl in enumerate(loads)])
     m.close()
     _, values, times = read_rrd(path)
     vecs = [np.array(v) for v in values["/world/loads:Arrows3D:vectors"] if v]
@@ -354,7 +357,7 @@ def test_series_names_units_and_gradient(tmp_path):
     g = np.array([1e-4, -1e-4, 2e-5, -2e-5, 5e-5])
     eps = sim.eps.copy()
     eps[:, 0] = 3e-6
-    m.log(0.01, sim.H, eps, g)
+    m.log(MirrorFrame(0.01, sim.H, eps, g))
     m.close()
     _, values, _ = read_rrd(path)
     ky = values["/strain/k_y:SeriesLines:names"][0]
@@ -381,7 +384,7 @@ def test_frames_at_stations_short_or_all(tmp_path):
         m = RerunMirror(model, "save", path=str(path), frames=frames)
         m.start_worker(max_queue=10)
         for k in range(3):
-            m.submit(0.01 * (k + 1), sim.H, sim.eps, None, [], [])
+            m.submit(MirrorFrame(0.01 * (k + 1), sim.H, sim.eps))
         m.close()
         assert m.errors == [] and m.dropped == 0
         _, values, _ = read_rrd(path)

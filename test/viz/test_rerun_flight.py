@@ -6,6 +6,7 @@ import numpy as np
 
 from strainbeam_ros.beam.body_motion import BodyMotion
 from strainbeam_ros.beam.transient import Transient
+from strainbeam_ros.viz.frame import MirrorFrame
 from strainbeam_ros.viz.rerun_mirror import RerunMirror
 
 from test_rerun import _seconds, read_rrd
@@ -38,7 +39,9 @@ def test_root_wrench_and_imu_series_round_trip(tmp_path):
             r = sim.outputs()
             fl = (r.root_force, r.root_moment, r.imu_specific_force, r.imu_angular_velocity)
             rows.append((sim.t, fl))
-            mirror.submit(sim.t, sim.H, sim.eps, flight=fl)
+            mirror.submit(MirrorFrame(sim.t, sim.H, sim.eps, root_force=fl[0],
+                                      root_moment=fl[1], imu_specific_force=fl[2],
+                                      imu_angular_velocity=fl[3]))
         mirror.close()
         cols, values, times = read_rrd(path)
         names = values["/flight/root_wrench/wing:SeriesLines:names"][0]
@@ -91,8 +94,8 @@ def test_lift_arrows_and_series(tmp_path):
             mirror.start_worker(batch=5)
         H = Transient(model).H
         for k in range(4):
-            mirror.submit(0.01 * (k + 1), H, np.zeros((model.n_elements, 4)),
-                          lift=(o, f * (k + 1)) if k % 2 == 0 else None)
+            mirror.submit(MirrorFrame(0.01 * (k + 1), H, np.zeros((model.n_elements, 4)),
+                                      lift=(o, f * (k + 1)) if k % 2 == 0 else None))
         mirror.close()
         _, values, _ = read_rrd(path)
         vec = np.array(values["/world/lift:Arrows3D:vectors"][0])

@@ -86,8 +86,9 @@ class WingSim(StepperDrive):
     model_file: a label for diagnostics; gauges: the gauges read (default
     the model's); transient: the stepper, a
     :class:`~strainbeam_ros.node.stepper.Stepper` (default a new
-    ``Transient``; tests pass fakes); clock, stamp_clock, log: see the module docstring
-    (``log(level, text, throttle=False)``, level a logging method name).
+    ``Transient``; tests pass fakes); clock, stamp_clock, log: see the
+    module docstring (``log(level, text, throttle=False)``, level a logging
+    method name).
     ``start_static`` is not applied here (see :meth:`from_params`).
     """
 

@@ -71,6 +71,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from .batch_worker import BatchWorker
 from .frame import MirrorFrame
 from .geometry import (WingSurface, camera, default_load_scale, diverging_colors,
                        element_positions, gradient_colors, lift_scale, load_arrows,
@@ -189,7 +190,7 @@ class RerunMirror:
         self._had_loads = False
         self._lift_scale = None
         # the worker (start_worker): none yet, frames are logged at once
-        self._queue = self._worker = None
+        self._worker = None
         self.dropped = 0
         self.errors = []
         self._H0 = undeformed_H(model)
@@ -610,69 +611,34 @@ class RerunMirror:
 
     # ---------------------------------------------------------------- threaded
     def start_worker(self, max_queue=200, batch=20):
-        """Log from a worker thread: :meth:`submit` only enqueues; the
-        worker sends whatever has queued up (up to ``batch`` ticks) as
-        columns in one go, so the caller's tick is not slowed by the
-        logging.  Frames beyond ``max_queue`` waiting ones are dropped and
-        counted in ``dropped``."""
-        import queue
-        import threading
+        """Log from a worker thread (:class:`~strainbeam_ros.viz.batch_worker.BatchWorker`):
+        :meth:`submit` only enqueues; the worker sends whatever has queued
+        up (up to ``batch`` ticks) as columns in one go, so the caller's
+        tick is not slowed by the logging.  Frames beyond ``max_queue``
+        waiting ones are dropped and counted in ``dropped``; the first
+        logging error is in ``errors``."""
         self.dropped = 0
         self.errors = []
-        self._batch = int(batch)
-        self._queue = queue.Queue(maxsize=max_queue)
-        self._worker = threading.Thread(target=self._work, name="rerun_mirror", daemon=True)
-        self._worker.start()
-
-    def _work(self):
-        import queue
-        import time
-        done = False
-        while not done:
-            item = self._queue.get()
-            if item is None:
-                return
-            items = [item]
-            # gather a batch: what is queued now, else wait a little for more
-            deadline = time.monotonic() + 0.1
-            while len(items) < self._batch:
-                try:
-                    nxt = self._queue.get(timeout=max(0.0, deadline - time.monotonic()))
-                except queue.Empty:
-                    break
-                if nxt is None:
-                    done = True
-                    break
-                items.append(nxt)
-            try:
-                self.log_batch(items)
-            except Exception as exc:  # report once, keep draining
-                if not self.errors:
-                    self.errors.append(f"{type(exc).__name__}: {exc}")
+        self._worker = BatchWorker(self.log_batch, max_queue=max_queue, batch=batch,
+                                   name="rerun_mirror", errors=self.errors)
 
     def submit(self, frame: MirrorFrame):
         """Queue one tick for the worker (or log it now without one).  The
         frame's arrays must not be modified afterwards (its load lists are
         copied)."""
-        q = self._queue
-        if q is None:
+        if self._worker is None:
             self.log(frame)
             return
-        try:
-            q.put_nowait(replace(frame, point_loads=list(frame.point_loads),
-                                 distributed_loads=list(frame.distributed_loads)))
-        except Exception:
+        if not self._worker.offer(replace(frame, point_loads=list(frame.point_loads),
+                                          distributed_loads=list(frame.distributed_loads))):
             self.dropped += 1
 
     def close(self):
         """Drain the worker, flush everything (the .rrd file is complete
         afterwards)."""
-        worker = self._worker
-        if worker is not None:
-            self._queue.put(None)
-            worker.join(timeout=30.0)
+        if self._worker is not None:
+            self._worker.close(timeout=30.0)
             self._worker = None
-            self._queue = None
         try:
             self.rec.flush(timeout_sec=10.0)
         except TypeError:  # pragma: no cover - older signature

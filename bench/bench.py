@@ -266,10 +266,13 @@ def bench_parts(model, loads, repeat):
             st2.hessian_contract(fn)
 
     try:
-        from strainbeam_ros.beam.transient import _factor
-    except ImportError:                 # older checkouts: dense LU
-        def _factor(S, symmetric=True):
-            return sla.lu_factor(S)
+        from strainbeam_ros.beam.linalg import factor as _factor
+    except ImportError:
+        try:                            # older checkouts: in transient.py
+            from strainbeam_ros.beam.transient import _factor
+        except ImportError:             # older still: dense LU
+            def _factor(S, symmetric=True):
+                return sla.lu_factor(S)
 
     def lu():
         for _ in range(reps):

@@ -16,7 +16,14 @@ The residual is split in two stages so that the aeroelastic path can put
 the air loads (computed in Python from the node rates) between them:
 ``rates_kernel`` (kinematics, H', relative H'') and ``loads_kernel`` (body
 acceleration, applied loads, inertia, the adjoint pass and the elastic
-forces).  ``residual_kernel`` is the two in sequence.
+forces); :meth:`Eom.rates` and :meth:`Eom.finish` run them.  :class:`Eom` holds
+one system's constant kernel arguments and buffers for the stepper.
+
+The Newton loop's constants (tangent refresh, a-posteriori acceptance,
+round-off floor) are arguments of ``newton_kernel``, taken from the policy
+of beam/newton.py (``NewtonPolicy.compiled_args``) so that the compiled and
+the Python loop cannot drift apart; the triangular solves are those of
+beam/linalg.py.
 """
 
 from __future__ import annotations
@@ -24,6 +31,8 @@ from __future__ import annotations
 import numpy as np
 
 from . import _kernels as _k
+from .kinematics import KinState
+from .linalg import lu_solve_kernel
 
 _jit = _k._jit
 
@@ -174,72 +183,20 @@ def loads_kernel(order, parent, joint_node, joint_start, emap, T, dE, H, Hd, acc
 
 
 @_jit
-def lu_solve_kernel(lu, piv, kind, b, x):
-    """x = A^-1 b from the factors of A (Fortran order, column-oriented
-    loops): kind 0, LAPACK getrf (scipy.linalg.lu_factor: unit lower L and
-    U in ``lu``, 0-based row interchanges ``piv``); kind 1, Cholesky
-    A = U^T U (scipy.linalg.cho_factor, upper: U in the upper triangle;
-    piv unused); kind 2, getrf of A^T (P A^T = L U, so A = U^T L^T P: the
-    factorization made in place on the Fortran view of a C-ordered A)."""
-    n = b.shape[0]
-    for i in range(n):
-        x[i] = b[i]
-    if kind == 2:
-        for j in range(n):          # U^T y = b (lower, column j of U contiguous)
-            acc = x[j]
-            for i in range(j):
-                acc -= lu[i, j] * x[i]
-            x[j] = acc / lu[j, j]
-        for j in range(n - 1, -1, -1):   # L^T w = y (unit upper)
-            acc = x[j]
-            for i in range(j + 1, n):
-                acc -= lu[i, j] * x[i]
-            x[j] = acc
-        for i in range(n - 1, -1, -1):   # x = P^T w
-            p = piv[i]
-            if p != i:
-                t = x[i]
-                x[i] = x[p]
-                x[p] = t
-        return
-    if kind == 1:
-        for j in range(n):          # U^T y = b
-            acc = x[j]
-            for i in range(j):
-                acc -= lu[i, j] * x[i]
-            x[j] = acc / lu[j, j]
-    else:
-        for i in range(n):
-            p = piv[i]
-            if p != i:
-                t = x[i]
-                x[i] = x[p]
-                x[p] = t
-        for j in range(n):          # L y = P b
-            xj = x[j]
-            if xj != 0.0:
-                for i in range(j + 1, n):
-                    x[i] -= lu[i, j] * xj
-    for j in range(n - 1, -1, -1):  # U x = y
-        x[j] /= lu[j, j]
-        xj = x[j]
-        if xj != 0.0:
-            for i in range(j):
-                x[i] -= lu[i, j] * xj
-
-
-@_jit
 def newton_kernel(order, parent, joint_of, joint_node, joint_start, emap, Tstat, H_clamp,
                   s_joint, f_grav, Fd, Md, Ff, Mf, body_on, P, Om, a0,
                   m_indptr, m_indices, m_data, Kb, Cb, damped, eps0,
-                  q, v, qdd, lu, piv, kind, has_lu, bp, gp, tol, max_iter, info, resume,
+                  q, v, qdd, lu, piv, kind, has_lu, bp, gp, tol, max_iter,
+                  refresh_rate, accept_rate, accept_margin, step_floor, info, resume,
                   E, dE, dEv, d2Ev, T, G, H, Hd, acc, tmp, acct, f, inert, Y, r, d):
     """Modified-Newton iterations of one generalized-alpha step (the loop of
     ``Transient._step`` for an unconstrained structural model; see there).
 
     q, v, qdd (n_s,): the iterate, updated in place (strain, rate,
     acceleration move together: dq, gp dq, bp dq).  lu, piv, kind: the
-    factored iteration matrix (lu_solve_kernel; used when has_lu).  info float64[6]: iteration
+    factored iteration matrix (linalg.lu_solve_kernel; used when has_lu).
+    refresh_rate, accept_rate, accept_margin, step_floor: the Newton policy
+    (beam/newton.py, NewtonPolicy.compiled_args).  info float64[6]: iteration
     number, rel, rel_prev, fresh (1: factored in this step), rate, scale;
     read on resume (the call after NEED_TANGENT: r holds the residual at
     q), written on return.  Returns a status code (module constants)."""
@@ -272,13 +229,13 @@ def newton_kernel(order, parent, joint_of, joint_node, joint_start, emap, Tstat,
             if not finite:
                 info[0] = it
                 return NON_FINITE
-            rel = rmax / scale
+            rel = rmax / scale          # newton.step_residual
             if rel < tol:
                 info[0] = it
                 info[1] = rel
                 return ACCEPTED
             rate = rel / rel_prev
-            if not has_lu or (rate > 0.25 and not fresh):
+            if not has_lu or (rate > refresh_rate and not fresh):
                 info[0] = it
                 info[1] = rel
                 info[2] = rel_prev
@@ -301,7 +258,8 @@ def newton_kernel(order, parent, joint_of, joint_node, joint_start, emap, Tstat,
             if abs(q[i]) > qmax:
                 qmax = abs(q[i])
         if it > 1:
-            if (rate < 0.1 and rate * rel < 0.5 * tol) or dmax <= 1e-14 * qmax:
+            if ((rate < accept_rate and rate * rel < accept_margin * tol)
+                    or dmax <= step_floor * qmax):
                 info[0] = it
                 info[1] = rel
                 return ACCEPTED_RATE
@@ -333,3 +291,72 @@ def alpha_rate_kernel(af, am, x_n, b_n, x1, out):
     generalized-alpha at the new step."""
     for i in range(out.shape[0]):
         out[i] = (af * x_n[i] - am * b_n[i] + (1.0 - af) * x1[i]) / (1.0 - am)
+
+
+# ------------------------------------------------------------ Python side
+#: no extra node loads (Eom.finish)
+EMPTY_F = np.zeros((0, 4, 3))
+
+
+class Eom:
+    """The compiled residual of one system (beam/_eom_kernels.py): the
+    kernels' constant arguments, fresh state buffers, the load terms at a
+    time, and a KinState wrapping the buffers of an evaluation."""
+
+    def __init__(self, sys):
+        kin = sys.kin
+        self.sys, self.kin = sys, kin
+        self.rates_topo = (kin.order, kin.parent64, kin.joint_of, kin.joint_start,
+                           kin.joint_elem, kin.T_static, kin.H_clamp, kin.s_joint)
+        self.loads_topo = (kin.order, kin.parent64, kin.joint_node, kin.joint_start,
+                           kin.joint_elem)
+        self.newton_topo = (kin.order, kin.parent64, kin.joint_of, kin.joint_node,
+                            kin.joint_start, kin.joint_elem, kin.T_static, kin.H_clamp,
+                            kin.s_joint)
+        self.mass = (*sys._M4_csr, sys.Kb, sys.Cb, bool(sys.has_damping), sys.eps0)
+        self._zero33 = np.zeros((3, 3))
+        self._zero3 = np.zeros(3)
+
+    def buffers(self):
+        """E, dE, dEv, d2Ev (joints), T, G, H, Hd, acc, tmp, acct, f,
+        inert, Y (nodes), r (n_s,): new arrays every time, so that a
+        KinState may keep them."""
+        K, N = self.kin.joint_node.shape[0], self.sys.N
+        e = np.empty
+        return (e((K, 4, 4)), e((K, 4, 4, 4)), e((K, 4, 4)), e((K, 4, 4)),
+                e((N, 4, 4)), e((N, 4, 4)), e((N, 4, 3)), e((N, 4, 3)), e((N, 4, 3)),
+                e((N, 4, 3)), e((N, 4, 3)), e((N, 4, 3)), e((N, 4, 3)), e((N, 4, 3)),
+                e(self.sys.ns))
+
+    def load_terms(self, loads, t, body):
+        """(f_gravity, Fd, Md, Ff, Mf, body_on, P, Omega, a0) at time t [s]
+        for the kernels (body: a BodyState or None)."""
+        Fd, Md, Ff, Mf = self.sys.node_loads(loads, t)
+        if body is None:
+            return (self.sys.f_gravity, Fd, Md, Ff, Mf, False, self._zero33, self._zero33,
+                    self._zero3)
+        return (self.sys.f_gravity, Fd, Md, Ff, Mf, True, np.ascontiguousarray(body.P),
+                np.ascontiguousarray(body.Omega), np.asarray(body.a, float))
+
+    def state(self, q, v, bufs):
+        """KinState (order 1 along v) on the buffers of an evaluation at q."""
+        E, dE, dEv, d2Ev, T, G, H = bufs[:7]
+        st = KinState(self.kin, q.reshape(-1, 4), H, G)
+        st.T, st.E, st.dE = T, E, dE
+        st.direction, st.dEv, st.d2Ev = v.reshape(-1, 4), dEv, d2Ev
+        return st
+
+    def rates(self, q, v, qdd, bufs):
+        """Kinematics and node rates at (q, v, qdd) into bufs; returns
+        (st, Hd, acc relative to B)."""
+        rates_kernel(*self.rates_topo, q, v, qdd, *bufs[:10])
+        return self.state(q, v, bufs), bufs[7], bufs[8]
+
+    def finish(self, q, v, terms, bufs, f_extra=EMPTY_F):
+        """The residual's second stage (after rates): returns (r, scale);
+        bufs then hold acct (with the body motion), f (applied loads incl.
+        f_extra) and inert = M acct."""
+        E, dE, dEv, d2Ev, T, G, H, Hd, acc, tmp, acct, f, inert, Y, r = bufs
+        scale = loads_kernel(*self.loads_topo, T, dE, H, Hd, acc, *terms[:5], f_extra,
+                                  *terms[5:], *self.mass, q, v, acct, f, inert, Y, r)
+        return r, scale

@@ -20,11 +20,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.linalg.lapack import dgetrf as _getrf, dgetrs as _getrs
 
 from .body_motion import body_force, body_tangent
 from .constraints import ConstraintSet
 from ..errors import SolverError
+from .linalg import solve_correction
+from .newton import POLICY, NewtonPolicy, static_residual, static_scale
 from .system import BeamSystem
 
 
@@ -32,7 +33,8 @@ from .system import BeamSystem
 class StaticResult:
     """converged, iterations (total Newton/fixed-point iterations),
     eps (n_e, 4), H (N, 4, 3) body-frame positions and frames, residual
-    (final relative residual), lam (constraint multipliers), reactions
+    (final relative residual: the 2-norm ratio of
+    :func:`~strainbeam_ros.beam.newton.static_residual`), lam (constraint multipliers), reactions
     (list of dicts), load_steps, outputs (root wrench and IMU readings:
     :class:`~strainbeam_ros.beam.outputs.Readings`)."""
 
@@ -123,7 +125,7 @@ class StaticProblem:
         parts ``ev`` of :meth:`evaluate` (taken with the same ``lam``)."""
         st, fint, R, dR, cons, hess = ev
         r = fint - load_factor * R
-        scale = max(np.linalg.norm(fint), load_factor * np.linalg.norm(R), 1e-300)
+        scale = static_scale(fint, R, load_factor)
         m = self.cons.m
         T = None
         if m:
@@ -142,13 +144,14 @@ class StaticProblem:
 def solve_static(model, loads=None, method: str = "newton", t: float = 0.0,
                  eps_start=None, tol: float = 1e-10, max_iter: int = None,
                  relaxation: float = 0.0, system: BeamSystem = None,
-                 raise_on_failure: bool = True) -> StaticResult:
+                 raise_on_failure: bool = True, policy: NewtonPolicy = None) -> StaticResult:
     """Static equilibrium of ``model`` under ``loads`` (a LoadSet; signals
     evaluated at time ``t`` [s]) and the model's gravity.
 
     method: 'newton' or 'fixed_point' (``relaxation`` = alpha_N of Eq. 70).
     eps_start: (n_e, 4) initial guess (default: eps0).  tol: relative
-    residual (and relative strain correction) tolerance.  Raises
+    residual (and relative strain correction) tolerance; ``policy``: the
+    Newton constants (default beam/newton.py POLICY).  Raises
     SolverError unless it converges (or returns the unconverged result
     when ``raise_on_failure`` is False).
     """
@@ -157,7 +160,7 @@ def solve_static(model, loads=None, method: str = "newton", t: float = 0.0,
     eps = (sys.eps0.copy() if eps_start is None else np.array(eps_start, float).ravel())
     lam = np.zeros(prob.cons.m)
     if method == "newton":
-        res = _newton(prob, eps, lam, tol, max_iter or 30)
+        res = _newton(prob, eps, lam, tol, max_iter or 30, policy or POLICY)
     elif method in ("fixed_point", "fixed-point"):
         res = _fixed_point(prob, eps, lam, tol, max_iter or 2000, relaxation)
     else:
@@ -190,29 +193,15 @@ def _increment_rotation(prob, d):
     return float(np.bincount(model.elem_member, dk).max())
 
 
-def _solve(T, r):
-    """-T^-1 r, or None when T is singular or the result not finite.  T
-    (C order, n x n) is overwritten: LAPACK getrf factors its memory in
-    place as the Fortran-order T^T and getrs solves with the transpose, so
-    neither a copy nor a transposition is made (np.linalg.solve copies to
-    Fortran order; scipy.linalg.solve adds a condition estimate and input
-    checks: 1.5-2x the factorization at 80 strains)."""
-    lu, piv, info = _getrf(T.T, overwrite_a=1)
-    if info != 0:
-        return None
-    d, info = _getrs(lu, piv, r, trans=1)
-    if info != 0 or not np.all(np.isfinite(d)):
-        return None
-    return -d
-
-
-def _newton_at(prob, eps, lam, lf, tol, max_iter, max_rot=None, ev0=None):
+def _newton_at(prob, eps, lam, lf, tol, max_iter, max_rot=None, ev0=None, policy=POLICY):
     """Newton at fixed load factor; returns (ok, eps, lam, iters, rel, rot,
     ev) where rot is the rotation of the first correction and ev the
     residual parts (StaticProblem.evaluate) at the start state; with
     ``max_rot`` the step is refused (ok False) as soon as that first
     correction is larger, so that a load step cannot jump to another
-    equilibrium branch.  ``ev0``: those parts when already evaluated."""
+    equilibrium branch.  ``ev0``: those parts when already evaluated;
+    ``policy``: convergence and divergence constants (beam/newton.py)."""
+    P = policy
     ns = eps.size
     rel_prev = np.inf
     rot = 0.0
@@ -224,13 +213,13 @@ def _newton_at(prob, eps, lam, lf, tol, max_iter, max_rot=None, ev0=None):
         r, T, st, scale = prob.combine(ev, lam, lf)
         if not np.all(np.isfinite(r)):
             return False, eps, lam, it, np.inf, rot, ev_start
-        rel = np.linalg.norm(r[:ns]) / scale
+        rel = static_residual(r[:ns], scale)
         cviol = np.abs(r[ns:]).max() / prob.cons.span if prob.cons.m else 0.0
-        if it > 1 and rel < tol and cviol < 1e-12:
+        if it > 1 and rel < tol and cviol < P.constraint_tol_static:
             # converged at this iterate: a last correction (of relative size
             # ~ rel) would change eps below the tolerance, at one solve
             return True, eps, lam, it, rel, rot, ev_start
-        d = _solve(T, r)
+        d = solve_correction(T, r)
         if d is None:
             return False, eps, lam, it, rel, rot, ev_start
         if it == 1:
@@ -239,23 +228,29 @@ def _newton_at(prob, eps, lam, lf, tol, max_iter, max_rot=None, ev0=None):
                 return False, eps, lam, it, rel, rot, ev_start
         eps = eps + d[:ns]
         lam = lam + d[ns:]
-        dnorm = np.linalg.norm(d[:ns]) / max(np.linalg.norm(eps), 1e-12)
-        if (rel < tol or dnorm < tol) and cviol < 1e-12:
+        dnorm = np.linalg.norm(d[:ns]) / max(np.linalg.norm(eps), P.correction_floor)
+        if (rel < tol or dnorm < tol) and cviol < P.constraint_tol_static:
             return True, eps, lam, it, rel, rot, ev_start
-        if it > 3 and rel > 1e3 * rel_prev and rel > 1e-3:
+        if (it > P.diverge_after and rel > P.diverge_growth * rel_prev
+                and rel > P.diverge_floor):
             return False, eps, lam, it, rel, rot, ev_start
         rel_prev = min(rel, rel_prev)
     r, _, _, scale = prob.residual(eps, lam, lf, tangent=False)
-    rel = np.linalg.norm(r[:ns]) / scale
+    rel = static_residual(r[:ns], scale)
     return rel < tol, eps, lam, max_iter, rel, rot, ev_start
 
 
 #: largest rotation [rad] the first Newton correction of a load step may
-#: imply; larger steps are cut (keeps load stepping on the loaded branch)
-MAX_STEP_ROTATION = 0.5
+#: imply; larger steps are cut (keeps load stepping on the loaded branch);
+#: NewtonPolicy.max_step_rotation
+MAX_STEP_ROTATION = POLICY.max_step_rotation
 
 
-def _newton(prob, eps, lam, tol, max_iter):
+def _newton(prob, eps, lam, tol, max_iter, policy=POLICY):
+    """Newton with automatic load stepping (module docstring; the step
+    control constants: beam/newton.py)."""
+    P = policy
+    max_rot = P.max_step_rotation
     lf, dlf = 0.0, 1.0
     total, steps = 0, 0
     rel = np.inf
@@ -263,25 +258,25 @@ def _newton(prob, eps, lam, tol, max_iter):
     while lf < 1.0:
         target = min(1.0, lf + dlf)
         ok, e2, l2, iters, rel, rot, ev_start = _newton_at(prob, eps, lam, target, tol, max_iter,
-                                                           MAX_STEP_ROTATION, ev)
+                                                           max_rot, ev, P)
         total += iters
         if ok and np.all(np.isfinite(e2)):
             eps, lam, lf = e2, l2, target
             steps += 1
             ev = None
-            if iters <= 6 and rot < 0.5 * MAX_STEP_ROTATION:
+            if iters <= P.easy_iterations and rot < 0.5 * max_rot:
                 dlf *= 2.0
         else:
             # the next attempt starts from the same (eps, lam)
             ev = ev_start
-            if rot > MAX_STEP_ROTATION and iters == 1:
-                dlf *= max(0.1, min(0.5, 0.8 * MAX_STEP_ROTATION / rot))
+            if rot > max_rot and iters == 1:
+                dlf *= max(0.1, min(0.5, 0.8 * max_rot / rot))
             else:
                 dlf *= 0.5
-            if dlf < 1e-5:
+            if dlf < P.min_load_increment:
                 return _finish(prob, eps, lam, False, total, rel, steps)
     r, _, st, scale = prob.residual(eps, lam, 1.0, tangent=False)
-    rel = float(np.linalg.norm(r[:eps.size]) / scale)
+    rel = static_residual(r[:eps.size], scale)
     return _finish(prob, eps, lam, True, total, rel, steps, st)
 
 
@@ -310,7 +305,7 @@ def _fixed_point(prob, eps, lam, tol, max_iter, alpha_N):
         d = np.linalg.norm(new_e - eps) / max(np.linalg.norm(new_e), 1e-12)
         eps, lam = new_e, new_l
         r, _, _, scale = prob.residual(eps, lam, 1.0, tangent=False)
-        rel = np.linalg.norm(r[:ns]) / scale
+        rel = static_residual(r[:ns], scale)
         if not np.isfinite(rel) or rel > 1e6:
             break
         if d < tol or rel < tol:

@@ -19,11 +19,15 @@ Newton iterations use the tangent ``beta' M_FF + gamma' C + K - dR_ext/d
 eps`` evaluated at the predictor (modified Newton; refactored when the
 convergence slows); the residual itself is exact, including the ``C_FF``
 term ``J_he^T M J_he' eps'`` (docs/theory/equations-of-motion.md).  A step converges
-when the relative residual is below ``tol``, or (unconstrained models)
-when the measured contraction rate of the last two residuals is below 0.1
-and predicts the residual after the current correction below tol/2: the
+when the relative residual (the max-norm ratio of beam/newton.py
+``step_residual``) is below ``tol``, or (unconstrained models) when the
+measured contraction rate of the last two residuals is below 0.1 and
+predicts the residual after the current correction below tol/2: the
 usual a-posteriori test of a linearly converging iteration, which saves
-the confirming evaluation.  Constraints are
+the confirming evaluation.  These constants are the Newton policy
+(``Transient.policy``, beam/newton.py; docs/theory/time-integration.md
+Sec. 2).  The integrator state is a StepState and the consistent initial
+state is computed in beam/initial_state.py.  Constraints are
 enforced at position level (index 3) every step, with the multiplier rows
 scaled by ``beta'`` so that the saddle-point matrix stays well conditioned
 for any step size.  A step that does not converge is retried in 2, 4, 8 and
@@ -67,14 +71,15 @@ import time as _time
 import warnings
 
 import numpy as np
-import scipy.linalg as sla
 
 from ..errors import ModelError, SolverError
 from . import _eom_kernels as _eom
 from .body_motion import BodyMotion, body_tangent, gyroscopic
+from .initial_state import StepState, initial_acceleration, settle_massless
+from .linalg import NO_FACTORS, CondensedInflow, factor, solve
 from .loads import LoadSet
 from .static import StaticProblem, solve_static
-from .kinematics import KinState
+from .newton import POLICY, step_residual
 from .system import BeamSystem
 
 
@@ -90,89 +95,6 @@ def _same_step(h1, h2) -> bool:
     return h1 is not None and abs(h1 - h2) <= 1e-9 * abs(h2)
 
 
-def _factor(S, symmetric=False):
-    """Factors (F-ordered matrix, pivots, kind) of an iteration matrix for
-    _eom_kernels.lu_solve_kernel (S may be overwritten).  ``symmetric`` (S
-    symmetric up to round-off by construction): Cholesky when positive
-    definite (a third less work than LU, which dominates the refactor from
-    about 50 elements on; its upper triangle is read), else LU."""
-    if symmetric:
-        try:
-            # S.T is the Fortran-ordered view of S (no copy); equal to S
-            c, _ = sla.cho_factor(S.T, lower=False, check_finite=False)
-            if np.all(np.isfinite(np.diagonal(c))):
-                return c, _NO_LU[1], 1
-        except np.linalg.LinAlgError:   # not positive definite
-            pass
-    if S.flags.c_contiguous:
-        # S.T is Fortran-ordered: factored in place, no copy (S is not
-        # needed afterwards)
-        lu, piv = sla.lu_factor(S.T, overwrite_a=True, check_finite=False)
-        return lu, piv, 2
-    lu, piv = sla.lu_factor(S, check_finite=False)
-    return np.asfortranarray(lu), piv, 0
-
-
-def _solve(fac, b):
-    """x = A^-1 b for the factors of an iteration matrix: a _factor tuple
-    or a _CondensedInflow."""
-    if isinstance(fac, _CondensedInflow):
-        return fac.solve(b)
-    x = np.empty_like(b)
-    _eom.lu_solve_kernel(*fac, b, x)
-    return x
-
-
-class _CondensedInflow:
-    """The coupled iteration matrix of an aeroelastic model,
-
-        T = [[S, -G], [-W, D]],   S (n_s, n_s) structure, D (n_mu, n_mu) inflow,
-
-    solved by eliminating the inflow states: D is block diagonal, one
-    N x N block per strip with inflow states (each strip's Peters states
-    depend only on its own motion), so
-
-        (S - G D^-1 W) x1 = b1 + G D^-1 b2,   x2 = D^-1 (b2 + W x1)
-
-    leaves one n_s x n_s factorization (the 64 strains of the flying wing
-    instead of its 328 unknowns) and small block solves.  Built by
-    :meth:`factor`, which falls back to the whole matrix (a _factor tuple)
-    when D is not block diagonal."""
-
-    def __init__(self, Dinv, G, DinvW, fac):
-        self.Dinv, self.G, self.DinvW, self.fac = Dinv, G, DinvW, fac
-        self.ns = G.shape[0]
-
-    @classmethod
-    def factor(cls, S, G, W, D, N):
-        ns, nm = S.shape[0], D.shape[0]
-        n = nm // N if N else 0
-        if n * N != nm or n == 0:
-            if nm == 0:
-                return _factor(S)
-            return _factor(np.block([[S, -G], [-W, D]]))
-        blocks = D.reshape(n, N, n, N)
-        diag = blocks[np.arange(n), :, np.arange(n), :].copy()     # (n, N, N)
-        rest = blocks.copy()
-        rest[np.arange(n), :, np.arange(n), :] = 0.0
-        if np.any(rest):
-            return _factor(np.block([[S, -G], [-W, D]]))
-        Dinv = np.linalg.inv(diag)
-        DinvW = np.einsum("sij,sjk->sik", Dinv, W.reshape(n, N, ns)).reshape(nm, ns)
-        Sc = S - G @ DinvW
-        return cls(Dinv, G, DinvW, _factor(Sc))
-
-    def solve(self, b):
-        ns = self.ns
-        n, N, _ = self.Dinv.shape
-        y = np.einsum("sij,sj->si", self.Dinv, b[ns:].reshape(n, N)).ravel()
-        x = np.empty_like(b)
-        x1 = x[:ns]
-        _eom.lu_solve_kernel(*self.fac, b[:ns] + self.G @ y, x1)
-        x[ns:] = y + self.DinvW @ x1
-        return x
-
-
 def alpha_parameters(rho_inf: float):
     """(alpha_m, alpha_f, gamma, beta) of Chung & Hulbert (1993)."""
     r = float(rho_inf)
@@ -183,75 +105,6 @@ def alpha_parameters(rho_inf: float):
     gamma = 0.5 - am + af
     beta = 0.25 * (1 - am + af) ** 2
     return am, af, gamma, beta
-
-
-
-_NO_LU = (np.zeros((1, 1), order="F"), np.zeros(1, np.int32), 0)
-_EMPTY_F = np.zeros((0, 4, 3))
-
-
-class _Eom:
-    """The compiled residual of one system (beam/_eom_kernels.py): the
-    kernels' constant arguments, fresh state buffers, the load terms at a
-    time, and a KinState wrapping the buffers of an evaluation."""
-
-    def __init__(self, sys):
-        kin = sys.kin
-        self.sys, self.kin = sys, kin
-        self.rates_topo = (kin.order, kin.parent64, kin.joint_of, kin.joint_start,
-                           kin.joint_elem, kin.T_static, kin.H_clamp, kin.s_joint)
-        self.loads_topo = (kin.order, kin.parent64, kin.joint_node, kin.joint_start,
-                           kin.joint_elem)
-        self.newton_topo = (kin.order, kin.parent64, kin.joint_of, kin.joint_node,
-                            kin.joint_start, kin.joint_elem, kin.T_static, kin.H_clamp,
-                            kin.s_joint)
-        self.mass = (*sys._M4_csr, sys.Kb, sys.Cb, bool(sys.has_damping), sys.eps0)
-        self._zero33 = np.zeros((3, 3))
-        self._zero3 = np.zeros(3)
-
-    def buffers(self):
-        """E, dE, dEv, d2Ev (joints), T, G, H, Hd, acc, tmp, acct, f,
-        inert, Y (nodes), r (n_s,): new arrays every time, so that a
-        KinState may keep them."""
-        K, N = self.kin.joint_node.shape[0], self.sys.N
-        e = np.empty
-        return (e((K, 4, 4)), e((K, 4, 4, 4)), e((K, 4, 4)), e((K, 4, 4)),
-                e((N, 4, 4)), e((N, 4, 4)), e((N, 4, 3)), e((N, 4, 3)), e((N, 4, 3)),
-                e((N, 4, 3)), e((N, 4, 3)), e((N, 4, 3)), e((N, 4, 3)), e((N, 4, 3)),
-                e(self.sys.ns))
-
-    def load_terms(self, loads, t, body):
-        """(f_gravity, Fd, Md, Ff, Mf, body_on, P, Omega, a0) at time t [s]
-        for the kernels (body: a BodyState or None)."""
-        Fd, Md, Ff, Mf = self.sys.node_loads(loads, t)
-        if body is None:
-            return (self.sys.f_gravity, Fd, Md, Ff, Mf, False, self._zero33, self._zero33,
-                    self._zero3)
-        return (self.sys.f_gravity, Fd, Md, Ff, Mf, True, np.ascontiguousarray(body.P),
-                np.ascontiguousarray(body.Omega), np.asarray(body.a, float))
-
-    def state(self, q, v, bufs):
-        """KinState (order 1 along v) on the buffers of an evaluation at q."""
-        E, dE, dEv, d2Ev, T, G, H = bufs[:7]
-        st = KinState(self.kin, q.reshape(-1, 4), H, G)
-        st.T, st.E, st.dE = T, E, dE
-        st.direction, st.dEv, st.d2Ev = v.reshape(-1, 4), dEv, d2Ev
-        return st
-
-    def rates(self, q, v, qdd, bufs):
-        """Kinematics and node rates at (q, v, qdd) into bufs; returns
-        (st, Hd, acc relative to B)."""
-        _eom.rates_kernel(*self.rates_topo, q, v, qdd, *bufs[:10])
-        return self.state(q, v, bufs), bufs[7], bufs[8]
-
-    def finish(self, q, v, terms, bufs, f_extra=_EMPTY_F):
-        """The residual's second stage (after rates): returns (r, scale);
-        bufs then hold acct (with the body motion), f (applied loads incl.
-        f_extra) and inert = M acct."""
-        E, dE, dEv, d2Ev, T, G, H, Hd, acc, tmp, acct, f, inert, Y, r = bufs
-        scale = _eom.loads_kernel(*self.loads_topo, T, dE, H, Hd, acc, *terms[:5], f_extra,
-                                  *terms[5:], *self.mass, q, v, acct, f, inert, Y, r)
-        return r, scale
 
 
 class Transient:
@@ -268,21 +121,27 @@ class Transient:
     the steady ones of the initial strain, lambda = 0); ``gust`` a gust
     field (default: the load set's gusts).  ``self.aero`` is the
     AeroModel (None without aero).
+
+    ``state`` is the integrator state (:class:`~.initial_state.StepState`;
+    ``t``, ``q``, ``v``, ``qdd``, ``a``, ``lam``, ``mu`` read it);
+    ``stats['residual']`` is the last step's relative residual in the
+    max-norm of :func:`~strainbeam_ros.beam.newton.step_residual`.
     """
 
-    _STATE = ("t", "q", "v", "qdd", "a", "lam", "_st", "_qdd_prev", "_h_prev")
+    #: the Newton constants (beam/newton.py); assign a NewtonPolicy to change
+    policy = POLICY
     #: unconstrained structural models iterate in compiled code
-    #: (_eom_kernels.newton_kernel); off only to test it against the loop
-    #: of _step
-    _COMPILED_LOOP = True
-    _AERO_STATE = ("mu", "mud", "bmu")
+    #: (_eom_kernels.newton_kernel, the same iteration as the Python loop
+    #: of _step, which constrained and aeroelastic models take); False
+    #: makes every model take the Python loop
+    compiled_loop = True
 
     def __init__(self, model, loads: LoadSet = None, rho_inf: float = 0.9,
                  tol: float = 1e-6, max_iter: int = 12, eps=None, eps_dot=None,
                  system: BeamSystem = None, speed: float = None, mu=None, gust=None):
         self.model = model
         self.sys = system or BeamSystem(model)
-        self._eom = _Eom(self.sys)
+        self._eom = _eom.Eom(self.sys)
         self.aero = self.sys.aero
         if self.aero is None:
             for name, val in (("speed", speed), ("mu", mu), ("gust", gust)):
@@ -296,7 +155,6 @@ class Transient:
                                  "supported")
             if speed is not None:
                 self.aero.set_speed(speed)
-            self._STATE = self._STATE + self._AERO_STATE
         self.gust = gust
         self._init_mu = None if mu is None else np.array(mu, float)
         self._mu_reset = self._init_mu
@@ -321,9 +179,13 @@ class Transient:
         self._init_epsd = (np.zeros(self.sys.ns) if eps_dot is None
                            else np.array(eps_dot, float).ravel())
         #: factorizations: iteration matrices factored since construction
-        #: (modified Newton keeps one over many steps)
+        #: (modified Newton keeps one over many steps); factor_method: the
+        #: last one's, 'cholesky' or 'lu' (None before the first);
+        #: acceptance: how the last (sub)step was accepted, 'residual' (below
+        #: tol at the iterate) or 'contraction' (a posteriori, beam/newton.py)
         self.stats = dict(iterations=0, residual=0.0, substeps=1, step_time_s=0.0,
-                          failures=0, constraint_violation=0.0, factorizations=0)
+                          failures=0, constraint_violation=0.0, factorizations=0,
+                          factor_method=None, acceptance=None)
         self._lu = None
         self._lu_h = None
         self.reset()
@@ -333,10 +195,32 @@ class Transient:
         """Back to the initial state (or the given one) at t = 0; ``mu``:
         inflow states of an aero model (default: the initial ones)."""
         self._mu_reset = self._init_mu if mu is None else np.array(mu, float)
-        self.t = 0.0
         self._set_state(self._init_eps if eps is None else eps,
                         self._init_epsd if eps_dot is None else eps_dot,
-                        np.zeros(self.cons.m))
+                        np.zeros(self.cons.m), t=0.0)
+
+    @property
+    def state(self):
+        """The integrator state (StepState).  A step replaces it by a new
+        one and never writes the arrays of the old, so a saved state stays
+        valid; assigning one (e.g. saved earlier) puts the stepper back there
+        and forgets the caches (factored matrix, kinematics, balance())."""
+        return self._state
+
+    @state.setter
+    def state(self, value):
+        if not isinstance(value, StepState):
+            raise TypeError(f"state must be a StepState, got {type(value).__name__}")
+        self._state = value
+        self._drop_caches()
+
+    t = property(lambda self: self.state.t, doc="simulated time [s]")
+    q = property(lambda self: self.state.q, doc="strains (n_s,)")
+    v = property(lambda self: self.state.v, doc="strain rates (n_s,) [1/s]")
+    qdd = property(lambda self: self.state.qdd, doc="strain accelerations (n_s,) [1/s^2]")
+    a = property(lambda self: self.state.a, doc="auxiliary acceleration (n_s,) [1/s^2]")
+    lam = property(lambda self: self.state.lam, doc="constraint multipliers (m,)")
+    mu = property(lambda self: self.state.mu, doc="inflow states (n_strips, N) [m/s]")
 
     @property
     def body_motion(self):
@@ -409,64 +293,40 @@ class Transient:
         self._set_state(res.eps, np.zeros(self.sys.ns), res.lam)
         return res
 
-    def _set_state(self, eps, eps_dot, lam):
-        """Strain, rate and multipliers; a consistent acceleration; no
-        integrator history (aero: inflow states, steady ones unless given,
-        and their consistent rates)."""
+    def _set_state(self, eps, eps_dot, lam, t=None):
+        """Strain, rate and multipliers at time t [s] (default: now); a
+        consistent acceleration (beam/initial_state.py); no integrator
+        history (aero: inflow states, steady ones unless given, and their
+        consistent rates)."""
         aero = self.aero
+        t = self.t if t is None else float(t)
+        q = np.array(eps, float).ravel()
+        mu = mud = None
         if aero is not None:
-            q = np.array(eps, float).ravel()
             st = self.sys.kin.evaluate(q.reshape(-1, 4), order=0)
             if self._mu_reset is None:
-                vg = self._gust(self.t, st.H)[0]
-                self.mu = aero.steady_states(st.H[aero.nodes], v_gust=vg,
-                                             body=self._air(self.t))
+                vg = self._gust(t, st.H)[0]
+                mu = aero.steady_states(st.H[aero.nodes], v_gust=vg, body=self._air(t))
             else:
-                self.mu = np.array(self._mu_reset, float).reshape(aero.n, aero.N)
-            self.mud = np.zeros_like(self.mu)
-        self.q = np.array(eps, float).ravel()
-        self.v = np.array(eps_dot, float).ravel()
-        self.lam = np.array(lam, float)
-        self._settle_massless()
-        self.qdd = self._initial_acceleration()
-        self.a = self.qdd.copy()
-        self._lu = None
-        self._qdd_prev = self._h_prev = None
-        self._balance_cache = None
-        self._st = self.sys.kin.evaluate(self.q.reshape(-1, 4), order=1)
+                mu = np.array(self._mu_reset, float).reshape(aero.n, aero.N)
+            mud = np.zeros_like(mu)
+        s = self._state = StepState(t, q, np.array(eps_dot, float).ravel(), None, None,
+                                   np.array(lam, float), mu=mu, mud=mud)
+        s.q = settle_massless(self)
+        s.qdd = initial_acceleration(self)
+        s.a = s.qdd.copy()
+        self._drop_caches()
+        self._st = self.sys.kin.evaluate(s.q.reshape(-1, 4), order=1)
         if aero is not None:
-            self.mud = self._aero_eval(self._st, self.q, self.v, self.qdd, self.mu, self.t)[1]
-            self.bmu = self.mud.copy()
+            s.mud = self._aero_eval(self._st, s.q, s.v, s.qdd, s.mu, t)[1]
+            s.bmu = s.mud.copy()
 
-    def _mass_null_space(self, q):
-        st = self.sys.kin.evaluate(q.reshape(-1, 4), order=1)
-        return self.sys.mass_null_space(self.sys.M_FF(st))
-
-    def _settle_massless(self, max_iter: int = 20):
-        """Put the strains that move no mass (massless elements between
-        lumped masses) at their quasi-static equilibrium under the current
-        state and loads: they have no dynamics of their own, so an initial
-        state that leaves them out of balance would make the first step jump.
-        Their equations ``Z^T r = 0`` hold no inertia (M J Z = 0), so this
-        is a small static solve on the null space ``Z`` of M_FF.  Models
-        with constraints are left as given (the multipliers couple in)."""
-        if self.cons.m:
-            return
-        Z = self._mass_null_space(self.q)
-        if not Z.shape[1]:
-            return
-        q = self.q
-        for _ in range(max_iter):
-            st, r, scale = self._residual(q, self.v, np.zeros_like(q), self.t)
-            rz = Z.T @ r
-            if np.abs(rz).max() <= 0.01 * self.tol * scale:
-                break
-            st2 = self.sys.kin.evaluate(q.reshape(-1, 4), order=2)
-            _, dR, _ = self.sys.external_force(st2, self.loads, self.t, tangent=True)
-            Kz = Z.T @ (self.sys.K - dR) @ Z
-            q = q - Z @ np.linalg.solve(Kz, rz)
-        if np.all(np.isfinite(q)):
-            self.q = q
+    def _drop_caches(self):
+        """Forget what was computed at an earlier state: the factored
+        iteration matrix, the kinematics and the balance() evaluation."""
+        self._lu = None
+        self._st = None
+        self._balance_cache = None
 
     @property
     def eps(self):
@@ -541,6 +401,17 @@ class Transient:
         return self._aero_eval(None, self.q, self.v, self.qdd, self.mu, self.t)[0]
 
     # ------------------------------------------------------------- dynamics
+    def residual(self, q, v, qdd, t):
+        """Eq. 68 without constraint terms at strains q, rates v [1/s] and
+        accelerations qdd [1/s^2] (n_s,) and time t [s] (loads, body motion
+        and, aero models, air loads at the current inflow states): (r,
+        scale), r (n_s,) the generalized forces conjugate to the strains
+        (J^T of node loads [N, N m] in B, plus K (q - eps0) + C qd) and scale
+        [N] the largest nodal force component, the denominator of
+        :func:`~strainbeam_ros.beam.newton.step_residual`."""
+        _, r, scale = self._residual(q, v, qdd, t)
+        return r.copy(), scale
+
     def _residual(self, q, v, qdd, t, mu=None):
         """Eq. 68 residual without constraint terms, in one adjoint pass:
         r = J^T (M (J qdd + J' v) - f_ext) + C v + K (q - eps0), f_ext
@@ -554,7 +425,7 @@ class Transient:
         bufs = eom.buffers()
         st, Hd, acc = eom.rates(q, v, np.ascontiguousarray(qdd, float), bufs)
         terms = eom.load_terms(self.loads, t, self.body_state(t))
-        fa = _EMPTY_F
+        fa = _eom.EMPTY_F
         if self.aero is not None:
             fa, self._mud_model = self._aero_eval(st, q, v, qdd, self.mu if mu is None else mu,
                                                   t, Hd, acc)
@@ -563,46 +434,6 @@ class Transient:
         self._last_bufs = bufs
         return st, r, scale
 
-    def _initial_acceleration(self):
-        """Accelerations that satisfy Eq. 68 at the current state.  Where
-        M_FF is singular (strains that move no mass) the equations are
-        solved on the massive subspace: the minimum-norm (least-squares)
-        solution, whose massless part is zero; those rows never need M_FF^-1
-        (their balance is static, see _settle_massless)."""
-        sys = self.sys
-        st, r, _ = self._residual(self.q, self.v, np.zeros_like(self.q), self.t)
-        if self.aero is not None:
-            # (M_FF + M_A) qdd = -r(qdd = 0): the residual is affine in qdd,
-            # apparent mass included
-            from .aero import _chain
-            aero = self.aero
-            st2 = sys.kin.evaluate(self.q.reshape(-1, 4), order=2)
-            Hd, _ = self._last_rates
-            jac = aero.node_jacobians(st2.H[aero.nodes], Hd[aero.nodes], None, self.mu,
-                                      wrt=("Hdd",), body=self._air(self.t))
-            Jn = st2.J[aero.nodes].reshape(aero.n, 12, -1)
-            return sla.solve(sys.M_FF(st2) - _chain(Jn, jac["Hdd"][0]), -r)
-        M = sys.M_FF(st)
-        Z = sys.mass_null_space(M)
-        singular = Z.shape[1] > 0
-        m = self.cons.m
-        if m:
-            # accelerations compatible with the constraints: A qdd = -A' qd (0 at rest)
-            _, A = self.cons.evaluate(st)
-            T = np.block([[M, A.T], [A, np.zeros((m, m))]])
-            rhs = np.concatenate([-r - A.T @ self.lam, np.zeros(m)])
-            if singular:
-                # scaled so that the cut-off does not depend on units
-                d = np.concatenate([np.sqrt(np.maximum(np.abs(np.diag(M)), 1e-300)),
-                                    np.ones(m)])
-                y = sla.lstsq(T / np.outer(d, d), rhs / d, cond=1e-12)[0]
-                return (y / d)[:sys.ns]
-            return sla.solve(T, rhs)[:sys.ns]
-        if singular:
-            Y = sla.null_space(Z.T)            # the strains that move mass
-            return Y @ sla.solve(Y.T @ M @ Y, -(Y.T @ r), assume_a="sym")
-        return sla.solve(M, -r, assume_a="sym")
-
     def step(self, dt: float):
         """Advance the simulated time by ``dt`` [s].  Retries failing steps
         in substeps; raises SolverError (state unchanged) if all fail."""
@@ -610,10 +441,12 @@ class Transient:
         if not dt > 0 or not np.isfinite(dt):
             raise ValueError(f"dt must be a positive finite number, got {dt}")
         t0 = _time.perf_counter()
-        # _step rebinds (never mutates) the state arrays: references suffice
-        saved = {k: getattr(self, k) for k in self._STATE}
+        # a step builds a new StepState and never writes the old one's
+        # arrays: keeping the object suffices for the rollback
+        saved = self.state
         last = None
-        for n_sub in (1, 2, 4, 8, 16):
+        subs = self.policy.substeps
+        for n_sub in subs:
             iters = 0
             try:
                 h = dt / n_sub
@@ -626,19 +459,16 @@ class Transient:
                 return self
             except SolverError as exc:
                 last = exc
-                for k, val in saved.items():
-                    setattr(self, k, val)
-                # the compiled loop's buffers may have been written since
-                # (they alternate between two sets): evaluate afresh
-                self._st = None
-                self._balance_cache = None
-                self._lu = None
+                # (the setter forgets the caches: the compiled loop's buffers
+                # may have been written since, they alternate between two sets)
+                self.state = saved
         self.stats["failures"] += 1
         raise SolverError(f"transient step at t = {self.t:.6g} s (dt = {dt:g} s) failed "
-                          f"even in 16 substeps: {last}", t=self.t, **(last.info if last else {}))
+                          f"even in {subs[-1]} substeps: {last}", t=self.t,
+                          **(last.info if last else {}))
 
     def _tangent(self, q, h, bp, gp):
-        """LU of the iteration matrix at q: beta' M_FF + gamma' C + K -
+        """Factors of the iteration matrix at q: beta' M_FF + gamma' C + K -
         dR_ext/d eps (+ constraint curvature, scaled saddle point)."""
         sys = self.sys
         st = sys.kin.evaluate(q.reshape(-1, 4), order=2)
@@ -666,12 +496,12 @@ class Transient:
             S = S + self.cons.hessian(st, self.lam)
             S = np.block([[S, bp * A.T], [bp * A, np.zeros((m, m))]])
             symmetric = False
-        return _factor(S, symmetric)
+        return factor(S, symmetric)
 
     def _tangent_aero(self, q, v, qdd, mu, h, bp, gp, cmu):
         """Factors of the coupled iteration matrix of an aero model at the
         iterate (module docstring), with the body-motion blocks; the inflow
-        states are eliminated strip by strip (_CondensedInflow)."""
+        states are eliminated strip by strip (linalg.CondensedInflow)."""
         sys = self.sys
         aero = self.aero
         t1 = self.t + h
@@ -693,46 +523,49 @@ class Transient:
         nm = blk["A_mu"].shape[0]
         W = blk["W_eps"] + gp * blk["W_epsd"]
         D = np.eye(nm) / cmu - blk["A_mu"]
-        return _CondensedInflow.factor(S, blk["G_mu"], W, D, aero.N)
+        return CondensedInflow.factor(S, blk["G_mu"], W, D, aero.N)
 
     def _step(self, h):
+        """One generalized-alpha step of size h [s] from ``self.state``
+        (module docstring; the Newton constants: ``self.policy``, see
+        beam/newton.py).  Returns the residual evaluations made."""
         am, af, gamma, beta = self.am, self.af, self.gamma, self.beta
         ns, m = self.sys.ns, self.cons.m
         aero = self.aero
-        t1 = self.t + h
+        P = self.policy
+        s = self.state
+        t1 = s.t + h
         # predictor: acceleration extrapolated linearly from the last two
         # steps of the same size (constant acceleration after a change)
-        extrapolate = self._qdd_prev is not None and _same_step(self._h_prev, h)
+        extrapolate = s.qdd_prev is not None and _same_step(s.h_prev, h)
         q, v, qdd = np.empty(ns), np.empty(ns), np.empty(ns)
-        _eom.predict_kernel(self.q, self.v, self.a, self.qdd,
-                            self._qdd_prev if extrapolate else self.qdd, extrapolate, h,
-                            am, af, gamma, beta, q, v, qdd)
-        lam = self.lam.copy()
+        _eom.predict_kernel(s.q, s.v, s.a, s.qdd, s.qdd_prev if extrapolate else s.qdd,
+                            extrapolate, h, am, af, gamma, beta, q, v, qdd)
+        lam = s.lam.copy()
         bp = (1 - am) / (beta * h * h * (1 - af))
         gp = gamma / (beta * h)
+        mu = mud = None
         if aero is not None:
             # inflow states: constant-rate predictor, first-order alpha form
             ss = aero.state_strips
-            mud = self.mud.copy()
+            mud = s.mud.copy()
             b1 = np.empty(mud.size)
-            _eom.alpha_rate_kernel(af, am, self.mud.ravel(), self.bmu.ravel(), mud.ravel(), b1)
-            mu = self.mu + h * ((1 - gamma) * self.bmu + gamma * b1.reshape(mud.shape))
+            _eom.alpha_rate_kernel(af, am, s.mud.ravel(), s.bmu.ravel(), mud.ravel(), b1)
+            mu = s.mu + h * ((1 - gamma) * s.bmu + gamma * b1.reshape(mud.shape))
             cmu = h * gamma * (1 - af) / (1 - am)
             # inflow residual floor: a wing at rest at zero incidence
             vb = aero.speed / aero.b.min()
-            smu_floor = 1e-12 * vb * aero.speed
-        else:
-            mu = None
+            smu_floor = P.inflow_floor * vb * aero.speed
         if self._lu is not None and not _same_step(self._lu_h, h):
             self._lu = None
         # a-posteriori acceptance (below) only where the residual is the
         # whole story: unconstrained structural models, which take the
-        # compiled loop (the same iteration; this one with _COMPILED_LOOP
+        # compiled loop (the same iteration; this one with compiled_loop
         # off, as the test comparing the two does)
         shortcut = not m and aero is None
-        if shortcut and self._COMPILED_LOOP:
+        if shortcut and self.compiled_loop:
             it, rel, st, bufs, q, v, qdd = self._iterate_compiled(q, v, qdd, h, bp, gp)
-            self._accept(h, it, rel, st, q, v, qdd, lam, bufs)
+            self._accept(h, rel, st, q, v, qdd, lam, bufs)
             return it
         fresh = False
         rel_prev = np.inf
@@ -750,24 +583,22 @@ class Transient:
                 r = np.concatenate([r, rmu])
             if not np.all(np.isfinite(r)):
                 raise SolverError("non-finite residual", iterations=it)
-            rel = float(np.abs(r[:ns]).max() / scale)
+            rel = step_residual(r[:ns], scale)
             if aero is not None and rmu.size:
                 rel = max(rel, float(np.abs(rmu).max() / smu))
             cviol = float(np.abs(r[ns:]).max() / bp / self.cons.span) if m else 0.0
-            if rel < self.tol and cviol < 1e-10:
+            if rel < self.tol and cviol < P.constraint_tol_transient:
                 accepted = True
                 bufs = self._last_bufs
                 break
             # modified Newton: keep the factorization while it contracts fast
             rate = rel / rel_prev
-            if self._lu is None or (rate > 0.25 and not fresh):
-                self._lu = (self._tangent(q, h, bp, gp) if aero is None else
-                            self._tangent_aero(q, v, qdd, mu, h, bp, gp, cmu))
-                self._lu_h = h
-                self.stats["factorizations"] += 1
+            if self._lu is None or P.refresh(rate, fresh):
+                self._refactor(self._tangent(q, h, bp, gp) if aero is None else
+                               self._tangent_aero(q, v, qdd, mu, h, bp, gp, cmu), h)
                 fresh = True
             rel_prev = rel
-            d = _solve(self._lu, r)
+            d = solve(self._lu, r)
             np.negative(d, out=d)
             dq = d[:ns]
             q = q + dq
@@ -788,7 +619,7 @@ class Transient:
             if shortcut and it > 1:
                 dmax = np.abs(dq).max()
                 qmax = max(np.abs(q).max(), 1e-300)
-                if (rate < 0.1 and rate * rel < 0.5 * self.tol) or dmax <= 1e-14 * qmax:
+                if P.accept_a_posteriori(rate, rel, self.tol, dmax, qmax):
                     st = None
                     accepted = True
                     break
@@ -796,39 +627,46 @@ class Transient:
             self._not_converged(rel)
         if st is None:
             bufs = None
-        if aero is not None:
-            bmu = np.empty(mud.size)
-            _eom.alpha_rate_kernel(self.af, self.am, self.mud.ravel(), self.bmu.ravel(),
-                                   mud.ravel(), bmu)
-            self.bmu = bmu.reshape(mud.shape)
-            self.mu, self.mud = mu, mud
-        self._accept(h, it, rel, st, q, v, qdd, lam, bufs)
+        self._accept(h, rel, st, q, v, qdd, lam, bufs, mu, mud)
         return it
+
+    def _refactor(self, fac, h):
+        """Keep the factors ``fac`` of the iteration matrix for steps of h."""
+        self._lu, self._lu_h = fac, h
+        self.stats["factorizations"] += 1
+        self.stats["factor_method"] = fac.method
 
     def _not_converged(self, rel):
         raise SolverError(f"Newton did not converge in {self.max_iter} iterations "
                           f"(relative residual {rel:.3g})", iterations=self.max_iter,
                           residual=rel)
 
-    def _accept(self, h, it, rel, st, q, v, qdd, lam, bufs):
-        """The converged iterate becomes the state at t + h (st: its
-        kinematics and bufs the residual's buffers there, or None when
-        accepted without a residual there)."""
+    def _accept(self, h, rel, st, q, v, qdd, lam, bufs, mu=None, mud=None):
+        """The converged iterate becomes the state at t + h, a new StepState
+        (st: its kinematics and bufs the residual's buffers there, or None
+        when accepted without a residual there; mu, mud: the inflow states
+        and rates of an aero model)."""
+        s = self.state
         a = np.empty_like(qdd)
-        _eom.alpha_rate_kernel(self.af, self.am, self.qdd, self.a, qdd, a)
-        self.a = a
-        self._qdd_prev, self._h_prev = self.qdd, h
-        self.t, self.q, self.v, self.qdd, self.lam = self.t + h, q, v, qdd, lam
+        _eom.alpha_rate_kernel(self.af, self.am, s.qdd, s.a, qdd, a)
+        bmu = None
+        if mud is not None:
+            bmu = np.empty(mud.size)
+            _eom.alpha_rate_kernel(self.af, self.am, s.mud.ravel(), s.bmu.ravel(),
+                                   mud.ravel(), bmu)
+            bmu = bmu.reshape(mud.shape)
+        self._state = StepState(s.t + h, q, v, qdd, a, lam, s.qdd, h, mu, mud, bmu)
         self._st = st
         self._balance_cache = None if bufs is None else (self._balance_key(), bufs)
         self.stats["residual"] = rel
+        self.stats["acceptance"] = "contraction" if st is None else "residual"
 
     def _iterate_compiled(self, q, v, qdd, h, bp, gp):
         """The Newton loop of _step for an unconstrained structural model
         in compiled code (_eom_kernels.newton_kernel: the same iteration,
-        tangent refresh and acceptance rules); the iteration matrix is
-        refactored here in Python when the kernel asks.  Returns (it, rel,
-        st or None, q, v, qdd)."""
+        with the refresh and acceptance constants of ``self.policy``); the
+        iteration matrix is refactored here in Python when the kernel asks.
+        Returns (it, rel, st or None, bufs or None, q, v, qdd)."""
         eom = self._eom
         t1 = self.t + h
         terms = eom.load_terms(self.loads, t1, self.body_state(t1))
@@ -843,16 +681,15 @@ class Transient:
         info = np.array([1.0, 0.0, np.inf, 0.0, 0.0, 0.0])
         d = np.empty_like(q)
         resume = False
+        pol = self.policy.compiled_args()
         while True:
             has_lu = self._lu is not None
             status = _eom.newton_kernel(*eom.newton_topo, *terms, *eom.mass, q, v, qdd,
-                                        *(self._lu if has_lu else _NO_LU), has_lu, bp, gp,
-                                        self.tol, self.max_iter, info, resume, *bufs, d)
+                                        *(self._lu if has_lu else NO_FACTORS), has_lu, bp, gp,
+                                        self.tol, self.max_iter, *pol, info, resume, *bufs, d)
             if status != _eom.NEED_TANGENT:
                 break
-            self._lu = self._tangent(q, h, bp, gp)
-            self._lu_h = h
-            self.stats["factorizations"] += 1
+            self._refactor(self._tangent(q, h, bp, gp), h)
             resume = True
         it, rel = int(info[0]), float(info[1])
         if status == _eom.NON_FINITE:

@@ -1,20 +1,27 @@
-"""The compiled equation-of-motion path (beam/_eom_kernels.py): the one
-residual, the factored solves, the compiled Newton loop and the reuse of
-its last evaluation by the flight outputs.
+"""The compiled equation-of-motion path (beam/_eom_kernels.py) through its
+public faces: the one residual (``Transient.residual``, ``balance``), the
+factored solves (beam/linalg.py), the compiled Newton loop against the
+Python loop (``Transient.compiled_loop``) under the Newton policy
+(beam/newton.py), and the reuse of the last evaluation by the flight
+outputs.
 
 The references here are independent of the kernels: dense linear algebra
 (numpy.linalg.solve), the residual assembled from its parts by the dense
 Jacobian J_he (docs/theory/equations-of-motion.md: r = J^T (M H'' - f) + K (q - eps0)
-+ C qd), and the same stepper with its compiled loop bypassed.
++ C qd), and the same stepper with its compiled loop switched off.
 """
+
+import dataclasses
 
 import numpy as np
 import pytest
 
-from strainbeam_ros.beam import _eom_kernels as eom
+from strainbeam_ros.beam import linalg
 from strainbeam_ros.beam.body_motion import BodyMotion, body_accel
 from strainbeam_ros.beam.loads import LoadSet, PointLoad, Signal
-from strainbeam_ros.beam.transient import Transient, _factor
+from strainbeam_ros.beam.newton import NewtonPolicy
+from strainbeam_ros.beam.transient import Transient
+from strainbeam_ros.errors import SolverError
 
 from beams import cantilever, section
 
@@ -24,28 +31,35 @@ def _spd(n, rng):
     return A @ A.T + n * np.eye(n)
 
 
+def _assert_solves(fac, A, b):
+    """linalg.solve with ``fac`` equals numpy's solve of A x = b to
+    round-off (1e-12 of |x|; condition numbers ~10), and so does the
+    version writing into ``out``."""
+    ref = np.linalg.solve(A, b)
+    x = linalg.solve(fac, b)
+    np.testing.assert_allclose(x, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    out = np.full_like(b, np.nan)
+    assert linalg.solve(fac, b, out=out) is out
+    np.testing.assert_array_equal(out, x)
+
+
 @pytest.mark.parametrize("symmetric", [True, False])
 def test_factored_solve_matches_dense_solve(symmetric):
-    """lu_solve_kernel on the factors _factor makes (Cholesky for a
-    symmetric positive definite matrix, LU otherwise) solves A x = b to
-    round-off: residual below 1e-12 relative (condition number ~10)."""
+    """linalg.factor (Cholesky for a symmetric positive definite matrix,
+    LU otherwise) and linalg.solve solve A x = b to round-off, for a
+    C-ordered matrix (factored in place on its transposed view) and a
+    Fortran-ordered one alike."""
     rng = np.random.default_rng(1)
     n = 37
     A = _spd(n, rng) if symmetric else _spd(n, rng) + rng.normal(size=(n, n))
-    fac = _factor(A.copy(), symmetric=symmetric)
-    assert fac[2] == (1 if symmetric else 2)      # LU of the transposed view
     b = rng.normal(size=n)
+    fac = linalg.factor(A.copy(), symmetric=symmetric)
+    assert fac.method == ("cholesky" if symmetric else "lu")
+    _assert_solves(fac, A, b)
     if not symmetric:
-        # a Fortran-ordered matrix is factored as it is (kind 0)
-        fac0 = _factor(np.asfortranarray(A), symmetric=False)
-        assert fac0[2] == 0
-        x0 = np.empty(n)
-        eom.lu_solve_kernel(*fac0, b, x0)
-        np.testing.assert_allclose(x0, np.linalg.solve(A, b), rtol=0,
-                                   atol=1e-12 * np.abs(x0).max())
-    x = np.empty(n)
-    eom.lu_solve_kernel(*fac, b, x)
-    np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=0, atol=1e-12 * np.abs(x).max())
+        fac_f = linalg.factor(np.asfortranarray(A), symmetric=False)
+        assert fac_f.method == "lu"
+        _assert_solves(fac_f, A, b)
 
 
 def test_indefinite_symmetric_matrix_falls_back_to_lu():
@@ -55,12 +69,25 @@ def test_indefinite_symmetric_matrix_falls_back_to_lu():
     n = 20
     Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
     A = Q @ np.diag(np.linspace(-3.0, 5.0, n) + 0.05) @ Q.T
-    fac = _factor(A.copy(), symmetric=True)
-    assert fac[2] == 2
+    fac = linalg.factor(A.copy(), symmetric=True)
+    assert fac.method == "lu"
     b = rng.normal(size=n)
-    x = np.empty(n)
-    eom.lu_solve_kernel(*fac, b, x)
+    x = linalg.solve(fac, b)
     np.testing.assert_allclose(A @ x, b, rtol=0, atol=1e-10)
+
+
+def test_static_correction_is_minus_the_solve_and_refuses_singular():
+    """linalg.solve_correction(T, r) = -T^-1 r (numpy's solve, round-off)
+    and None for a singular T."""
+    rng = np.random.default_rng(5)
+    n = 15
+    T = _spd(n, rng) + rng.normal(size=(n, n))
+    r = rng.normal(size=n)
+    d = linalg.solve_correction(T.copy(), r)
+    ref = -np.linalg.solve(T, r)
+    np.testing.assert_allclose(d, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    T[:, 3] = 0.0
+    assert linalg.solve_correction(T, r) is None
 
 
 def _moving_case():
@@ -72,11 +99,28 @@ def _moving_case():
     return model, loads
 
 
+def _dense_terms(sim, q, v, qdd, t):
+    """(H, acc, f, inert, r) assembled with the dense J_he, the scipy
+    sparse mass M4, the node load matrix and body_accel."""
+    sys = sim.sys
+    st1 = sys.kin.evaluate(q.reshape(-1, 4), order=1, direction=v.reshape(-1, 4))
+    J = st1.J_flat()
+    Hd = (J @ v).reshape(-1, 4, 3)
+    acc = (J @ qdd).reshape(-1, 4, 3) + st1.accel_quadratic(Hdot=Hd)
+    acc = acc + body_accel(sim.body_state(t), st1.H, Hd)
+    f, _ = sys.node_load_matrix(st1, sim.loads, t)
+    inert = (sys.M4 @ acc.reshape(-1, 3)).reshape(-1, 4, 3)
+    r = J.T @ (inert - f).ravel() + sys.K @ (q - sys.eps0) + sys.C @ v
+    return st1.H, acc, f, inert, r
+
+
 def test_residual_equals_dense_assembly():
     """The compiled residual at an arbitrary moving state equals
     J^T (M (J qdd + J' qd + H_b) - f) + K (q - eps0) + C qd assembled with
     the dense J_he, the scipy sparse mass M4 and the node load matrix
-    (dead and follower forces and moments, gravity, body motion)."""
+    (dead and follower forces and moments, gravity, body motion); its
+    scale is the largest nodal force component (|M H''|, |f|, |K (q -
+    eps0) + C qd|)."""
     model, loads = _moving_case()
     sim = Transient(model, loads)
     sim.set_body_motion((0.3, -0.2, 0.1), (1.0, 0.5, -0.2), (0.0, 2.0, 9.0))
@@ -86,35 +130,58 @@ def test_residual_equals_dense_assembly():
     v = rng.normal(size=ns)
     qdd = rng.normal(size=ns) * 10
     t = 0.037
-    st, r, _ = sim._residual(q, v, qdd, t)
-    sys = sim.sys
-    st1 = sys.kin.evaluate(q.reshape(-1, 4), order=1, direction=v.reshape(-1, 4))
-    J = st1.J_flat()
-    Hd = (J @ v).reshape(-1, 4, 3)
-    acc = (J @ qdd).reshape(-1, 4, 3) + st1.accel_quadratic(Hdot=Hd)
-    acc = acc + body_accel(sim.body_state(t), st1.H, Hd)
-    f, _ = sys.node_load_matrix(st1, loads, t)
-    inert = (sys.M4 @ acc.reshape(-1, 3)).reshape(-1, 4, 3)
-    ref = J.T @ (inert - f).ravel() + sys.K @ (q - sys.eps0) + sys.C @ v
+    r, scale = sim.residual(q, v, qdd, t)
+    _, _, f, inert, ref = _dense_terms(sim, q, v, qdd, t)
     np.testing.assert_allclose(r, ref, rtol=0, atol=1e-11 * np.abs(ref).max())
-    np.testing.assert_allclose(st.H, st1.H, rtol=0, atol=1e-15)
+    sys = sim.sys
+    fel = sys.K @ (q - sys.eps0) + sys.C @ v
+    assert scale == pytest.approx(max(np.abs(inert).max(), np.abs(f).max(),
+                                      np.abs(fel).max()), rel=1e-12)
 
 
-def test_compiled_loop_matches_python_loop():
+def test_balance_of_a_reset_state_is_the_dense_equilibrium():
+    """After reset to a moving state the stepper's balance() terms equal
+    the dense assembly at (q, v, qdd) with its consistent accelerations
+    (node positions, accelerations with the body motion, loads, inertia),
+    and those accelerations satisfy Eq. 68: |r| below 1e-10 of the force
+    scale (a dense solve's round-off)."""
+    model, loads = _moving_case()
+    sim = Transient(model, loads)
+    sim.set_body_motion((0.3, -0.2, 0.1), (1.0, 0.5, -0.2), (0.0, 2.0, 9.0))
+    rng = np.random.default_rng(6)
+    ns = sim.sys.ns
+    sim.reset(eps=(sim.sys.eps0 + rng.normal(size=ns) * 0.05).reshape(-1, 4),
+              eps_dot=rng.normal(size=ns).reshape(-1, 4))
+    st, Hd, acc, f, inert = sim.balance()
+    H, acc_d, f_d, inert_d, r = _dense_terms(sim, sim.q, sim.v, sim.qdd, sim.t)
+    np.testing.assert_allclose(st.H, H, rtol=0, atol=1e-15)
+    for got, ref in ((acc, acc_d), (f, f_d), (inert, inert_d)):
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-11 * np.abs(ref).max())
+    assert np.abs(r).max() < 1e-10 * np.abs(inert_d).max()
+
+
+@pytest.mark.parametrize("policy", [NewtonPolicy(),
+                                    NewtonPolicy(refresh_rate=0.1, accept_rate=0.05,
+                                                 accept_margin=0.3)])
+def test_compiled_loop_matches_python_loop(policy):
     """The compiled Newton loop of an unconstrained structural model and
     the stepper's Python loop (the one constrained and aeroelastic models
-    take) are the same iteration: 300 steps of a damped beam under gravity,
-    a sine tip force and moment and a follower load (LU tangents), and of
-    one under dead loads only (Cholesky), agree to round-off (1e-12 of the
-    strain range; the iteration counts are equal)."""
+    take) are the same iteration under the same Newton policy (the default
+    one and a stricter one, whose constants reach the compiled loop as
+    arguments): 300 steps of a damped beam under gravity, a sine tip
+    force and moment and a follower load (LU tangents), and of one under
+    dead loads only (Cholesky), agree to round-off (1e-12 of the strain
+    range; the iteration counts and factorizations are equal)."""
     model, loads = _moving_case()
     tip = model.stations["tip"].node
     dead = LoadSet([PointLoad(tip, np.array([0.0, 0.0, 30.0]), np.zeros(3),
                               signal=Signal("sine", omega=20.0))])
+    counts = []
     for case in (loads, dead):
         fast = Transient(model, case, rho_inf=0.8)
         slow = Transient(model, case, rho_inf=0.8)
-        slow._COMPILED_LOOP = False
+        fast.policy = slow.policy = policy
+        slow.compiled_loop = False
         its_f, its_s = [], []
         for _ in range(300):
             fast.step(1e-3)
@@ -127,12 +194,24 @@ def test_compiled_loop_matches_python_loop():
         assert span > 1e-3
         np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-12 * span)
         np.testing.assert_allclose(fast.v, slow.v, rtol=0, atol=1e-10 * np.abs(fast.v).max())
+        counts.append((sum(its_f), fast.stats["factorizations"]))
+    if policy != NewtonPolicy():
+        # the stricter policy did change the iteration (else the comparison
+        # above would not show that the kernel reads it)
+        default = []
+        for case in (loads, dead):
+            sim = Transient(model, case, rho_inf=0.8)
+            for _ in range(300):
+                sim.step(1e-3)
+                default.append(sim.stats["iterations"])
+        assert sum(c[0] for c in counts) != sum(default)
 
 
 def test_outputs_reuse_the_last_evaluation():
     """Transient.outputs() after a step takes the step's final residual
-    terms when the step ended on a residual evaluation; the readings equal
-    those of a fresh evaluation at the same state (round-off), and a
+    terms when the step was accepted on its residual (stats['acceptance']
+    'residual'); the readings equal those of a fresh evaluation at the
+    same state (round-off; reassigning the state forgets the cache), and a
     changed load set at the same time is not served from the cache."""
     model, loads = _moving_case()
     sim = Transient(model, loads)
@@ -142,11 +221,10 @@ def test_outputs_reuse_the_last_evaluation():
     hits = 0
     for _ in range(30):
         sim.step(1e-3)
-        cached = sim._balance_cache is not None
+        hits += sim.stats["acceptance"] == "residual"
         a = sim.outputs()
-        sim._balance_cache = None
+        sim.state = dataclasses.replace(sim.state)
         b = sim.outputs()
-        hits += cached
         np.testing.assert_allclose(a.root_force, b.root_force, rtol=1e-13, atol=1e-12)
         np.testing.assert_allclose(a.root_moment, b.root_moment, rtol=1e-13, atol=1e-12)
     assert hits > 0
@@ -159,16 +237,17 @@ def test_outputs_reuse_the_last_evaluation():
 def test_compiled_loop_reports_nonfinite_residual():
     """A NaN load reaches the compiled loop as a non-finite residual: the
     step fails with SolverError after the substep retries and the state
-    is left at the last good step."""
-    from strainbeam_ros.errors import SolverError
+    is left at the last good step (the same StepState)."""
     model, _ = _moving_case()
     tip = model.stations["tip"].node
     sim = Transient(model, LoadSet([PointLoad(tip, np.array([0.0, 0.0, 1.0]), np.zeros(3))]))
     sim.step(1e-3)
-    q = sim.q.copy()
+    state = sim.state
+    q, t = sim.q.copy(), sim.t
     sim.loads = LoadSet([PointLoad(tip, np.array([0.0, 0.0, np.nan]), np.zeros(3))])
     with pytest.raises(SolverError):
         sim.step(1e-3)
+    assert sim.state is state and sim.t == t
     np.testing.assert_array_equal(sim.q, q)
 
 
@@ -180,14 +259,14 @@ def test_cholesky_used_only_for_symmetric_tangents():
     tip = model.stations["tip"].node
     dead = Transient(model, LoadSet([PointLoad(tip, np.array([0.0, 0.0, 5.0]), np.zeros(3))]))
     dead.step(1e-3)
-    assert dead._lu[2] == 1
+    assert dead.stats["factor_method"] == "cholesky"
     fol = Transient(model, LoadSet([PointLoad(tip, np.array([0.0, 0.0, 5.0]), np.zeros(3),
                                               follower=True)]))
     fol.step(1e-3)
-    assert fol._lu[2] == 2
+    assert fol.stats["factor_method"] == "lu"
     rot = Transient(model, LoadSet(body_motion=BodyMotion((0.0, 0.0, 2.0))))
     rot.step(1e-3)
-    assert rot._lu[2] == 2
+    assert rot.stats["factor_method"] == "lu"
 
 
 @pytest.mark.parametrize("block_diagonal", [True, False])
@@ -196,7 +275,6 @@ def test_condensed_inflow_solve_matches_the_coupled_matrix(block_diagonal):
     eliminating the inflow states (D block diagonal, one N x N block per
     strip) equals numpy's solve of the whole matrix; a D with coupling
     between strips is factored whole."""
-    from strainbeam_ros.beam.transient import _CondensedInflow
     rng = np.random.default_rng(4)
     ns, n, N = 12, 5, 3
     S = _spd(ns, rng) + rng.normal(size=(ns, ns))
@@ -207,10 +285,8 @@ def test_condensed_inflow_solve_matches_the_coupled_matrix(block_diagonal):
         D[i * N:(i + 1) * N, i * N:(i + 1) * N] = 10 * np.eye(N) + rng.normal(size=(N, N))
     if not block_diagonal:
         D[0, -1] = 0.5
-    fac = _CondensedInflow.factor(S, G, W, D, N)
-    assert isinstance(fac, _CondensedInflow) == block_diagonal
+    fac = linalg.CondensedInflow.factor(S.copy(), G, W, D, N)
+    assert isinstance(fac, linalg.CondensedInflow) == block_diagonal
     T = np.block([[S, -G], [-W, D]])
     b = rng.normal(size=ns + n * N)
-    from strainbeam_ros.beam.transient import _solve
-    x = _solve(fac, b)
-    np.testing.assert_allclose(x, np.linalg.solve(T, b), rtol=0, atol=1e-12 * np.abs(x).max())
+    _assert_solves(fac, T, b)

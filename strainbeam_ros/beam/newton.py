@@ -1,5 +1,6 @@
 """The Newton policy: one set of iteration constants for statics and the
-transient (docs/theory/time-integration.md Sec. 2).
+transient (docs/theory/time-integration.md Sec. 2; the static load
+stepping: docs/theory/statics.md).
 
 Both solvers iterate ``x <- x - T^-1 r(x)``; they differ in the matrix
 ``T`` and in what "converged" means, but the numbers that decide it live
@@ -23,10 +24,13 @@ iterations and steps):
   residual ``rate * rel`` below ``accept_margin * tol`` (0.5 tol), or
   when the correction is at the round-off floor, ``max |dq| <=
   step_floor * max |q|`` (1e-14);
-* a step that fails in ``max_iter`` iterations is retried in
-  ``substeps`` (2, 4, 8, 16) substeps.
+* a step that fails in ``max_iter`` iterations (default
+  ``max_iter_transient``, 12) is retried in ``substeps`` (2, 4, 8, 16)
+  substeps.
 
-Statics (full Newton on the exact tangent, automatic load stepping):
+Statics (full Newton on the exact tangent, automatic load stepping; at
+most ``max_iter_static`` (30) iterations per load step, the fixed-point
+method ``max_iter_fixed_point`` (2000) in all):
 
 * converged at an iterate after the first when the relative residual
   (:func:`static_residual`) is below ``tol`` and the constraint violation
@@ -36,10 +40,13 @@ Statics (full Newton on the exact tangent, automatic load stepping):
 * diverged after ``diverge_after`` (3) iterations when the residual grew
   by ``diverge_growth`` (1e3) over the best so far and is above
   ``diverge_floor`` (1e-3);
-* load steps: the load-factor increment doubles after a step of at most
-  ``easy_iterations`` (6) iterations whose first correction turned a
-  member less than half ``max_step_rotation`` (0.5 rad), halves on a
-  failure, and the solve gives up below ``min_load_increment`` (1e-5).
+* load steps: a step whose first correction turns a member by more than
+  ``max_step_rotation`` (0.5 rad) is refused (the increment shrinks by
+  0.8 max_step_rotation / rotation, within [0.1, 0.5]); the load-factor
+  increment doubles after a step of at most ``easy_iterations`` (6)
+  iterations whose first correction turned a member less than half
+  ``max_step_rotation``, halves on any other failure, and the solve gives
+  up below ``min_load_increment`` (1e-5).
 
 The two relative residuals are different norms, kept so because each
 solver's results (iteration counts, converged states) depend on its own:
@@ -63,7 +70,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["NewtonPolicy", "POLICY", "SCALE_FLOOR", "static_residual", "step_residual"]
+__all__ = ["NewtonPolicy", "POLICY", "SCALE_FLOOR", "static_residual", "static_scale",
+           "step_residual"]
 
 #: smallest force scale [N] of a relative residual (a state without force)
 SCALE_FLOOR = 1e-300
@@ -72,9 +80,15 @@ SCALE_FLOOR = 1e-300
 @dataclass(frozen=True)
 class NewtonPolicy:
     """The constants of the Newton iterations (module docstring).  All
-    dimensionless; the tolerance ``tol`` and ``max_iter`` stay arguments
-    of the solvers."""
+    dimensionless; the tolerance ``tol`` stays an argument of the solvers,
+    and so does ``max_iter``, whose defaults are the ``max_iter_*``
+    fields."""
 
+    # iterations per transient step (before substeps), per static load
+    # step, and of the fixed-point method
+    max_iter_transient: int = 12
+    max_iter_static: int = 30
+    max_iter_fixed_point: int = 2000
     # transient (modified Newton)
     refresh_rate: float = 0.25
     accept_rate: float = 0.1

@@ -159,10 +159,11 @@ def solve_static(model, loads=None, method: str = "newton", t: float = 0.0,
     prob = StaticProblem(sys, loads, t)
     eps = (sys.eps0.copy() if eps_start is None else np.array(eps_start, float).ravel())
     lam = np.zeros(prob.cons.m)
+    P = policy or POLICY
     if method == "newton":
-        res = _newton(prob, eps, lam, tol, max_iter or 30, policy or POLICY)
+        res = _newton(prob, eps, lam, tol, max_iter or P.max_iter_static, P)
     elif method in ("fixed_point", "fixed-point"):
-        res = _fixed_point(prob, eps, lam, tol, max_iter or 2000, relaxation)
+        res = _fixed_point(prob, eps, lam, tol, max_iter or P.max_iter_fixed_point, relaxation)
     else:
         raise ValueError(f"unknown static method {method!r} (newton | fixed_point)")
     if not res.converged and raise_on_failure:

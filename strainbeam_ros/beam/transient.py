@@ -114,7 +114,8 @@ class Transient:
     time); rho_inf: spectral radius at infinity in [0, 1] (1 = no numerical
     dissipation); tol: relative residual tolerance of the Newton
     iterations; max_iter: iterations per step before the step is retried
-    in substeps.  Initial state: ``eps`` (n_e, 4, default eps0) at rest.
+    in substeps (default ``policy.max_iter_transient``, 12).  Initial
+    state: ``eps`` (n_e, 4, default eps0) at rest.
 
     Models with ``aero`` (module docstring): ``speed`` [m/s] scales the
     freestream; ``mu`` initial inflow states (n_strips, N) [m/s] (default:
@@ -137,7 +138,7 @@ class Transient:
     compiled_loop = True
 
     def __init__(self, model, loads: LoadSet = None, rho_inf: float = 0.9,
-                 tol: float = 1e-6, max_iter: int = 12, eps=None, eps_dot=None,
+                 tol: float = 1e-6, max_iter: int = None, eps=None, eps_dot=None,
                  system: BeamSystem = None, speed: float = None, mu=None, gust=None):
         self.model = model
         self.sys = system or BeamSystem(model)
@@ -164,7 +165,7 @@ class Transient:
         self.rho_inf = float(rho_inf)
         self.am, self.af, self.gamma, self.beta = alpha_parameters(rho_inf)
         self.tol = float(tol)
-        self.max_iter = int(max_iter)
+        self.max_iter = int(self.policy.max_iter_transient if max_iter is None else max_iter)
         self.sys.require_mass("transient analysis")
         self._prob = StaticProblem(self.sys, None)
         self.cons = self._prob.cons

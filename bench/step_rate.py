@@ -55,6 +55,7 @@ def main(repeats=3, cfg=CFG):
         Transient(ma, LoadSet(), eps=e, speed=None)
         T = Transient
     except TypeError:
+        # trees before the single stepper (not this one)
         from strainbeam_ros.beam.aero_transient import AeroTransient as T
     cases = [(f"Table 1 beam ({len(m1.ds)} el., dt 1 ms)", lambda: Transient(m1, l1), 400, 1e-3),
              (f"HALE aero wing ({len(ma.ds)} el., dt 5 ms)", lambda: T(ma, LoadSet(), eps=e),

@@ -10,7 +10,7 @@ Runs, with config/hale_wing_aero.yaml and config/goland_wing.yaml:
   the damping ratio of its oscillatory roots against speed (a V-g plot) (flutter and
   divergence marked); the same for the Goland wing;
 * a 1-cosine gust (L_g = 10 m, w0 = 0.05 m/s) on the HALE wing at 25 m/s:
-  tip deflection of the nonlinear AeroTransient against the linear
+  tip deflection of the nonlinear Transient against the linear
   state-space model (beam/linear.py);
 * the flutter boundary in time: Goland wing started in its flutter mode
   at 130 m/s (below flutter: decays) and 145 m/s (above: grows).
@@ -37,7 +37,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from scipy.linalg import expm  # noqa: E402
 from scipy.signal import lsim  # noqa: E402
 
-from strainbeam_ros.beam.aero_transient import AeroTransient  # noqa: E402
+from strainbeam_ros.beam.transient import Transient  # noqa: E402
 from strainbeam_ros.beam.flutter import flutter_sweep, linearize  # noqa: E402
 from strainbeam_ros.beam.linear import state_space  # noqa: E402
 from strainbeam_ros.beam.system import BeamSystem  # noqa: E402
@@ -96,7 +96,7 @@ def gust(ax):
     _, y, _ = lsim((ssm.A, ssm.B, ssm.C, ssm.D), np.stack([w, wd], 1), tt)
     loads = loads_from_dict({"gusts": [{"type": "one_minus_cosine", "length": L,
                                         "amplitude": w0, "start": t0}]}, m)
-    tr = AeroTransient(m, loads=loads, rho_inf=0.9, tol=1e-9)
+    tr = Transient(m, loads=loads, rho_inf=0.9, tol=1e-9)
     tip = m.stations["tip"].node
     ts, zs = [0.0], [0.0]
     while tr.t < T - 1e-9:
@@ -104,7 +104,7 @@ def gust(ax):
         ts.append(tr.t)
         zs.append(tr.H[tip, 0, 2])
     ax.plot(tt, 1e3 * y, "k-", label="linear state space (lsim)")
-    ax.plot(ts[::8], 1e3 * np.array(zs[::8]), "r.", label="nonlinear AeroTransient")
+    ax.plot(ts[::8], 1e3 * np.array(zs[::8]), "r.", label="nonlinear Transient")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("tip deflection [mm]")
     ax.set_title(f"HALE wing, 25 m/s: 1-cosine gust L_g = {L:g} m, w0 = {w0:g} m/s")
@@ -128,7 +128,7 @@ def boundary(ax):
         st0 = sys_.kin.evaluate(eps0.reshape(-1, 4), order=1)
         mu = sys_.aero.steady_states(st0.H[sys_.aero.nodes])
         mu[sys_.aero.state_strips] += x0[2 * ns:].reshape(len(sys_.aero.state_strips), -1)
-        tr = AeroTransient(m, system=sys_, eps=(eps0 + x0[:ns]).reshape(-1, 4),
+        tr = Transient(m, system=sys_, eps=(eps0 + x0[:ns]).reshape(-1, 4),
                            eps_dot=x0[ns:2 * ns].reshape(-1, 4), mu=mu, tol=1e-10)
         tip = m.stations["tip"].node
         ts, zs = [], []

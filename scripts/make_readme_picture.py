@@ -20,7 +20,7 @@ sys.path.insert(0, ROOT)
 
 from strainbeam_ros.formats.load_file import load_loads  # noqa: E402
 from strainbeam_ros.formats.model_file import load_model  # noqa: E402
-from strainbeam_ros.beam.sensors import gauge_matrix  # noqa: E402
+from strainbeam_ros.beam.outputs import gauge_matrix  # noqa: E402
 from strainbeam_ros.beam.static import solve_static  # noqa: E402
 from strainbeam_ros.beam.transient import Transient  # noqa: E402
 

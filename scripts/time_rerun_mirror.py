@@ -25,7 +25,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from strainbeam_ros.beam.sensors import gauge_matrix  # noqa: E402
+from strainbeam_ros.beam.outputs import gauge_matrix  # noqa: E402
 from strainbeam_ros.beam.transient import Transient  # noqa: E402
 from strainbeam_ros.formats.load_file import load_loads  # noqa: E402
 from strainbeam_ros.formats.model_file import load_model  # noqa: E402

@@ -94,7 +94,7 @@ def make_recording(path, duration=10.0, extra=3.0, rate=100.0):
     import numpy as np
 
     from strainbeam_ros.beam.loads import LoadSet
-    from strainbeam_ros.beam.sensors import gauge_matrix
+    from strainbeam_ros.beam.outputs import gauge_matrix
     from strainbeam_ros.beam.static import solve_static
     from strainbeam_ros.beam.transient import Transient
     from strainbeam_ros.formats.load_file import load_loads

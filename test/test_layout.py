@@ -28,16 +28,21 @@ PKG = REPO / "strainbeam_ros"
 
 #: for each layer, the sibling layers (subpackages or top-level modules of
 #: strainbeam_ros) its modules may import; the layer itself is always allowed
+#: (the aerodynamics sit above the beam: they chain their node loads
+#: through the beam's kinematics; the beam reaches the AeroModel only
+#: through the model's aero spec, never by import)
 ALLOWED = {
     "beam": {"errors"},
-    "formats": {"errors", "beam"},
+    "aero": {"errors", "beam"},
+    "formats": {"errors", "beam", "aero"},
     "viz": {"errors", "beam"},
-    "node": {"errors", "beam", "formats", "viz", "resources"},
-    "cli": {"errors", "beam", "formats", "resources", "__version__"},
+    "node": {"errors", "beam", "aero", "formats", "viz", "resources"},
+    "cli": {"errors", "beam", "aero", "formats", "resources", "__version__"},
 }
 #: third-party packages a layer must never import, at any depth
 FORBIDDEN = {
     "beam": {"rclpy", "rerun", "yaml"},
+    "aero": {"rclpy", "rerun", "yaml"},
     "formats": {"rclpy", "rerun"},
     "viz": {"rclpy"},
     "cli": {"rclpy", "rerun"},
@@ -94,7 +99,7 @@ def test_every_module_is_in_a_layer():
     top = sorted(p.name for p in PKG.glob("*.py"))
     assert top == ["__init__.py", "__main__.py", "errors.py", "resources.py"]
     assert sorted(p.name for p in PKG.iterdir() if p.is_dir() and p.name != "__pycache__") == \
-        ["beam", "cli", "formats", "node", "viz"]
+        ["aero", "beam", "cli", "formats", "node", "viz"]
 
 
 def _loaded_after_import(modules):

@@ -63,29 +63,36 @@ class LinearAeroelastic:
 
 
 def linearize(model, loads=None, speed: float = None, system: BeamSystem = None,
-              eps_start=None, static=None) -> LinearAeroelastic:
+              eps_start=None, static=None, air=None, flaps=None) -> LinearAeroelastic:
     """Linear aeroelastic model of ``model`` (with an ``aero`` block) about
     its static equilibrium under its air loads at ``speed`` [m/s] (the
     freestream scaled to that magnitude; default as given), the model's
-    gravity and ``loads`` (a LoadSet).  Constrained models are refused."""
+    gravity and ``loads`` (a LoadSet).  ``air`` (AirData, default the
+    system's) and ``flaps`` (held deflections [rad]) as in
+    ``Transient.set_inputs``; ``speed`` rescales ``air``.  The system's
+    AeroModel is left as it was.  Constrained models are refused."""
     sys = system or BeamSystem(model)
     if sys.aero is None:
         raise ModelError(model.source, "aero", "the model has no 'aero' block")
     if model.constraints:
         raise ModelError(model.source, "constraints",
                          "aeroelastic linearization of constrained models is not supported")
+    air = sys.aero.air if air is None else air
     if speed is not None:
-        sys.aero.set_speed(speed)
+        air = air.at_speed(speed)
+    # this flight condition's strips (the system's AeroModel is not changed)
+    aero = sys.aero.with_air(air, flaps)
     if static is None:
-        static = solve_static(model, loads, system=sys, eps_start=eps_start)
+        static = solve_static(model, loads, system=sys, eps_start=eps_start, air=air,
+                              flaps=flaps)
     eps = static.eps.ravel()
     st = sys.kin.evaluate(eps.reshape(-1, 4), order=2)
     prob = StaticProblem(sys, loads, aero=False)
     _, Kt, _, _ = prob.residual(eps, np.zeros(0))
     # a steady body rotation of the load case: in the strips' air
     # velocities (as in the equilibrium) and as the gyroscopic matrix
-    blk = sys.aero.linear_blocks(st, delta=prob_flaps(sys, loads),
-                                 body=sys.aero.air_motion(prob.body))
+    blk = aero.linear_blocks(st, delta=aero.flap_deflection(loads, 0.0),
+                             body=aero.air_motion(prob.body))
     ns = sys.ns
     nm = blk["A_mu"].shape[0]
     M = sys.M_FF(st) + blk["M_A"]
@@ -105,13 +112,7 @@ def linearize(model, loads=None, speed: float = None, system: BeamSystem = None,
     F[2 * ns:, :ns] = blk["W_eps"]
     F[2 * ns:, ns:2 * ns] = blk["W_epsd"]
     F[2 * ns:, 2 * ns:] = blk["A_mu"]
-    return LinearAeroelastic(E, F, sys.aero.speed, static, blk, ns, nm, M, C, K)
-
-
-def prob_flaps(sys, loads, t=0.0):
-    """Flap deflections [rad] of the load case (the static equilibrium's)."""
-    from .gust import flap_deflections
-    return sys.aero.delta + flap_deflections(loads, sys.aero.flap_names, t)
+    return LinearAeroelastic(E, F, aero.speed, static, blk, ns, nm, M, C, K)
 
 
 @dataclass

@@ -354,3 +354,11 @@ class KinState:
                           kin.joint_elem, kin._anc_ptr, kin._anc_joints, self.T, self.G,
                           self.dE, self.d2E, self.H, self.W, f, np.empty_like(f), Kh)
         return Kh
+
+
+def undeformed_H(model) -> np.ndarray:
+    """(N, 4, 3) node positions H[:, 0] [m] and axes rows H[:, 1:] of
+    ``model`` at its initial strain eps0, body frame B (the reference of
+    displacements)."""
+    return Kinematics(model).evaluate(np.asarray(model.eps0, float).reshape(-1, 4),
+                                      order=0).H

@@ -68,11 +68,12 @@ def default_outputs(model):
 
 
 def state_space(model, loads=None, inputs=None, outputs=None, speed=None,
-                system: BeamSystem = None) -> StateSpace:
+                system: BeamSystem = None, air=None, flaps=None) -> StateSpace:
     """The named linear model about the static equilibrium at ``speed``
-    (default the file's freestream); ModelError for an unknown name."""
+    [m/s] (default the file's freestream); ``air``, ``flaps`` as in
+    :func:`~.flutter.linearize`; ModelError for an unknown name."""
     sys = system or BeamSystem(model)
-    lin = linearize(model, loads, speed, system=sys)
+    lin = linearize(model, loads, speed, system=sys, air=air, flaps=flaps)
     inputs = list(inputs) if inputs else default_inputs(model)
     outputs = list(outputs) if outputs else default_outputs(model)
     ns, nm = lin.ns, lin.n_mu

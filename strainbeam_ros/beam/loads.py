@@ -99,7 +99,7 @@ class LoadSet:
 
     point: list = field(default_factory=list)
     distributed: list = field(default_factory=list)
-    #: air-load inputs of a model with 'aero' (beam/gust.py): gust fields
+    #: air-load inputs of a model with 'aero' (strainbeam_ros/aero/gust.py): gust fields
     #: and flap deflection schedules
     gusts: list = field(default_factory=list)
     flaps: list = field(default_factory=list)

@@ -206,7 +206,7 @@ class Model:
     constraints: list = field(default_factory=list)
     gauges: list = field(default_factory=list)
     source: str = "<model>"
-    #: aerodynamic description (:class:`~strainbeam_ros.beam.aero.AeroSpec`) or None
+    #: aerodynamic description (:class:`~strainbeam_ros.aero.strips.AeroSpec`) or None
     aero: Optional[object] = None
     imus: list = field(default_factory=list)
 

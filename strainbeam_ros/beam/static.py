@@ -52,12 +52,19 @@ class StaticProblem:
     """Residual and tangent of the static equations of one model and load
     case, reused by the modal analysis and the transient initial state."""
 
-    def __init__(self, system: BeamSystem, loads=None, t: float = 0.0, aero: bool = True):
+    def __init__(self, system: BeamSystem, loads=None, t: float = 0.0, aero: bool = True,
+                 air=None, flaps=None):
         self.sys = system
         self.loads = loads
         self.t = t
-        # steady air loads of a model with 'aero' (beam/aero.py), part of R_ext
-        self.aero = system.aero if aero else None
+        # steady air loads of a model with 'aero' (strainbeam_ros/aero), part
+        # of R_ext; air (AirData) and held flaps (n_flaps,) [rad] of this
+        # problem, default the system's (the stepper's inputs)
+        self.aero = None
+        if aero and system.aero is not None:
+            self.aero = system.aero.with_air(air, flaps)
+        elif air is not None or flaps is not None:
+            raise ValueError("air and flaps need a model with 'aero'")
         H0 = system.kin.evaluate(system.eps0.reshape(-1, 4), order=0).H
         self.cons = ConstraintSet(system.model, system.kin, H0)
         # steady body-frame motion (loads.body_motion at t): beam/body_motion.py
@@ -83,7 +90,7 @@ class StaticProblem:
         return R, dR, f
 
     def _air(self):
-        """The air-relative body motion the strips see (aero.air_motion)."""
+        """The air-relative body motion the strips see (AeroModel.air_motion)."""
         return self.aero.air_motion(self.body)
 
     def air_node_loads(self, st):
@@ -95,9 +102,9 @@ class StaticProblem:
         return self.aero.full_loads(fs, st.H.shape[0])
 
     def _flaps(self):
-        """Flap deflections [rad] of the load case at time t (air loads)."""
-        from .gust import flap_deflections
-        return self.aero.delta + flap_deflections(self.loads, self.aero.flap_names, self.t)
+        """Flap deflections [rad] of the load case at time t (held plus
+        scheduled: AeroModel.flap_deflection)."""
+        return self.aero.flap_deflection(self.loads, self.t)
 
     def residual(self, eps, lam, load_factor=1.0, tangent=True):
         """r (n_s + m,), tangent (n_s+m, n_s+m) or None, KinState, scale."""
@@ -142,7 +149,7 @@ class StaticProblem:
 def solve_static(model, loads=None, method: str = "newton", t: float = 0.0,
                  eps_start=None, tol: float = 1e-10, max_iter: int = None,
                  relaxation: float = 0.0, system: BeamSystem = None,
-                 raise_on_failure: bool = True) -> StaticResult:
+                 raise_on_failure: bool = True, air=None, flaps=None) -> StaticResult:
     """Static equilibrium of ``model`` under ``loads`` (a LoadSet; signals
     evaluated at time ``t`` [s]) and the model's gravity.
 
@@ -150,10 +157,14 @@ def solve_static(model, loads=None, method: str = "newton", t: float = 0.0,
     eps_start: (n_e, 4) initial guess (default: eps0).  tol: relative
     residual (and relative strain correction) tolerance.  Raises
     SolverError unless it converges (or returns the unconverged result
-    when ``raise_on_failure`` is False).
+    when ``raise_on_failure`` is False).  Models with ``aero``: ``air`` an
+    :class:`~strainbeam_ros.aero.strips.AirData` (freestream [m/s, B],
+    density [kg/m^3]; default the model's) and ``flaps`` held flap
+    deflections [rad] ((n_flaps,) or name -> rad; default none), the same
+    input objects as ``Transient.set_inputs``.
     """
     sys = system or BeamSystem(model)
-    prob = StaticProblem(sys, loads, t)
+    prob = StaticProblem(sys, loads, t, air=air, flaps=flaps)
     eps = (sys.eps0.copy() if eps_start is None else np.array(eps_start, float).ravel())
     lam = np.zeros(prob.cons.m)
     if method == "newton":

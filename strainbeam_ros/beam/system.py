@@ -103,11 +103,12 @@ class BeamSystem:
         # nodal weights [m] of a uniform distributed load, per element
         self.elem_node_w = 0.5 * ds[:, None] * _ROW3[None, :]
         self._dist_cache = {}
-        # air loads (beam/aero.py) when the model has an 'aero' block
+        # air loads when the model has an 'aero' block: the spec
+        # (strainbeam_ros.aero.AeroSpec) builds its AeroModel, so the beam
+        # layer never imports the aerodynamics (strainbeam_ros/aero/__init__.py)
         self.aero = None
         if getattr(model, "aero", None) is not None:
-            from .aero import AeroModel
-            self.aero = AeroModel(model)
+            self.aero = model.aero.build(model)
 
     # ------------------------------------------------------------------
     #: relative size (to the largest, after scaling each strain by its own

@@ -30,7 +30,7 @@ for any step size.  A step that does not converge is retried in 2, 4, 8 and
 16 substeps; if it still fails, ``SolverError`` is raised and the state
 is left at the last good step.
 
-Aeroelastic models (a model with ``aero``, beam/aero.py) are stepped by
+Aeroelastic models (a model with ``aero``, strainbeam_ros/aero) are stepped by
 the same class: the unknowns per step are then the strain acceleration and
 the Peters inflow states ``mu`` of the unsteady strips, the latter a
 first-order variable with its own auxiliary rate ``b`` in the same
@@ -52,12 +52,11 @@ from :meth:`AeroModel.linear_blocks` at the iterate, plus the body-motion
 blocks of a moving body frame.  The body frame's rotation (w, alpha of the
 BodyMotion) enters the strips' air velocities (``w x p``), so a rolling
 wing gets its roll damping.  Aeroelastic steps accept on the residual only
-(no a-posteriori shortcut), as the former AeroTransient did; constrained
-aeroelastic models are refused.  Gusts: ``gust`` a callable ``(t, p) ->
-(v_gust, vdot_gust)`` with ``p`` the strips' positions (n, 3) [m, B] and
-the results (n, 3) [m/s, m/s^2] in B (see :mod:`.gust`), else the gusts of
-the load set; flap deflections: ``self.aero.delta`` [rad] plus the load
-set's flap schedules.
+(no a-posteriori shortcut); constrained aeroelastic models are refused.
+
+Inputs (loads, body motion, air data, gust, held flap deflections) reach
+the stepper through one call, :meth:`Transient.set_inputs`, and take
+effect at the next step (beam/step_inputs.py: one home per input).
 """
 
 from __future__ import annotations
@@ -71,9 +70,10 @@ import scipy.linalg as sla
 
 from ..errors import ModelError, SolverError
 from . import _eom_kernels as _eom
-from .body_motion import BodyMotion, body_tangent, gyroscopic
+from .body_motion import body_tangent, gyroscopic
 from .loads import LoadSet
 from .static import StaticProblem, solve_static
+from .step_inputs import StepperInputs
 from .kinematics import KinState
 from .system import BeamSystem
 
@@ -254,7 +254,7 @@ class _Eom:
         return r, scale
 
 
-class Transient:
+class Transient(StepperInputs):
     """Time stepper for one model.  See docs/api.md.
 
     model: a Model; loads: LoadSet (signals evaluated at the simulated
@@ -266,8 +266,9 @@ class Transient:
     Models with ``aero`` (module docstring): ``speed`` [m/s] scales the
     freestream; ``mu`` initial inflow states (n_strips, N) [m/s] (default:
     the steady ones of the initial strain, lambda = 0); ``gust`` a gust
-    field (default: the load set's gusts).  ``self.aero`` is the
-    AeroModel (None without aero).
+    field or uniform gust velocity (default: the load set's gusts).
+    ``self.aero`` is the AeroModel (None without aero).  Later inputs:
+    :meth:`set_inputs` (beam/step_inputs.py).
     """
 
     _STATE = ("t", "q", "v", "qdd", "a", "lam", "_st", "_qdd_prev", "_h_prev")
@@ -297,12 +298,10 @@ class Transient:
             if speed is not None:
                 self.aero.set_speed(speed)
             self._STATE = self._STATE + self._AERO_STATE
-        self.gust = gust
+        # the inputs (loads, body motion, air, gust, flaps): beam/step_inputs.py
+        self._init_inputs(loads, gust)
         self._init_mu = None if mu is None else np.array(mu, float)
         self._mu_reset = self._init_mu
-        self.loads = loads if loads is not None else LoadSet()
-        self._body_motion = None
-        self._body_motion_set = False
         self.rho_inf = float(rho_inf)
         self.am, self.af, self.gamma, self.beta = alpha_parameters(rho_inf)
         self.tol = float(tol)
@@ -331,41 +330,14 @@ class Transient:
     # ---------------------------------------------------------------- state
     def reset(self, eps=None, eps_dot=None, mu=None):
         """Back to the initial state (or the given one) at t = 0; ``mu``:
-        inflow states of an aero model (default: the initial ones)."""
+        inflow states of an aero model (default: the initial ones).
+        Pending inputs (set_inputs) take effect here."""
+        self._apply_inputs()
         self._mu_reset = self._init_mu if mu is None else np.array(mu, float)
         self.t = 0.0
         self._set_state(self._init_eps if eps is None else eps,
                         self._init_epsd if eps_dot is None else eps_dot,
                         np.zeros(self.cons.m))
-
-    @property
-    def body_motion(self):
-        """Prescribed body-frame motion (BodyMotion or None), read at the
-        simulated time: the one assigned here (the node replaces it every
-        tick, sample and hold), else ``loads.body_motion``."""
-        return self._body_motion if self._body_motion_set else self.loads.body_motion
-
-    @body_motion.setter
-    def body_motion(self, value):
-        self._body_motion = value
-        self._body_motion_set = True
-
-    def set_body_motion(self, angular_velocity, angular_acceleration=(0.0, 0.0, 0.0),
-                        linear_acceleration=(0.0, 0.0, 0.0), specific_force=False):
-        """Hold a constant body motion (B components: rad/s, rad/s^2, m/s^2)
-        from now on; ``specific_force``: the third vector is an IMU's
-        specific force and the model's gravity is not applied (see
-        :class:`~strainbeam_ros.beam.body_motion.BodyMotion`)."""
-        self.body_motion = BodyMotion(angular_velocity, angular_acceleration,
-                                      linear_acceleration, specific_force=specific_force)
-
-    def body_state(self, t):
-        """The BodyState at time t [s], or None without body motion."""
-        bm = self.body_motion
-        if bm is None:
-            return None
-        bs = bm.state(t, self.sys.g)
-        return None if bs.is_zero else bs
 
     def outputs(self):
         """Root wrench and IMU readings at the current state
@@ -399,7 +371,9 @@ class Transient:
 
     def solve_static(self, **kw):
         """Jump to the static equilibrium under the current loads (and the
-        body motion) at the current time, at rest.  Returns the StaticResult."""
+        body motion) at the current time, at rest (pending inputs take
+        effect first).  Returns the StaticResult."""
+        self._apply_inputs()
         self._mu_reset = None       # the steady inflow of the equilibrium
         loads = self.loads
         if self.body_motion is not loads.body_motion:
@@ -496,50 +470,6 @@ class Transient:
         V = self.sys.gravity_potential(st)
         return dict(kinetic=T, strain=U, gravity=V, total=T + U + V)
 
-    # ------------------------------------------------------------ air loads
-    def _air(self, t):
-        """The air-relative body motion the strips see at t (BodyVelocity:
-        ``aero.body`` with the rotation of the structural body motion)."""
-        return self.aero.air_motion(self.body_state(t))
-
-    def _gust(self, t, H):
-        """Gust velocity and rate (n, 3) at the strips: ``self.gust`` if
-        given, else the gusts of the current loads (convected at the current
-        freestream), else none."""
-        field = self.gust
-        if field is None:
-            from .gust import gust_field
-            field = gust_field(getattr(self, "loads", None), self.aero.V_inf)
-            if field is None:
-                return None, None
-        return field(t, H[self.aero.nodes, 0])
-
-    def _flaps(self, t):
-        from .gust import flap_deflections
-        return self.aero.delta + flap_deflections(self.loads, self.aero.flap_names, t)
-
-    def _aero_eval(self, st, q, v, qdd, mu, t, Hd=None, acc=None):
-        """Air loads on all nodes (N, 4, 3) and mu' (n, N) at a state
-        (``acc``: the node accelerations relative to B; the body-motion
-        part is the strips' own business)."""
-        aero = self.aero
-        if Hd is None:
-            st = self.sys.kin.evaluate(q.reshape(-1, 4), order=1, direction=v.reshape(-1, 4))
-            Hd = st.forward(v)
-            acc = st.forward(qdd) + st.accel_quadratic(Hdot=Hd)
-        vg, vgd = self._gust(t, st.H)
-        nd = aero.nodes
-        fs, mud = aero.strip_loads(st.H[nd], Hd[nd], acc[nd], mu, delta=self._flaps(t),
-                                   v_gust=vg, vdot_gust=vgd, body=self._air(t))
-        return aero.full_loads(fs, self.sys.N), mud
-
-    def air_loads(self):
-        """Air loads on all nodes (N, 4, 3) [N, N m; loads conjugate to H,
-        body frame] at the current state, or None without aero."""
-        if self.aero is None:
-            return None
-        return self._aero_eval(None, self.q, self.v, self.qdd, self.mu, self.t)[0]
-
     # ------------------------------------------------------------- dynamics
     def _residual(self, q, v, qdd, t, mu=None):
         """Eq. 68 residual without constraint terms, in one adjoint pass:
@@ -574,14 +504,13 @@ class Transient:
         if self.aero is not None:
             # (M_FF + M_A) qdd = -r(qdd = 0): the residual is affine in qdd,
             # apparent mass included
-            from .aero import _chain
             aero = self.aero
             st2 = sys.kin.evaluate(self.q.reshape(-1, 4), order=2)
             Hd, _ = self._last_rates
             jac = aero.node_jacobians(st2.H[aero.nodes], Hd[aero.nodes], None, self.mu,
                                       wrt=("Hdd",), body=self._air(self.t))
             Jn = st2.J[aero.nodes].reshape(aero.n, 12, -1)
-            return sla.solve(sys.M_FF(st2) - _chain(Jn, jac["Hdd"][0]), -r)
+            return sla.solve(sys.M_FF(st2) - aero.chain(Jn, jac["Hdd"][0]), -r)
         M = sys.M_FF(st)
         Z = sys.mass_null_space(M)
         singular = Z.shape[1] > 0
@@ -605,10 +534,12 @@ class Transient:
 
     def step(self, dt: float):
         """Advance the simulated time by ``dt`` [s].  Retries failing steps
-        in substeps; raises SolverError (state unchanged) if all fail."""
+        in substeps; raises SolverError (state unchanged) if all fail.
+        Pending inputs (:meth:`set_inputs`) take effect at its start."""
         dt = float(dt)
         if not dt > 0 or not np.isfinite(dt):
             raise ValueError(f"dt must be a positive finite number, got {dt}")
+        self._apply_inputs()
         t0 = _time.perf_counter()
         # _step rebinds (never mutates) the state arrays: references suffice
         saved = {k: getattr(self, k) for k in self._STATE}

@@ -100,19 +100,6 @@ def dump_json(obj) -> str:
         raise SolverError("the solution contains NaN or Inf") from None
 
 
-def gauge_values(model, eps, matrix=None) -> dict:
-    """Surface strain eps_x - y k_z + z k_y at every gauge (local frame y, z),
-    as the node publishes it (strainbeam_ros.sensors: mean of the two
-    elements at a shared node).  ``matrix``: a precomputed gauge matrix."""
-    if not model.gauges:
-        return {}
-    from ..beam.sensors import gauge_matrix
-
-    G = gauge_matrix(model) if matrix is None else matrix
-    vals = G @ np.ravel(np.asarray(eps, float))
-    return {g.name: float(v) for g, v in zip(model.gauges, vals)}
-
-
 def stations_json(model, H) -> dict:
     return {name: {"member": st.member, "s": st.s, "node": int(st.node),
                    "position": H[st.node, 0], "axes": H[st.node, 1:4]}

@@ -59,53 +59,13 @@ def add_parsers(sub) -> dict:
     return {"flutter": cmd_flutter, "linearize": cmd_linearize}
 
 
-def _surface_roots(model):
-    return {s.member: model.member_root_node[model.member_index[s.member]]
-            for s in model.aero.surfaces}
-
-
-def aero_loads(model, H, loads=None):
-    """Steady air loads of the static state H (N, 4, 3): a dict for the JSON
-    report.  Per strip (node) of every surface: member, s [m], lift, drag
-    [N/m] (per unit span, normal to and along the relative wind), moment
-    [N m/m] about the beam line (nose up), alpha [rad]; totals: force (3,)
-    [N, body frame], lift [N] (sum of lift per unit span times strip width),
-    and per surface the moment (3,) [N m, body frame] of its air loads about
-    its root node."""
-    from ..beam.aero import AeroModel
-    from ..beam.gust import flap_deflections
-    aero = AeroModel(model)
-    Hn = np.asarray(H)[aero.nodes]
-    delta = flap_deflections(loads, aero.flap_names, 0.0)    # the static case's flaps
-    # a steady body rotation of the load case moves the strips through the air
-    bm = getattr(loads, "body_motion", None)
-    body = aero.air_motion(None if bm is None else bm.state(0.0, model.gravity))
-    fs, _, d = aero.strip_loads(Hn, delta=delta, steady=True, details=True, body=body)
-    strips = []
-    for i, n in enumerate(aero.nodes):
-        strips.append(dict(member=model.members[model.node_member[n]].name,
-                           s=float(model.node_s[n]), lift=float(d["lift"][i]),
-                           drag=float(d["drag"][i]), moment=float(d["moment"][i]),
-                           alpha=float(d["alpha"][i])))
-    force = fs[:, 0].sum(axis=0)
-    roots = {}
-    for name, rn in _surface_roots(model).items():
-        sel = model.node_member[aero.nodes] == model.member_index[name]
-        r = Hn[sel, 0] - np.asarray(H)[rn, 0]
-        # f[2] = w M a_z, so (f[2] . w_z) w_x = w M a_x, the strip's moment vector
-        mom_vec = (fs[sel, 2] * Hn[sel, 3]).sum(axis=1)[:, None] * Hn[sel, 1]
-        roots[name] = (np.cross(r, fs[sel, 0]).sum(axis=0) + mom_vec.sum(axis=0)).tolist()
-    return dict(air_density=aero.rho, freestream=aero.V_inf.tolist(),
-                total_force=force.tolist(),
-                total_lift=float((d["lift"] * aero.width).sum()),
-                root_moment=roots, strips=strips)
-
-
 def static_report(model, H, loads=None):
-    """(JSON dict, text lines) of the air loads, or (None, []) without aero."""
+    """(JSON dict, text lines) of the air loads, or (None, []) without aero:
+    the numbers of :func:`strainbeam_ros.aero.report.air_loads`, formatted."""
     if getattr(model, "aero", None) is None:
         return None, []
-    doc = aero_loads(model, H, loads)
+    from ..aero.report import air_loads
+    doc = air_loads(model, H, loads)
     lines = ["", f"air loads at freestream {np.round(doc['freestream'], 6).tolist()} m/s, "
                  f"rho {doc['air_density']:g} kg/m^3: total lift {doc['total_lift']:.6g} N, "
                  f"force {' '.join(f'{v:.6g}' for v in doc['total_force'])} N"]

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ..errors import SolverError
-from ._common import (COMPONENTS, COMPONENT_NAMES, dump_json, gauge_values, load_inputs,
+from ._common import (COMPONENTS, COMPONENT_NAMES, dump_json, load_inputs,
                       model_summary, positive_int, stations_json, table)
 from .aero import static_report
 
@@ -38,17 +38,6 @@ def add_parsers(sub) -> dict:
     return {"static": cmd_static, "modes": cmd_modes}
 
 
-def _undeformed_H(model):
-    """Node positions and frames at the initial strain (for displacements);
-    None when the kinematics module is unavailable."""
-    try:
-        from ..beam.kinematics import Kinematics
-        return Kinematics(model).evaluate(np.asarray(model.eps0, float).reshape(-1, 4),
-                                          order=0).H
-    except Exception:            # optional information only
-        return None
-
-
 def _dominant(model, shape) -> str:
     """Name of the strain component carrying most of a strain shape's
     diagonal strain energy sum(ds k_jj eps_j^2)."""
@@ -66,6 +55,8 @@ def _dominant(model, shape) -> str:
 
 def cmd_static(args, out) -> int:
     model, loads = load_inputs(args)        # before the solver import: fast errors
+    from ..beam.kinematics import undeformed_H
+    from ..beam.outputs import gauge_values
     from ..beam.static import solve_static
 
     res = solve_static(model, loads, method=args.method)
@@ -94,7 +85,7 @@ def cmd_static(args, out) -> int:
             doc["aero"] = aero_doc
         out.write(dump_json(doc) + "\n")
         return 0
-    H0 = _undeformed_H(model)
+    H0 = undeformed_H(model)
     lines = [model_summary(model, args.model, loads, args.loads),
              f"static ({args.method}): {'converged' if res.converged else 'NOT converged'} "
              f"in {res.iterations} iterations, relative residual {res.residual:.2g}", ""]

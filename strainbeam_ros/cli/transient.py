@@ -10,7 +10,7 @@ import time
 import numpy as np
 
 from ..errors import SolverError
-from ._common import (COMPONENTS, Progress, gauge_values, isatty, load_inputs, model_summary,
+from ._common import (COMPONENTS, Progress, isatty, load_inputs, model_summary,
                       positive_float, positive_int, rho_inf_arg)
 
 
@@ -81,10 +81,8 @@ def _run_transient(args, model, loads, fh, out) -> int:
     for u in model.imus:
         header += [f"{u.name}.{c}" for c in ("fx", "fy", "fz", "wx", "wy", "wz")]
     header += ["iterations"]
-    gauges = None
-    if model.gauges:
-        from ..beam.sensors import gauge_matrix
-        gauges = gauge_matrix(model)
+    from ..beam.outputs import gauge_matrix, gauge_values
+    gauges = gauge_matrix(model) if model.gauges else None
 
     def row(iterations):
         H = np.asarray(sim.H)

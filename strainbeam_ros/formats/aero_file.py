@@ -1,4 +1,4 @@
-"""The model file's ``aero`` block -> :class:`~strainbeam_ros.beam.aero.AeroSpec`.
+"""The model file's ``aero`` block -> :class:`~strainbeam_ros.aero.strips.AeroSpec`.
 
 Called by :mod:`.model_file` after the members are parsed.  Keys (SI,
 documented in docs/file-formats.md)::
@@ -30,7 +30,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from ..beam.aero import MODELS, AeroSpec, Flap, Surface
+from ..aero.strips import MODELS, AeroSpec, Flap, Surface
 
 _AERO_KEYS = ("air_density", "freestream", "surfaces")
 _SURF_KEYS = ("member",)

@@ -104,9 +104,9 @@ _GUST_KEYS = {
 
 
 def _parse_air_inputs(data, loads, model: Model, ck: Checker):
-    """``gusts`` and ``flaps`` of a load file (beam/gust.py); the model
+    """``gusts`` and ``flaps`` of a load file (aero/gust.py); the model
     must have an ``aero`` block."""
-    from ..beam.gust import FlapInput, OneMinusCosine, Turbulence
+    from ..aero.gust import FlapInput, OneMinusCosine, Turbulence
     key = "gusts" if data.get("gusts") is not None else "flaps"
     if getattr(model, "aero", None) is None:
         raise ck.error(key, f"the model {model.source} has no 'aero' block (gusts and flaps "

@@ -387,7 +387,7 @@ class WingSim:
             transient = make_transient(model, params)
         self.transient = transient
         if self.gauges:
-            from ..beam.sensors import gauge_matrix
+            from ..beam.outputs import gauge_matrix
             # readings = G @ eps (linear): the matrix is built once
             self._G = gauge_matrix(model, self.gauges)
         else:

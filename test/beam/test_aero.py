@@ -24,7 +24,7 @@ from scipy.linalg import expm
 from scipy.special import hankel2
 
 from beams import member, section
-from strainbeam_ros.beam.aero import (AeroModel, AeroSpec, Flap, Surface,
+from strainbeam_ros.aero.strips import (AeroModel, AeroSpec, Flap, Surface,
                                       peters_lift_deficiency, peters_matrices)
 from strainbeam_ros.beam.model import Model, Station
 from strainbeam_ros.beam.static import StaticProblem, solve_static
@@ -469,7 +469,7 @@ def test_body_motion_roll_damping_and_sink_rate():
     lumping of a quadratic integrand: relative error h^2/(2 L^2) = 0.2%
     for 16 node intervals); a body sinking at w (velocity -w z_B) sees
     alpha = atan(w/V) everywhere."""
-    from strainbeam_ros.beam.aero import BodyVelocity as BodyMotion
+    from strainbeam_ros.aero.strips import BodyVelocity as BodyMotion
     L, V, rho, c, cla = 4.0, 20.0, 1.2, 0.5, 6.0
     m = wing(n=8, L=L, theta=0.0, stiff=1e6, chord=c, V=V, rho=rho, lift_slope=cla)
     sys = BeamSystem(m)

@@ -34,8 +34,7 @@ import numpy as np
 import pytest
 
 from beams import member, section
-from strainbeam_ros.beam.aero import AeroSpec, BodyVelocity, Surface
-from strainbeam_ros.beam.aero_transient import AeroTransient
+from strainbeam_ros.aero.strips import AeroSpec, BodyVelocity, Surface
 from strainbeam_ros.beam.body_motion import BodyMotion
 from strainbeam_ros.beam.loads import LoadSet
 from strainbeam_ros.beam.model import Model, Station
@@ -259,7 +258,7 @@ def test_root_wrench_equals_air_loads_on_rigid_wing(model):
     tol = 1e-6 * np.abs(F_ref).max(), 1e-6 * np.abs(M_ref).max()
     np.testing.assert_allclose(res.outputs.root_force[0], F_ref, rtol=0, atol=tol[0])
     np.testing.assert_allclose(res.outputs.root_moment[0], M_ref, rtol=0, atol=tol[1])
-    sim = AeroTransient(m, eps=res.eps, tol=1e-10)
+    sim = Transient(m, eps=res.eps, tol=1e-10)
     for _ in range(10):
         sim.step(0.002)
     out = sim.outputs()
@@ -268,13 +267,12 @@ def test_root_wrench_equals_air_loads_on_rigid_wing(model):
 
 
 def test_one_stepper_for_every_model():
-    """Transient takes the aero keywords for aero models (what AeroTransient
-    took) and refuses them without aero; AeroTransient stays the same
-    class with its old refusal of a model without aero."""
+    """Transient takes the aero keywords for aero models and refuses them
+    without aero; two steppers of the same model step alike."""
     m = wing(n=4, theta=0.03, lift_slope=CLA)
     a = Transient(m, speed=25.0, tol=1e-9)
-    b = AeroTransient(wing(n=4, theta=0.03, lift_slope=CLA), speed=25.0, tol=1e-9)
-    assert isinstance(b, Transient) and abs(a.aero.speed - 25.0) < 1e-12
+    b = Transient(wing(n=4, theta=0.03, lift_slope=CLA), speed=25.0, tol=1e-9)
+    assert abs(a.aero.speed - 25.0) < 1e-12
     for _ in range(5):
         a.step(0.005)
         b.step(0.005)
@@ -283,8 +281,6 @@ def test_one_stepper_for_every_model():
     plain = dataclasses.replace(m, aero=None).index()
     with pytest.raises(ModelError):
         Transient(plain, speed=25.0)
-    with pytest.raises(ModelError):
-        AeroTransient(plain)
     # reset with and without given inflow states
     a.reset(mu=np.zeros((a.aero.n, a.aero.N)))
     assert a.t == 0.0 and not np.any(a.mu)

@@ -1,4 +1,4 @@
-"""The compiled strip kernels (beam/_aero_kernels.py) behind AeroModel:
+"""The compiled strip kernels (aero/_kernels.py) behind AeroModel:
 their per-strip complex-step derivatives in motion, every input group,
 against central differences of the loads themselves (the definition of the
 derivative; nothing here is shared with the kernel's complex step but the
@@ -16,7 +16,7 @@ import os
 import numpy as np
 import pytest
 
-from strainbeam_ros.beam.aero import BodyVelocity
+from strainbeam_ros.aero.strips import BodyVelocity
 from strainbeam_ros.beam.loads import LoadSet
 from strainbeam_ros.beam.transient import Transient
 from strainbeam_ros.formats.model_file import load_model

@@ -1,4 +1,4 @@
-"""Aeroelastic transient (beam/aero_transient.py): the nonlinear beam with
+"""Aeroelastic transient (beam/transient.py): the nonlinear beam with
 Peters inflow states in one generalized-alpha step, against the exact
 solution (matrix exponential) of its own linearization at small amplitude,
 on the Goland wing (config/goland_wing.yaml) below and above its flutter
@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from strainbeam_ros.beam.aero_transient import AeroTransient
+from strainbeam_ros.beam.transient import Transient
 from strainbeam_ros.beam.flutter import linearize
 from strainbeam_ros.beam.static import solve_static
 from strainbeam_ros.beam.system import BeamSystem
@@ -45,7 +45,7 @@ def run_mode(V, dt, T=0.5):
     aero = sys.aero
     mu = aero.steady_states(st0.H[aero.nodes])
     mu[aero.state_strips] += x0[2 * ns:].reshape(len(aero.state_strips), -1)
-    tr = AeroTransient(m, system=sys, eps=(eps0 + x0[:ns]).reshape(-1, 4),
+    tr = Transient(m, system=sys, eps=(eps0 + x0[:ns]).reshape(-1, 4),
                        eps_dot=x0[ns:2 * ns].reshape(-1, 4), mu=mu, rho_inf=0.9, tol=1e-10)
     tip = m.stations["tip"].node
     Jtip = st0.J[tip, 0].reshape(3, -1)
@@ -96,11 +96,11 @@ def test_static_aeroelastic_equilibrium_is_a_rest_state():
     m = model_from_dict(data)
     res = solve_static(m)
     assert res.H[-1, 0, 2] > 0.5                # a flexible wing, well bent
-    tr = AeroTransient(m, eps=res.eps, rho_inf=0.9, tol=1e-9)
+    tr = Transient(m, eps=res.eps, rho_inf=0.9, tol=1e-9)
     for _ in range(20):
         tr.step(0.01)
     assert np.abs(tr.eps - res.eps).max() < 1e-7 * np.abs(res.eps).max()
-    tr0 = AeroTransient(m, eps=res.eps, mu=np.zeros((tr.aero.n, tr.aero.N)), rho_inf=0.9)
+    tr0 = Transient(m, eps=res.eps, mu=np.zeros((tr.aero.n, tr.aero.N)), rho_inf=0.9)
     for _ in range(20):
         tr0.step(0.01)
     assert np.abs(tr0.eps - res.eps).max() > 1e-3 * np.abs(res.eps).max()

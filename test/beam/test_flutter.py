@@ -128,7 +128,7 @@ def test_static_cli_reports_air_loads(tmp_path):
 
 def test_transient_cli_of_an_aero_model_flies_its_gust(tmp_path):
     """`strainbeam transient` of a model with aero integrates the air loads
-    (AeroTransient): a 1-cosine upgust lifts the tip; the same run without
+    (Transient): a 1-cosine upgust lifts the tip; the same run without
     the gust stays at rest (zero incidence, no gravity)."""
     loads = tmp_path / "gust.yaml"
     loads.write_text("gusts:\n  - {type: one_minus_cosine, length: 5.0, amplitude: 0.5}\n")

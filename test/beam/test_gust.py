@@ -16,7 +16,7 @@
 import numpy as np
 from scipy.linalg import expm, solve_discrete_lyapunov
 
-from strainbeam_ros.beam.gust import OneMinusCosine, Turbulence, _filter_ss
+from strainbeam_ros.aero.gust import OneMinusCosine, Turbulence, _filter_ss
 
 
 def test_one_minus_cosine_shape_and_convection():

@@ -10,7 +10,7 @@ Checks, each against an independent solution:
   O(delta^2) error of the differences);
 * its response to a small 1-cosine gust (inputs gust:z and gust_rate:z,
   simulated exactly for piecewise-linear inputs with scipy.signal.lsim)
-  equals the nonlinear AeroTransient to 5e-4 of the peak at dt = 0.005 s,
+  equals the nonlinear Transient to 5e-4 of the peak at dt = 0.005 s,
   the difference falling at second order in dt (the generalized-alpha
   time discretization error, not a model difference);
 * the .npz and .mat files written by the CLI load back unchanged.
@@ -21,8 +21,8 @@ import pytest
 import scipy.io
 from scipy.signal import lsim
 
-from strainbeam_ros.beam.aero import AeroSpec
-from strainbeam_ros.beam.aero_transient import AeroTransient
+from strainbeam_ros.aero.strips import AeroSpec
+from strainbeam_ros.beam.transient import Transient
 from strainbeam_ros.beam.linear import state_space
 from strainbeam_ros.beam.modal import solve_modes
 from strainbeam_ros.beam.static import solve_static
@@ -90,7 +90,7 @@ def test_gust_response_nonlinear_vs_linear():
     tip = m.stations["tip"].node
     errs = []
     for dt in (0.01, 0.005):
-        tr = AeroTransient(m, loads=loads, rho_inf=0.9, tol=1e-9)
+        tr = Transient(m, loads=loads, rho_inf=0.9, tol=1e-9)
         ts, zs = [0.0], [0.0]
         while tr.t < T - 1e-9:
             tr.step(dt)
@@ -124,7 +124,7 @@ def test_cli_writes_npz_and_mat(tmp_path):
 def test_flap_step_nonlinear_vs_linear_and_sweep_eigenvalues():
     """A 0.01 rad aileron deflection ramped in over 0.1 s (a step smoothed so
     that the time discretization stays second order) on the HALE wing at
-    25 m/s: the nonlinear AeroTransient (flap schedule from a load file)
+    25 m/s: the nonlinear Transient (flap schedule from a load file)
     against the linear model's response (lsim, exact for piecewise-linear
     inputs), within 1e-3 of the peak (time discretization at dt = 5 ms);
     and the state matrix's eigenvalues are the flutter sweep's at 25 m/s."""
@@ -140,7 +140,7 @@ def test_flap_step_nonlinear_vs_linear_and_sweep_eigenvalues():
     _, y, _ = lsim((ssm.A, ssm.B, ssm.C, ssm.D), u[:, None], tt)   # exact for this input
     loads = loads_from_dict({"flaps": [{"name": "aileron", "deflection": d0,
                                         "signal": {"type": "ramp", "t0": t0, "t1": t1}}]}, m)
-    tr = AeroTransient(m, loads=loads, rho_inf=0.9, tol=1e-9)
+    tr = Transient(m, loads=loads, rho_inf=0.9, tol=1e-9)
     tip = m.stations["tip"].node
     ts, zs = [0.0], [0.0]
     while tr.t < T - 1e-9:

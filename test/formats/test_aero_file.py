@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from strainbeam_ros.beam.aero import AeroModel
+from strainbeam_ros.aero.strips import AeroModel
 from test_model_file import CONFIG, base, refuse, write
 from strainbeam_ros.formats.model_file import load_model
 

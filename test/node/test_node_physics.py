@@ -93,7 +93,7 @@ def test_distributed_load_dead_and_follower(probe, inproc_node, tiny_model, fram
 def test_gauges_follow_strain_with_bias(probe, inproc_node, tiny_model):
     """gauges = gauge_strains of the published strain, plus gauge_bias;
     parameter gauges are appended after the model's."""
-    from strainbeam_ros.beam.sensors import gauge_strains
+    from strainbeam_ros.beam.outputs import gauge_strains
     node = inproc_node(model_file=str(tiny_model), gauge_bias=1.0e-4,
                        gauges=["tip_top wing 1.0 0.0 0.01"])
     gauges = probe.collect("gauges", Float64MultiArray)

@@ -13,7 +13,7 @@ import yaml
 
 from conftest import REPO
 from strainbeam_ros.beam.loads import DistributedLoad, LoadSet, PointLoad
-from strainbeam_ros.beam.sensors import gauge_strains
+from strainbeam_ros.beam.outputs import gauge_strains
 from strainbeam_ros.beam.static import solve_static
 from strainbeam_ros.errors import SolverError
 from strainbeam_ros.formats.model_file import load_model

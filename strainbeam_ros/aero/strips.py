@@ -61,7 +61,7 @@ per element), as loads conjugate to H: ``f[0] += w F``, ``f[2] += w M a_z``
 Implementation
 --------------
 The node-level load function is compiled (numba,
-:mod:`._aero_kernels`): one scalar loop over the strips, the only
+:mod:`._kernels`): one scalar loop over the strips, the only
 implementation of these formulas.  This module holds the strips, the
 inflow matrices, the generalized matrices and the Python API.
 
@@ -74,7 +74,7 @@ are taken by complex-step differentiation, which is exact to round-off
 strip's loads depend only on its own node's H, H', H'', its own inflow
 states, the flaps, its gust and the body motion (36 + N + n_flaps + 6
 inputs, each one complex evaluation of the same strip function).  They
-are chained with ``J_he`` (:mod:`.kinematics`) into the generalized
+are chained with ``J_he`` (:mod:`strainbeam_ros.beam.kinematics`) into the generalized
 stiffness, damping, apparent mass and inflow couplings.  About a state at
 rest (every static equilibrium, every flutter linearization) the result is
 the exact Jacobian of the generalized aerodynamic force; in motion the
@@ -90,7 +90,9 @@ from typing import Optional
 
 import numpy as np
 
-from . import _aero_kernels as _ak
+from ..errors import ModelError
+from ..beam.kinematics import Kinematics
+from . import _kernels as _ak
 
 #: Peters inflow states per strip unless the surface says otherwise (notes
 #: Sec. 2.4: N = 6-8; the truncation stops improving near N = 10)
@@ -150,6 +152,56 @@ class AeroSpec:
         if n == 0.0:
             raise ValueError("freestream is zero: no direction to scale")
         return AeroSpec(self.air_density, tuple(v * (float(speed) / n)), self.surfaces)
+
+    @property
+    def air(self) -> "AirData":
+        """The spec's air data (freestream and density)."""
+        return AirData(self.freestream, self.air_density)
+
+    def build(self, model) -> "AeroModel":
+        """The AeroModel of ``model`` for this spec.  The beam layer never
+        imports the aerodynamics: a model with ``aero`` carries this spec,
+        and :class:`~strainbeam_ros.beam.system.BeamSystem` asks it for
+        its strips (dependency injection through the model)."""
+        return AeroModel(model, self)
+
+
+@dataclass(frozen=True)
+class AirData:
+    """Air data of the strips at one instant: ``velocity`` (3,) [m/s] the
+    freestream, the air's velocity relative to the body origin in steady
+    flight, body-frame components (the model file's ``freestream``; a
+    body flying forward along +x_B sees ``velocity = (-V, 0, 0)``), and
+    ``density`` [kg/m^3].  The one description of the air an
+    :class:`AeroModel` and the solvers take (``Transient.set_inputs(air=...)``,
+    ``solve_static(..., air=...)``, ``linearize(..., air=...)``)."""
+
+    velocity: tuple
+    density: float
+
+    def __post_init__(self):
+        v = np.array(self.velocity, float).reshape(-1)
+        if v.shape != (3,) or not np.all(np.isfinite(v)):
+            raise ValueError(f"AirData.velocity must be 3 finite numbers [m/s], got "
+                             f"{self.velocity!r}")
+        rho = float(self.density)
+        if not (np.isfinite(rho) and rho > 0.0):
+            raise ValueError(f"AirData.density must be > 0 [kg/m^3], got {self.density!r}")
+        object.__setattr__(self, "velocity", tuple(float(x) for x in v))
+        object.__setattr__(self, "density", rho)
+
+    @property
+    def speed(self) -> float:
+        """|velocity| [m/s]."""
+        return float(np.linalg.norm(self.velocity))
+
+    def at_speed(self, speed: float) -> "AirData":
+        """The same direction and density at magnitude ``speed`` [m/s]."""
+        v = np.asarray(self.velocity, float)
+        n = float(np.linalg.norm(v))
+        if n == 0.0:
+            raise ValueError("freestream is zero: no direction to scale")
+        return AirData(tuple(v * (float(speed) / n)), self.density)
 
 
 @dataclass
@@ -253,12 +305,12 @@ class AeroModel:
     """
 
     def __init__(self, model, spec: AeroSpec = None):
-        from ..errors import ModelError
         spec = spec if spec is not None else model.aero
         self.model = model
-        self.spec = spec
-        self.rho = float(spec.air_density)
-        self.V_inf = np.asarray(spec.freestream, float)
+        self._spec = spec
+        #: the air data (AirData): the one home of the freestream and the
+        #: density (``V_inf``, ``rho``, ``speed`` and ``spec`` read it)
+        self.air = spec.air
         chords = model.chords()
         refs = model.reference_axes()
         ds = model.ds
@@ -319,7 +371,6 @@ class AeroModel:
         self.quasi = np.concatenate(quasi)
         # upper-surface sign from the undeformed frames (children resolved
         # through the tree): +1 when w_z points up in B
-        from .kinematics import Kinematics
         H0 = Kinematics(model).evaluate(model.eps0, order=0).H
         self.sign = np.where(H0[self.nodes, 3, 2] >= 0.0, 1.0, -1.0)
         # flaps: per strip derivative tables (n, n_flaps)
@@ -337,21 +388,119 @@ class AeroModel:
         self.state_strips = np.flatnonzero(~self.quasi)
         self.n_states = self.N * len(self.state_strips)
 
-    # ------------------------------------------------------------ speed
+    # ------------------------------------------------------------ air data
+    @property
+    def air(self) -> AirData:
+        """The air data the strips see (AirData: freestream [m/s, B] and
+        density [kg/m^3]).  Written by the stepper when an input changes
+        (``Transient.set_inputs(air=...)``) and by :meth:`set_speed`."""
+        return self._air
+
+    @air.setter
+    def air(self, value: AirData):
+        if not isinstance(value, AirData):
+            raise TypeError(f"air must be an AirData, got {type(value).__name__}")
+        self._air = value
+        self._V = np.asarray(value.velocity, float)
+
+    @property
+    def V_inf(self) -> np.ndarray:
+        """Freestream (3,) [m/s, B]: ``air.velocity`` (a copy)."""
+        return self._V.copy()
+
+    @V_inf.setter
+    def V_inf(self, value):
+        # node-port: remove when node uses set_inputs
+        self.air = AirData(value, self._air.density)
+
+    @property
+    def rho(self) -> float:
+        """Air density [kg/m^3]: ``air.density``."""
+        return self._air.density
+
+    @rho.setter
+    def rho(self, value):
+        # node-port: remove when node uses set_inputs
+        self.air = AirData(self._air.velocity, value)
+
+    @property
+    def spec(self) -> AeroSpec:
+        """The model's aero spec with the current air data (freestream and
+        density cannot drift from :attr:`air`)."""
+        a = self._air
+        if (a.velocity, a.density) == (tuple(self._spec.freestream), self._spec.air_density):
+            return self._spec
+        return AeroSpec(a.density, a.velocity, self._spec.surfaces)
+
     def set_speed(self, speed: float):
-        """Scale the freestream to magnitude ``speed`` [m/s]."""
-        self.spec = self.spec.with_speed(speed)
-        self.V_inf = np.asarray(self.spec.freestream, float)
+        """Scale the freestream to magnitude ``speed`` [m/s] (direction and
+        density kept)."""
+        self.air = self._air.at_speed(speed)
 
     @property
     def speed(self) -> float:
-        return float(np.linalg.norm(self.V_inf))
+        """|freestream| [m/s]."""
+        return self._air.speed
+
+    def with_air(self, air: AirData = None, delta=None) -> "AeroModel":
+        """This model with other air data and/or held flap deflections
+        (``delta`` (n_flaps,) [rad]): a shallow copy sharing the strips (the
+        static solver and the linearization evaluate a given flight
+        condition without changing the stepper's model).  ``self`` when
+        both are None."""
+        if air is None and delta is None:
+            return self
+        import copy
+        other = copy.copy(self)
+        if air is not None:
+            other.air = air
+        if delta is not None:
+            other.delta = self.flap_vector(delta)
+        return other
+
+    # ------------------------------------------------------------ inputs
+    def flap_vector(self, flaps) -> np.ndarray:
+        """Held flap deflections as the (n_flaps,) array [rad] in the order
+        of :attr:`flap_names`, from an array of that length or a mapping
+        name -> deflection (flaps not named: 0).  ValueError for an unknown
+        name or a wrong length."""
+        nf = len(self.flap_names)
+        if isinstance(flaps, dict):
+            d = np.zeros(nf)
+            for name, val in flaps.items():
+                if name not in self.flap_names:
+                    raise ValueError(f"unknown flap '{name}' (the model has "
+                                     f"{', '.join(self.flap_names) or 'none'})")
+                d[self.flap_names.index(name)] = float(val)
+            return d
+        d = np.array(flaps, float).reshape(-1)
+        if d.shape != (nf,):
+            raise ValueError(f"expected {nf} flap deflections, got {d.size}")
+        return d
+
+    def flap_deflection(self, loads=None, t: float = 0.0, held=None) -> np.ndarray:
+        """The flap deflections the strips see at time ``t`` [s]: the held
+        ones (``held``, default :attr:`delta`; (n_flaps,) [rad]) plus the
+        load case's flap schedules (``loads.flaps``, aero/gust.py
+        FlapInput).  The one place this sum is formed (static, transient,
+        linearization and the air-load report call it)."""
+        from .gust import flap_deflections
+        base = self.delta if held is None else self.flap_vector(held)
+        return base + flap_deflections(loads, self.flap_names, t)
+
+    def gust_field(self, loads):
+        """The load case's gusts (``loads.gusts``) as one field ``(t, p) ->
+        (v_gust, vdot_gust)`` convected at the current freestream, or None."""
+        from .gust import gust_field
+        return gust_field(loads, self._V)
 
     def air_motion(self, bs=None) -> BodyVelocity:
-        """The BodyVelocity the strips see: ``self.body`` (the air-relative
+        """The body motion the strips see: ``self.body`` (the air-relative
         velocity perturbation) with B's rotation from ``bs``, a
         :class:`~strainbeam_ros.beam.body_motion.BodyState` of the
-        structural body motion (or None: ``self.body`` alone)."""
+        structural body motion (or None: ``self.body`` alone).  The one
+        place the structural rotation enters the air (static, transient,
+        linearization and the air-load report call it)."""
         if bs is None or not (np.any(bs.w) or np.any(bs.alpha)):
             return self.body
         b = self.body
@@ -359,9 +508,22 @@ class AeroModel:
                             + bs.w, np.asarray(b.acceleration, float),
                             np.asarray(b.angular_acceleration, float) + bs.alpha)
 
+    def body_air_motion(self, body_motion, t: float, g) -> BodyVelocity:
+        """:meth:`air_motion` of a
+        :class:`~strainbeam_ros.beam.body_motion.BodyMotion` (or None) at
+        time ``t`` [s] (``g`` (3,) [m/s^2] the model's gravity in B)."""
+        return self.air_motion(None if body_motion is None else body_motion.state(t, g))
+
+    @staticmethod
+    def chain(Jn, D):
+        """sum_n Jn_n^T D_n Jn_n (n_s, n_s) for per-strip node Jacobians D
+        (n, 12, 12) and Jn (n, 12, n_s): the generalized matrix of a
+        node-level derivative."""
+        return _chain(Jn, D)
+
     # ------------------------------------------------------ node level
     def _packed(self):
-        """The per-strip constants of the kernels (beam/_aero_kernels.py),
+        """The per-strip constants of the kernels (aero/_kernels.py),
         built once (the strips do not change; the speed and body motion
         enter per call through :meth:`_air_vectors`)."""
         P = getattr(self, "_P", None)
@@ -382,7 +544,7 @@ class AeroModel:
         the air with the freestream constant in B (module docstring)."""
         body = body or self.body
         air = np.empty((4, 3))
-        air[0] = self.V_inf - np.asarray(body.velocity, float)
+        air[0] = self._V - np.asarray(body.velocity, float)
         air[1] = body.angular_velocity
         air[2] = body.angular_acceleration
         air[3] = body.acceleration
@@ -421,7 +583,7 @@ class AeroModel:
     def strip_loads(self, H, Hd=None, Hdd=None, mu=None, delta=None, v_gust=None,
                     vdot_gust=None, body: BodyVelocity = None, steady=False, details=False):
         """Node-level load function of every strip (compiled:
-        :func:`~strainbeam_ros.beam._aero_kernels.strip_loads`).
+        :func:`~strainbeam_ros.aero._kernels.strip_loads`).
 
         H, Hd, Hdd: (n, 4, 3) the strip nodes' H, H' = J eps', H'' (B, m
         and m/s, m/s^2; rates relative to B); mu (n, N) inflow states [m/s];
@@ -467,7 +629,7 @@ class AeroModel:
         """Derivatives of (f, mu_dot) of every strip with respect to its own
         node quantities, by complex step (exact to round-off), strip by
         strip in compiled code
-        (:func:`~strainbeam_ros.beam._aero_kernels.strip_jacobians`).
+        (:func:`~strainbeam_ros.aero._kernels.strip_jacobians`).
 
         wrt: any of 'H', 'Hd', 'Hdd' (each 12 inputs, H's row-major
         entries), 'mu' (N), 'delta' (n_flaps), 'gust' (3), 'gust_rate' (3);

@@ -1,9 +1,9 @@
-"""Compiled (numba) kernels of the strip-theory air loads (:mod:`.aero`).
+"""Compiled (numba) kernels of the strip-theory air loads (:mod:`.strips`).
 
 The only implementation of the node-level load function of a strip and of
-its derivatives; :mod:`.aero` holds the model (strips, inflow matrices,
+its derivatives; :mod:`.strips` holds the model (strips, inflow matrices,
 generalized matrices) and the Python API, this module the loops over
-strips.  Formulas, frames and symbols as in the :mod:`.aero` module
+strips.  Formulas, frames and symbols as in the :mod:`.strips` module
 docstring (docs/theory/aerodynamics.md Secs. 2-3).
 
 One strip's loads depend only on its own node's H, H', H'', its own inflow
@@ -15,7 +15,7 @@ cancellation) through the same compiled strip function, over the
 over all strips per input.  numba compiles :func:`_strip` once for float64
 and once for complex128 arguments (``cache=True``: kept on disk).
 
-Packed arguments (built once per call by :class:`.aero.AeroModel`):
+Packed arguments (built once per call by :class:`.strips.AeroModel`):
 
 * ``P`` (n, 9) per-strip constants, columns ``_P_*``: upper-surface sign
   s, semichord b [m], Theodorsen a, cl_alpha [1/rad], alpha_0 [rad], cd0,
@@ -34,7 +34,7 @@ import math
 
 import numpy as np
 
-from ._kernels import _jit, _nb
+from ..beam._kernels import _jit, _nb
 
 _P_SIGN, _P_B, _P_A, _P_CLA, _P_ALPHA0, _P_CD0, _P_CM0, _P_QUASI, _P_WIDTH = range(9)
 #: columns of the details array (AeroModel.strip_loads(details=True) keys)

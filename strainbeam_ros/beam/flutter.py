@@ -70,7 +70,10 @@ def linearize(model, loads=None, speed: float = None, system: BeamSystem = None,
     gravity and ``loads`` (a LoadSet).  ``air`` (AirData, default the
     system's) and ``flaps`` (held deflections [rad]) as in
     ``Transient.set_inputs``; ``speed`` rescales ``air``.  The system's
-    AeroModel is left as it was.  Constrained models are refused."""
+    AeroModel is left at this air (as ``set_speed`` did: a Transient built
+    on the same system then flies at the linearized condition); the held
+    flaps apply to this linearization only.  Constrained models are
+    refused."""
     sys = system or BeamSystem(model)
     if sys.aero is None:
         raise ModelError(model.source, "aero", "the model has no 'aero' block")
@@ -80,8 +83,8 @@ def linearize(model, loads=None, speed: float = None, system: BeamSystem = None,
     air = sys.aero.air if air is None else air
     if speed is not None:
         air = air.at_speed(speed)
-    # this flight condition's strips (the system's AeroModel is not changed)
-    aero = sys.aero.with_air(air, flaps)
+    sys.aero.air = air
+    aero = sys.aero.with_air(None, flaps)
     if static is None:
         static = solve_static(model, loads, system=sys, eps_start=eps_start, air=air,
                               flaps=flaps)

@@ -150,7 +150,7 @@ def _output_row(name, model, sys, st, ns, nm):
     row = np.zeros(2 * ns + nm)
     kind = parts[0]
     if kind == "gauge" and len(parts) == 2:
-        from .sensors import gauge_matrix
+        from .outputs import gauge_matrix
         gs = [g for g in model.gauges if g.name == parts[1]]
         if not gs:
             _bad(model, name, "outputs", f"a gauge of "

@@ -195,14 +195,16 @@ class StepperInputs:
 
     def set_body_motion(self, angular_velocity, angular_acceleration=(0.0, 0.0, 0.0),
                         linear_acceleration=(0.0, 0.0, 0.0), specific_force=False):
-        """``set_inputs(body_motion=BodyMotion(...))`` of a constant body
-        motion (B components: rad/s, rad/s^2, m/s^2); ``specific_force``:
-        the third vector is an IMU's specific force and the model's
-        gravity is not applied (see
-        :class:`~strainbeam_ros.beam.body_motion.BodyMotion`)."""
-        return self.set_inputs(body_motion=BodyMotion(
-            angular_velocity, angular_acceleration, linear_acceleration,
-            specific_force=specific_force))
+        """Hold a constant body motion (B components: rad/s, rad/s^2,
+        m/s^2) from now on, the current state included (unlike
+        :meth:`set_inputs`, which waits for the next step: a set-up call
+        before the first step or an evaluation); ``specific_force``: the
+        third vector is an IMU's specific force and the model's gravity is
+        not applied (see :class:`~strainbeam_ros.beam.body_motion.BodyMotion`)."""
+        self._apply({"body_motion": BodyMotion(angular_velocity, angular_acceleration,
+                                               linear_acceleration,
+                                               specific_force=specific_force)})
+        return self
 
     def body_state(self, t):
         """The BodyState at time t [s], or None without body motion."""

@@ -17,7 +17,7 @@ import scipy.linalg as sla
 
 from beams import cantilever, member, rot_z, Model, Station
 from strainbeam_ros.beam.kinematics import A_J, Kinematics, a_matrix, exp_strain
-from strainbeam_ros.viz.geometry import quaternions_from_axes
+from strainbeam_ros.beam.quaternion import quaternions_from_axes
 
 
 @pytest.mark.parametrize("scale", [1e-6, 0.3, 3.0, 12.0])

@@ -1,0 +1,82 @@
+"""Unit quaternions (x, y, z, w) of the node frames and the body attitude:
+the one module for them (the ROS outputs, the flight inputs and the
+viewer share it).
+
+Convention: Hamilton product, scalar last (ROS ``geometry_msgs``); the
+rotation matrix of a node's local frame has the COLUMNS w_x, w_y, w_z
+resolved in the body frame (the solver stores them as the ROWS of
+``H[n, 1:4]``), so a vector with local components v_l has body
+components ``R @ v_l``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["quaternions_from_axes", "quat_multiply", "quat_to_matrix"]
+
+
+def quaternions_from_axes(axes: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) axes (rows w_x, w_y, w_z) -> (n, 4) unit quaternions
+    (x, y, z, w), w >= 0.  Shepperd's method, vectorized."""
+    a = np.asarray(axes, float).reshape(-1, 3, 3)
+    R = np.transpose(a, (0, 2, 1))          # columns = w_x, w_y, w_z
+    n = R.shape[0]
+    q = np.empty((n, 4))
+    tr = R[:, 0, 0] + R[:, 1, 1] + R[:, 2, 2]
+    d = np.stack([tr, R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]], axis=1)
+    k = np.argmax(d, axis=1)
+    # case w largest
+    m = k == 0
+    if m.any():
+        s = np.sqrt(np.maximum(1.0 + tr[m], 0.0)) * 2.0
+        q[m, 3] = 0.25 * s
+        q[m, 0] = (R[m, 2, 1] - R[m, 1, 2]) / s
+        q[m, 1] = (R[m, 0, 2] - R[m, 2, 0]) / s
+        q[m, 2] = (R[m, 1, 0] - R[m, 0, 1]) / s
+    m = k == 1
+    if m.any():
+        s = np.sqrt(np.maximum(1.0 + R[m, 0, 0] - R[m, 1, 1] - R[m, 2, 2], 0.0)) * 2.0
+        q[m, 3] = (R[m, 2, 1] - R[m, 1, 2]) / s
+        q[m, 0] = 0.25 * s
+        q[m, 1] = (R[m, 0, 1] + R[m, 1, 0]) / s
+        q[m, 2] = (R[m, 0, 2] + R[m, 2, 0]) / s
+    m = k == 2
+    if m.any():
+        s = np.sqrt(np.maximum(1.0 + R[m, 1, 1] - R[m, 0, 0] - R[m, 2, 2], 0.0)) * 2.0
+        q[m, 3] = (R[m, 0, 2] - R[m, 2, 0]) / s
+        q[m, 0] = (R[m, 0, 1] + R[m, 1, 0]) / s
+        q[m, 1] = 0.25 * s
+        q[m, 2] = (R[m, 1, 2] + R[m, 2, 1]) / s
+    m = k == 3
+    if m.any():
+        s = np.sqrt(np.maximum(1.0 + R[m, 2, 2] - R[m, 0, 0] - R[m, 1, 1], 0.0)) * 2.0
+        q[m, 3] = (R[m, 1, 0] - R[m, 0, 1]) / s
+        q[m, 0] = (R[m, 0, 2] + R[m, 2, 0]) / s
+        q[m, 1] = (R[m, 1, 2] + R[m, 2, 1]) / s
+        q[m, 2] = 0.25 * s
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    q[q[:, 3] < 0] *= -1.0
+    return q
+
+
+def quat_multiply(a, b) -> np.ndarray:
+    """Hamilton product a * b of (x, y, z, w) quaternions; shapes (4,) or
+    (n, 4), broadcast."""
+    a = np.asarray(a, float)
+    b = np.asarray(b, float)
+    ax, ay, az, aw = np.moveaxis(a, -1, 0)
+    bx, by, bz, bw = np.moveaxis(b, -1, 0)
+    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw,
+                     aw * bw - ax * bx - ay * by - az * bz], axis=-1)
+
+
+def quat_to_matrix(q) -> np.ndarray:
+    """Rotation matrix (3, 3) of the quaternion q (x, y, z, w), normalized
+    first (a unit quaternion is taken as is up to round-off)."""
+    x, y, z, w = np.asarray(q, float) / np.linalg.norm(q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])

@@ -96,8 +96,8 @@ def flying(count=None):
     tangent refreshes (key 'tangent')."""
     model = load_model(MODEL)
     tr = Transient(model, loads=LoadSet(), rho_inf=0.9, gust=gust)
-    tr.aero.delta[:] = np.radians(2.0)
-    tr.solve_static()
+    tr.set_inputs(flaps=np.full(len(tr.aero.flap_names), np.radians(2.0)))
+    tr.solve_static()                   # (pending inputs take effect here)
     tr.set_body_motion((0.5, -0.3, 0.0))
     if count is not None:
         inner = tr._tangent_aero

@@ -123,7 +123,7 @@ class StepperInputs:
         for name in ("air", "gust", "flaps"):
             if new.get(name) is not None and aero is None:
                 raise ValueError(f"input '{name}' needs a model with 'aero'")
-        if "loads" in new and not isinstance(new["loads"], LoadSet):
+        if new.get("loads") is not None and not isinstance(new["loads"], LoadSet):
             raise TypeError(f"loads must be a LoadSet, got {type(new['loads']).__name__}")
         bm = new.get("body_motion")
         if bm is not None and not hasattr(bm, "state"):

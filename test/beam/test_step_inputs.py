@@ -161,6 +161,11 @@ def test_bad_inputs_are_refused_when_given():
         sim.set_inputs(air=AirData((-20.0, 0.0, 0.0), 1.2))
     sim.set_inputs(loads=LoadSet())          # structural inputs are fine
     sim.step(1e-3)
+    sim.set_inputs(loads=None)               # None: no loads
+    sim.step(1e-3)
+    assert sim.loads.is_empty()
+    with pytest.raises(TypeError, match="LoadSet"):
+        sim.set_inputs(loads=[1.0])
 
 
 def test_flap_deflection_is_held_plus_scheduled():

@@ -92,14 +92,13 @@ def initial_acceleration(sim):
     if sim.aero is not None:
         # (M_FF + M_A) qdd = -r(qdd = 0): the residual is affine in qdd,
         # apparent mass included
-        from .aero import _chain
         aero = sim.aero
         st2 = sys.kin.evaluate(s.q.reshape(-1, 4), order=2)
         Hd, _ = sim._last_rates
         jac = aero.node_jacobians(st2.H[aero.nodes], Hd[aero.nodes], None, s.mu,
                                   wrt=("Hdd",), body=sim._air(s.t))
         Jn = st2.J[aero.nodes].reshape(aero.n, 12, -1)
-        return sla.solve(sys.M_FF(st2) - _chain(Jn, jac["Hdd"][0]), -r)
+        return sla.solve(sys.M_FF(st2) - aero.chain(Jn, jac["Hdd"][0]), -r)
     M = sys.M_FF(st)
     Z = sys.mass_null_space(M)
     singular = Z.shape[1] > 0

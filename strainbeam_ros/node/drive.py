@@ -3,10 +3,9 @@ the stepper: loads as a LoadSet, the body motion as a sample-and-hold
 BodyMotion, air data, gust and flaps into the stepper's AeroModel, and the
 strips' air loads read back for the lift markers.
 
-This is the one place that knows how inputs reach the solver (assigning
-``loads``, ``body_motion``, ``gust`` and the AeroModel's ``V_inf``,
-``delta``, ``rho``), kept apart so that it can follow the solver's input
-API alone.  :class:`StepperDrive` is a mixin of ``WingSim``: it uses the
+This is the one place that knows how inputs reach the solver: everything
+goes through ``Transient.set_inputs`` (beam/step_inputs.py), which applies
+it at the start of the next step.  :class:`StepperDrive` is a mixin of ``WingSim``: it uses the
 core's ``inputs`` tables, ``transient``, ``aero``, ``p``, ``model`` and
 ``log``.
 """
@@ -15,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..aero.strips import AirData
 from ..beam.loads import DistributedLoad, LoadSet, PointLoad
 from .stepper import SOLVER_ERRORS
 
@@ -24,59 +24,32 @@ class StepperDrive:
     docstring)."""
 
     def _apply_air(self):
-        """Held air data, gust and flaps into the stepper's AeroModel (only
-        when they changed), and the air_density parameter (every tick)."""
-        ae = self.aero
-        V0, d0, rho0 = self._aero_model
+        """Held air data, gust and flaps, and the air_density parameter, into
+        the stepper (``set_inputs``; only when one of them changed)."""
         rho = self.p["air_density"]
-        ae.rho = rho0 if rho < 0 else float(rho)
-        ver = (self.inputs["air"].version, self.inputs["flaps"].version)
+        ver = (self.inputs["air"].version, self.inputs["flaps"].version, rho)
         if ver == self._air_version:
             return
         self._air_version = ver
-        air = self.inputs["air"]
-        ae.V_inf = np.array(air.get("freestream", V0), float)
-        delta = d0.copy()
-        for name, d in self.inputs["flaps"].items():
-            delta[ae.flap_names.index(name)] = d
-        ae.delta = delta
-        g = air.get("gust")
-        if g is None:
-            self.transient.gust = None
-        else:
-            g = np.array(g, float)
-
-            def uniform(t, p, g=g):
-                # the same gust velocity at every strip, constant in time
-                return np.broadcast_to(g, p.shape).copy(), np.zeros(p.shape)
-            self.transient.gust = uniform
+        air0 = self._air0                 # the model file's air (AirData)
+        held = self.inputs["air"]
+        air = AirData(held.get("freestream", air0.velocity),
+                      air0.density if rho < 0 else float(rho))
+        # a held gust is uniform over the span and constant between messages
+        self.transient.set_inputs(air=air, gust=held.get("gust"),
+                                  flaps=dict(self.inputs["flaps"].items()))
 
     def lift_distribution(self, H):
         """(positions (n, 3) [m], air force per unit span (n, 3) [N/m]) of
-        every strip at the current state, body frame: the stepper's air
-        loads with its inflow states and the strips' elastic velocity (the
-        apparent-mass term of their acceleration left out), or None
-        without aero."""
-        ae, tr = self.aero, self.transient
-        if ae is None:
+        every strip at the current state, body frame (the stepper's own air
+        evaluation, ``Transient.lift_distribution``), or None without aero
+        or when it is not finite."""
+        if self.aero is None:
             return None
         try:
-            st = tr.sys.kin.evaluate(tr.q.reshape(-1, 4), order=1,
-                                     direction=tr.v.reshape(-1, 4))
-            Hd = st.forward(tr.v)
-            nd = ae.nodes
-            vg = None
-            if tr.gust is not None:
-                vg = tr.gust(tr.t, st.H[nd, 0])[0]
-            # the body's rotation as the strips see it (as in the stepper)
-            body = ae.air_motion(tr.body_state(tr.t))
-            f = ae.strip_loads(st.H[nd], Hd[nd], None, tr.mu, v_gust=vg, body=body)[0]
+            return self.transient.lift_distribution()
         except SOLVER_ERRORS:
             return None
-        pos, lift = H[nd, 0].copy(), f[:, 0] / ae.width[:, None]
-        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(lift))):
-            return None                 # never publish NaN (e.g. a failed step)
-        return pos, lift
 
     def current_body_motion(self):
         """The held body motion as a sample-and-hold ``BodyMotion`` (or None:
@@ -141,12 +114,12 @@ class StepperDrive:
                                  "load removed", throttle=True)
         version = self._loads_version
         if version != self._applied_version:
-            self.transient.loads = self.current_loadset()
+            self.transient.set_inputs(loads=self.current_loadset())
             self._applied_version = version
         if self.aero is not None:
             self._apply_air()
         bv = self.body_motion.version
         if bv != self._body_version:
             # sample and hold: the stepper reads this BodyMotion at any time
-            self.transient.body_motion = self.current_body_motion()
+            self.transient.set_inputs(body_motion=self.current_body_motion())
             self._body_version = bv

@@ -140,8 +140,7 @@ class WingSim(StepperDrive):
         self.inputs["flaps"] = HeldInputs("flaps")
         self.aero = transient.aero
         if self.aero is not None:
-            self._aero_model = (self.aero.V_inf.copy(), self.aero.delta.copy(),
-                                float(self.aero.rho))
+            self._air0 = self.aero.air        # the model file's air data
         self._air_version = None
         self._applied_version = self._loads_version
         # failure and retry state
@@ -437,7 +436,7 @@ class WingSim(StepperDrive):
             self._no_aero()
             v = check_air_vector(velocity, frame, "gust", self.p)
             V0 = self.inputs["air"].get("freestream")
-            V0 = self._aero_model[0] if V0 is None else V0
+            V0 = self._air0.velocity if V0 is None else V0
             if np.any(v):
                 check_airspeed(np.asarray(V0, float) + v, self.p["min_airspeed"], gust=True)
         except Rejected as exc:
@@ -664,14 +663,14 @@ class WingSim(StepperDrive):
         tr.reset()
         if self.p["start_static"]:
             saved = tr.loads
-            tr.loads = LoadSet()
+            tr.set_inputs(loads=LoadSet())
             try:
                 tr.solve_static()
             except SOLVER_ERRORS as exc:
                 tr.reset()
                 return False, f"reset to the undeformed state: {exc}"
             finally:
-                tr.loads = saved
+                tr.set_inputs(loads=saved)      # from the next step on
         self.solver_error = ""
         self._failed_version = None
         self._epoch_ns = None if not self.p["publish_clock"] else 0

@@ -2,17 +2,17 @@
 
 The node's stepper is a :class:`strainbeam_ros.beam.transient.Transient`
 (:func:`~strainbeam_ros.node.startup.make_transient`); tests pass fakes that
-implement :class:`Stepper` (test/node/test_sim.py).  The core assigns
-``loads``, ``body_motion`` and ``gust`` between steps and reads the state
-after each; with ``aero`` not None the stepper is a ``Transient`` whose
-air loads the core also reads back for the lift markers
-(``WingSim.lift_distribution``).  Root wrench and IMU readings come from
+implement :class:`Stepper` (test/node/test_sim.py).  The core hands the
+held inputs over with ``set_inputs`` between steps (they take effect at
+the next step) and reads the state after each; with ``aero`` not None the
+stepper is a ``Transient`` whose air loads the core also reads back for
+the lift markers (``Transient.lift_distribution``).  Root wrench and IMU readings come from
 steppers that also implement :class:`FlightStepper`.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Callable, Mapping, Optional, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Mapping, Optional, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -36,10 +36,10 @@ class Stepper(Protocol):
 
     ``t`` simulated time [s]; ``H`` (N, 4, 3) node positions [m] and local
     axes in the body frame; ``eps`` (n_e, 4) strains (eps_x [-], k_x,
-    k_y, k_z [1/m]); ``loads`` the applied loads (a LoadSet, assigned by
-    the core when the held loads change); ``body_motion`` a BodyMotion or
-    None (the model's gravity); ``gust`` None or ``gust(t, positions) ->
-    (velocity, acceleration)`` per strip [m/s, m/s^2]; ``aero`` the
+    k_y, k_z [1/m]); ``loads`` the applied loads the step uses (a
+    LoadSet); ``set_inputs(loads=..., body_motion=..., air=..., gust=...,
+    flaps=...)`` the inputs of the next step (keywords not given keep
+    their value; see beam/step_inputs.py); ``aero`` the
     model's AeroModel or None; ``stats`` of the last step: ``iterations``,
     ``residual``, ``constraint_violation``, ``substeps``.  ``step(h)``
     advances ``h`` seconds or raises one of :data:`SOLVER_ERRORS`;
@@ -51,10 +51,10 @@ class Stepper(Protocol):
     H: np.ndarray
     eps: np.ndarray
     loads: "LoadSet"
-    body_motion: Optional[object]
-    gust: Optional[Callable]
     aero: Optional[object]
     stats: Mapping[str, float]
+
+    def set_inputs(self, **inputs) -> object: ...
 
     def step(self, h: float) -> None: ...
 

@@ -88,11 +88,13 @@ class FlakyTransient(Stepper):
     eps = property(lambda self: self.real.eps)
     stats = property(lambda self: self.real.stats)
     aero = property(lambda self: self.real.aero)
-    loads = property(lambda self: self.real.loads,
-                     lambda self, v: setattr(self.real, "loads", v))
-    body_motion = property(lambda self: self.real.body_motion,
-                           lambda self, v: setattr(self.real, "body_motion", v))
-    gust = property(lambda self: self.real.gust, lambda self, v: setattr(self.real, "gust", v))
+    loads = property(lambda self: self.real.loads)
+
+    def set_inputs(self, **inputs):
+        return self.real.set_inputs(**inputs)
+
+    def lift_distribution(self):
+        return self.real.lift_distribution()
 
 
 class FlakyNode(WingNode):

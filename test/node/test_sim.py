@@ -50,7 +50,6 @@ class FakeTransient(Stepper):
     returns a non-finite state."""
 
     aero = None
-    gust = None
     body_motion = None
 
     def __init__(self, model, clock, cost=0.0):
@@ -68,6 +67,14 @@ class FakeTransient(Stepper):
         self.t = 0.0
         self.H = np.zeros(self._shape[0])
         self.eps = np.zeros(self._shape[1])
+
+    def set_inputs(self, **inputs):
+        # the real stepper applies them at the next step; the fake at once
+        if "loads" in inputs:
+            self.loads = inputs["loads"] if inputs["loads"] is not None else LoadSet()
+        if "body_motion" in inputs:
+            self.body_motion = inputs["body_motion"]
+        return self
 
     def step(self, h):
         self.calls += 1

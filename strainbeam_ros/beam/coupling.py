@@ -43,8 +43,8 @@ from .body_motion import BodyMotion, skew
 from .mass_properties import MassProperties, spatial_inertia, wrench_transform
 from .outputs import FlightOutputs, constraint_loads
 
-__all__ = ["snapshot", "restore", "TentativeStep", "added_mass", "RigidBody", "Cosimulation",
-           "DOFS"]
+__all__ = ["snapshot", "restore", "TentativeStep", "added_mass", "added_mass_at", "RigidBody",
+           "Cosimulation", "DOFS"]
 
 #: the six rigid-body degrees of freedom, in the order of every 6-vector here
 DOFS = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -248,6 +248,18 @@ def added_mass(sim, dt: float, about: str = "root", eps: float = 1e-3) -> dict:
             A = wrench_transform(H[fo.root_nodes[i], 0]) @ A
         out[name] = A
     return out
+
+
+def added_mass_at(model, eps, dt: float, loads=None, about: str = "root",
+                  system=None) -> dict:
+    """:func:`added_mass` of ``model`` at rest at the strain ``eps`` (n_e,
+    4) (a static equilibrium: ``strainbeam static --dt``) under ``loads``
+    (a LoadSet or None; its body motion held), for an exchange of ``dt``
+    [s].  Returns {root member: (6, 6)} [kg, kg m, kg m^2]."""
+    from .transient import Transient
+
+    sim = Transient(model, loads, eps=eps, system=system)
+    return added_mass(sim, dt, about=about)
 
 
 # --------------------------------------------------------------------------

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import SolverError
 from ._common import (COMPONENTS, COMPONENT_NAMES, dump_json, gauge_values, load_inputs,
-                      model_summary, positive_int, stations_json, table)
+                      model_summary, positive_float, positive_int, stations_json, table)
 from .aero import static_report
 
 
@@ -23,6 +23,9 @@ def add_parsers(sub) -> dict:
     s.add_argument("--method", choices=("newton", "fixed_point"), default="newton",
                    help="newton (default: Newton with load stepping) or fixed_point "
                         "(the paper's Eq. 69/70 iteration)")
+    s.add_argument("--dt", metavar="DT", type=positive_float,
+                   help="also the one-exchange added mass of every root member for a "
+                        "flight-stack exchange of DT seconds (docs/cosimulation.md)")
     s.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
     m = sub.add_parser("modes", help="natural frequencies and mode shapes",
@@ -74,6 +77,7 @@ def cmd_static(args, out) -> int:
     if not (np.all(np.isfinite(H)) and np.all(np.isfinite(eps))):
         raise SolverError("static solution contains NaN or Inf")
     aero_doc, aero_lines = static_report(model, H, loads)
+    mass_doc, mass_lines = _mass_report(model, eps, H, loads, args.dt)
     if args.json:
         doc = {
             "converged": bool(res.converged),
@@ -92,6 +96,7 @@ def cmd_static(args, out) -> int:
         }
         if aero_doc is not None:
             doc["aero"] = aero_doc
+        doc.update(mass_doc)
         out.write(dump_json(doc) + "\n")
         return 0
     H0 = _undeformed_H(model)
@@ -139,9 +144,38 @@ def cmd_static(args, out) -> int:
         e = eps[model.member_elements(mem.name)[0]]
         root_rows.append([mem.name] + [f"{v:.6g}" for v in e])
     lines += ["", "root element strain of each member:",
-              table(["member"] + list(COMPONENTS), root_rows)] + aero_lines
+              table(["member"] + list(COMPONENTS), root_rows)] + aero_lines + mass_lines
     out.write("\n".join(lines) + "\n")
     return 0
+
+
+def _mass_report(model, eps, H, loads, dt):
+    """(JSON entries, text lines) of the mass properties at the equilibrium
+    shape and, with ``dt``, the added mass (beam/mass_properties.py,
+    beam/coupling.py: computed there, only formatted here)."""
+    from ..beam.mass_properties import mass_properties
+
+    mp = mass_properties(model, H)
+    doc = {"mass_properties": {"members": {k: p.as_dict() for k, p in mp["members"].items()},
+                               "total": mp["total"].as_dict()}}
+    rows = [[k, f"{p.mass:.6g}", " ".join(f"{v:.6g}" for v in p.center_of_mass),
+             " ".join(f"{v:.6g}" for v in np.diag(p.inertia_cm))]
+            for k, p in list(mp["members"].items()) + [("(total)", mp["total"])]]
+    lines = ["", "mass properties at the equilibrium shape (body frame; inertia about the "
+                 "centre of mass):",
+             table(["root member", "mass [kg]", "centre of mass [m]",
+                    "Jxx Jyy Jzz [kg m^2]"], rows)]
+    if dt is not None:
+        from ..beam.coupling import added_mass_at
+
+        am = added_mass_at(model, eps, dt, loads)
+        doc["added_mass"] = am
+        doc["added_mass_dt"] = float(dt)
+        lines += ["", f"one-exchange added mass, dt = {dt:g} s (diagonal: x y z [kg], "
+                      f"roll pitch yaw [kg m^2] about the root point):",
+                  table(["root member", "diagonal"],
+                        [[k, " ".join(f"{v:.4g}" for v in np.diag(A))] for k, A in am.items()])]
+    return doc, lines
 
 
 def cmd_modes(args, out) -> int:

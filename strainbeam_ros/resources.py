@@ -106,3 +106,26 @@ def find_config(name: str) -> Path:
 def default_model() -> Path:
     """The shipped default wing model (``config/hale_wing.yaml``)."""
     return find_config(DEFAULT_MODEL)
+
+
+def resolve_config(path: str) -> Path:
+    """A file named by the user (a node's ``model_file``, a launch
+    argument): ``path`` itself when it exists (absolute, or relative to the
+    working directory), else, for a relative path, the package's
+    ``config/<path>`` (``hale_aircraft.yaml``) or ``<share>/<path>``
+    (``config/hale_aircraft.yaml`` from another directory).  Raises
+    FileNotFoundError naming every place that was searched."""
+    p = Path(path).expanduser()
+    if p.is_file() or p.is_absolute():
+        if p.is_file():
+            return p
+        raise FileNotFoundError(f"{path}: no such file")
+    tried = [str(Path.cwd() / p)]
+    for rel in (f"config/{path}", str(p)):
+        for base in share_candidates():
+            q = base / rel
+            tried.append(str(q))
+            if q.is_file():
+                return q
+    raise FileNotFoundError(f"{path}: no such file in the working directory nor in the "
+                            f"package's config folder (searched {', '.join(tried)})")

@@ -10,7 +10,8 @@ import array
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Point, Pose, PoseArray, Wrench, WrenchStamped
+from geometry_msgs.msg import (InertiaStamped, Point, Pose, PoseArray, Wrench,
+                               WrenchStamped)
 from sensor_msgs.msg import Imu
 from std_msgs.msg import ColorRGBA, Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker
@@ -132,6 +133,42 @@ def imu_to_numpy(msg: Imu):
     w, a, o = msg.angular_velocity, msg.linear_acceleration, msg.orientation
     q = None if msg.orientation_covariance[0] == -1.0 else np.array([o.x, o.y, o.z, o.w])
     return np.array([w.x, w.y, w.z], float), np.array([a.x, a.y, a.z], float), q
+
+
+def inertia_stamped(props, frame_id, stamp) -> InertiaStamped:
+    """Mass properties (``beam.mass_properties.MassProperties``) as
+    geometry_msgs/InertiaStamped: m [kg], com [m, frame_id], the inertia
+    tensor about the centre of mass [kg m^2, frame_id axes] (the message's
+    convention, as URDF's: ixy = J_xy = -int x y dm)."""
+    msg = InertiaStamped()
+    msg.header.frame_id = frame_id
+    msg.header.stamp = stamp
+    i = msg.inertia
+    i.m = float(props.mass)
+    i.com.x, i.com.y, i.com.z = (float(v) for v in props.center_of_mass)
+    J = np.asarray(props.inertia_cm, float)
+    i.ixx, i.ixy, i.ixz = float(J[0, 0]), float(J[0, 1]), float(J[0, 2])
+    i.iyy, i.iyz, i.izz = float(J[1, 1]), float(J[1, 2]), float(J[2, 2])
+    return msg
+
+
+def inertia_to_numpy(msg: InertiaStamped):
+    """Inverse of :func:`inertia_stamped`: (mass, com (3,), J (3, 3))."""
+    i = msg.inertia
+    J = np.array([[i.ixx, i.ixy, i.ixz], [i.ixy, i.iyy, i.iyz], [i.ixz, i.iyz, i.izz]])
+    return float(i.m), np.array([i.com.x, i.com.y, i.com.z]), J
+
+
+#: dim labels of an added-mass matrix message (rows, columns): the wrench
+#: components and the body acceleration components, in order
+ADDED_MASS_LABELS = ("wrench Fx Fy Fz Mx My Mz",
+                     "acceleration ax ay az alpha_x alpha_y alpha_z")
+
+
+def added_mass_message(A) -> Float64MultiArray:
+    """A 6x6 added-mass matrix as a row-major Float64MultiArray, dims
+    labelled :data:`ADDED_MASS_LABELS` (rows: F, M; columns: a, alpha)."""
+    return multiarray(np.asarray(A, float).reshape(6, 6), ADDED_MASS_LABELS)
 
 
 def stamp_seconds(stamp) -> float:

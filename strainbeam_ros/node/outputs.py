@@ -30,7 +30,14 @@ class TickOutput:
     z, w (IMU frame in the world of the held body attitude) or None when no
     attitude is held.  lift: on marker ticks of a model with ``aero``, the
     strips' positions (n, 3) [m] and air force per unit span (n, 3) [N/m],
-    body frame; else None."""
+    body frame; else None.
+    Whole model (node.aircraft): body_force / body_moment (3,) [N, N m]:
+    the sum of the root wrenches on the body, moment about the
+    ``wrench_reference`` point (None without root wrench);
+    mass_properties: on ticks that computed them, ``{"members": {root
+    member: MassProperties}, "total": MassProperties}`` (kg, m, kg m^2,
+    body frame) else None; added_mass: on ticks that computed it,
+    ``{"members": {root member: (6, 6)}, "total": (6, 6)}`` else None."""
 
     t: float
     H: np.ndarray
@@ -50,3 +57,7 @@ class TickOutput:
     imu_angular_velocity: np.ndarray = None
     imu_orientation: Optional[np.ndarray] = None
     lift: Optional[tuple] = None
+    body_force: Optional[np.ndarray] = None
+    body_moment: Optional[np.ndarray] = None
+    mass_properties: Optional[dict] = None
+    added_mass: Optional[dict] = None

@@ -12,6 +12,7 @@ run time) with those reasons.
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass
 from typing import Callable, Optional
@@ -67,6 +68,10 @@ class Param:
 
     def problem(self, value) -> Optional[str]:
         """Why ``value`` is not acceptable, or None."""
+        if isinstance(self.default, float) and not _finite(value):
+            # doubles are declared with dynamic typing (integers accepted):
+            # a string or a boolean must not slip through
+            return f"must be a finite number, got {value!r}"
         if self.lo is not None or self.hi is not None:
             if not _finite(value):
                 return "must be a finite number"
@@ -125,6 +130,13 @@ def _finite_number(v):
     return None if _finite(v) else "must be a finite number"
 
 
+def _point(v):
+    if (not isinstance(v, (list, tuple)) or len(v) != 3
+            or not all(_finite(x) for x in v)):
+        return f"must be three finite numbers [x, y, z] (m), got {v!r}"
+    return None
+
+
 def _gauges(v):
     for i, g in enumerate(v or []):
         parts = g.split()
@@ -145,7 +157,9 @@ INF = math.inf
 TABLE = [
     Param("model_file", "",
           "Model YAML (strainbeam format). Empty: the shipped default wing "
-          "config/hale_wing.yaml from the package's share folder.", False),
+          "config/hale_wing.yaml from the package's share folder; a relative path not in "
+          "the working directory is looked up in the package's config folder "
+          "(model_file:=hale_aircraft.yaml).", False),
     Param("rate_hz", 100.0,
           "Tick rate [Hz]: outputs are published and 1/rate_hz of simulated time "
           "is advanced per tick. 1 .. 2000.", True, lo=1.0, hi=2000.0),
@@ -253,6 +267,22 @@ TABLE = [
           "Executor that spins the node: single (rclpy's SingleThreadedExecutor) or events "
           "(rclpy's experimental EventsExecutor: about 0.1 ms of CPU per wake-up against "
           "0.7 ms here, for rate_hz of several hundred Hz and more).", False, check=_executor),
+    # the aircraft in one node: body wrench, mass properties, added mass
+    # (docs/node.md "Aircraft: body wrench and inertia")
+    Param("wrench_reference", [0.0, 0.0, 0.0],
+          "Point [m, body frame] about which body_wrench (the whole model's wrench on the "
+          "body) and the whole model's added_mass are given; default B's origin.", True,
+          check=_point, dynamic_typing=True),
+    Param("mass_properties_period", 1.0,
+          "Seconds (rate_hz ticks) between inertia and inertia/<member> messages (mass, "
+          "centre of mass, inertia at the current shape), computed only while subscribed; "
+          "0: once, on the first tick with a subscriber and after reset / solve_static.",
+          True, lo=0.0, hi=INF),
+    Param("added_mass_period", 0.0,
+          "Seconds (rate_hz ticks) between added_mass and added_mass/<member> messages "
+          "(one-exchange added mass, a tentative step and 12 solves: that tick overruns), "
+          "computed only while subscribed; 0: once, on the first tick with a subscriber "
+          "and after reset / solve_static.", True, lo=0.0, hi=INF),
 ]
 BY_NAME = {p.name: p for p in TABLE}
 #: (name, default, description, runtime) rows, as before the table existed
@@ -260,6 +290,79 @@ PARAMS = [(p.name, p.default, p.description, p.runtime) for p in TABLE]
 PARAM_NAMES = [p.name for p in TABLE]
 RUNTIME = {p.name for p in TABLE if p.runtime}
 VALIDATORS = {p.name: p.problem for p in TABLE}
+#: parameters whose value is a double (or a double array): an integer is
+#: accepted for them (``-p rate_hz:=100``, ``dt: 1`` in a params file) and
+#: coerced by :func:`coerce`; the node declares them with dynamic typing
+#: (ROS refuses an integer for a parameter declared as a double) and the
+#: table's checks refuse anything that is not a number
+DOUBLES = {p.name for p in TABLE
+           if isinstance(p.default, float)
+           or (isinstance(p.default, list) and p.default
+               and all(isinstance(x, float) for x in p.default))}
+
+
+def coerce(name: str, value):
+    """``value`` of parameter ``name`` with integers turned into doubles
+    where the parameter is a double (or a double array); anything else
+    unchanged (booleans are not numbers: the checks refuse them)."""
+    if name not in DOUBLES:
+        return value
+    if isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if isinstance(value, (list, tuple)):
+        return [float(x) if isinstance(x, int) and not isinstance(x, bool) else x
+                for x in value]
+    return value
+
+
+def did_you_mean(name: str, known) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``known`` (difflib), or
+    ``''``."""
+    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def params_file_mentions(name: str, argv) -> list:
+    """The ``--params-file`` files of the ROS arguments ``argv`` (a node's
+    command line) whose ``ros__parameters`` give ``name``, in order (to
+    say where an unknown parameter came from).  Unreadable files are
+    skipped (rcl has read them already)."""
+    files, args = [], list(argv or [])
+    for i, a in enumerate(args[:-1]):
+        if a == "--params-file":
+            files.append(args[i + 1])
+    out = []
+    for f in files:
+        try:
+            import yaml
+            with open(f) as fh:
+                data = yaml.safe_load(fh)
+        except Exception:
+            continue
+        if not isinstance(data, dict):
+            continue
+        for node in data.values():
+            if (isinstance(node, dict) and isinstance(node.get("ros__parameters"), dict)
+                    and name in node["ros__parameters"]):
+                out.append(f)
+                break
+    return out
+
+
+def unknown_parameters(given, known, argv=None) -> list:
+    """One line per name of ``given`` (the parameter overrides a node got:
+    command line, params files, launch) that is not in ``known`` (its
+    declared parameters) nor a ``qos_overrides.`` entry: where it came from
+    (the params file(s) naming it, else the command line) and the closest
+    known name.  Empty when every name is known."""
+    out = []
+    for name in given:
+        if name in known or name.startswith("qos_overrides."):
+            continue
+        files = params_file_mentions(name, argv)
+        where = f"in params file {', '.join(files)}" if files else "given to the node"
+        out.append(f"unknown parameter '{name}' {where}{did_you_mean(name, known)}")
+    return out
 
 
 def defaults() -> dict:
@@ -279,7 +382,7 @@ def validate(values: dict) -> list:
     errors = []
     for p in TABLE:
         if p.name in values:
-            reason = p.problem(values[p.name])
+            reason = p.problem(coerce(p.name, values[p.name]))
             if reason:
                 errors.append(f"{p.name}: {reason}")
     if values.get("publish_clock") and values.get("use_sim_time"):

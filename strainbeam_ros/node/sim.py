@@ -60,6 +60,7 @@ import numpy as np
 from ..beam.loads import LoadSet
 from ..errors import ModelError, SolverError
 from . import flight
+from .aircraft import ON_DEMAND, BodyOutputs
 from .drive import StepperDrive
 from .diagnostics import (Report, TimeHistogram, Window, diagnostics_values, report_level,
                           summary_line)
@@ -127,9 +128,13 @@ class WingSim(StepperDrive):
         #: output this tick; kinds ``"flight"`` (root wrench and IMU
         #: readings, one kinematics and load evaluation per good state, about
         #: as costly as a solver step) and ``"lift"`` (the strips' air loads for
-        #: the markers).  Default: everything is wanted.  ``wing_node`` passes
-        #: one that asks its publishers for subscribers (docs/node.md "Timing").
-        self.wants: Callable[[str], bool] = lambda kind: True
+        #: the markers); ``"inertia"`` and ``"added_mass"`` (node.aircraft,
+        #: on demand).  Default: everything but the on-demand kinds.
+        #: ``wing_node`` passes one that asks its publishers for subscribers
+        #: (docs/node.md "Timing").
+        self.wants: Callable[[str], bool] = lambda kind: kind not in ON_DEMAND
+        #: body wrench, mass properties, added mass (node.aircraft)
+        self.body_outputs = BodyOutputs(model)
         # the flight outputs of the last good state are not evaluated yet
         # (lazily, on the first tick that wants them)
         self._readings_due = False
@@ -647,6 +652,7 @@ class WingSim(StepperDrive):
                 # world <- body (held attitude) <- IMU node frame (columns w_x, w_y, w_z)
                 out.imu_orientation = flight.quat_multiply(
                     s.q, quaternions_from_axes(H[nodes, 1:4]))
+        self.body_outputs.fill(self, out, r)
         return out
 
     # ------------------------------------------------------------ commands
@@ -678,6 +684,7 @@ class WingSim(StepperDrive):
         self._take_good()
         self._window.sim0 = self.t
         self._markers_next = 0
+        self.body_outputs.again()
         n = len(self.point_loads) + len(self.distributed_loads)
         return True, f"reset to the initial state at t = 0; {n} load(s) kept"
 
@@ -699,6 +706,7 @@ class WingSim(StepperDrive):
         self.solver_error = ""
         self._failed_version = None
         self._last_tick_at = None
+        self.body_outputs.again()
         return True, (f"static equilibrium in {self.clock() - t0:.3f} s, "
                       f"{res.iterations} iterations")
 

@@ -49,19 +49,21 @@ def make_transient(model, params: dict):
 def model_from_params(params: dict):
     """``(model, model_file, gauges)`` for a parameter set: the parameters
     validated, the model file read (empty ``model_file``: the shipped
-    default wing), ``damping`` applied (>= 0) and the gauges: the model's
+    default wing; a relative path that is not in the working directory is
+    looked up in the package's config folder), ``damping`` applied (>= 0) and the gauges: the model's
     plus the ``gauges`` parameter's.  Raises :class:`StartupError`."""
     errs = validate(params)
     if errs:
         raise StartupError("invalid parameter " + errs[0]
                            + (f" (and {len(errs) - 1} more)" if len(errs) > 1 else ""))
     model_file = params["model_file"]
-    if not model_file:
-        from ..resources import default_model
-        try:
-            model_file = str(default_model())
-        except FileNotFoundError as exc:
-            raise StartupError(f"model_file: {exc}") from exc
+    from ..resources import default_model, resolve_config
+    try:
+        # empty: the default wing; a relative name not in the working
+        # directory: the package's config folder (model_file:=hale_aircraft.yaml)
+        model_file = str(resolve_config(model_file) if model_file else default_model())
+    except FileNotFoundError as exc:
+        raise StartupError(f"model_file: {exc}") from exc
     try:
         from ..formats.model_file import load_model
         model = load_model(model_file)

@@ -35,8 +35,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue  # noqa: E402
-from geometry_msgs.msg import (AccelStamped, PoseArray, TwistStamped,  # noqa: E402
-                               Vector3Stamped, WrenchStamped)
+from geometry_msgs.msg import (AccelStamped, InertiaStamped, PoseArray,  # noqa: E402
+                               TwistStamped, Vector3Stamped, WrenchStamped)
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange,  # noqa: E402
                                 ParameterDescriptor, SetParametersResult)
 from rclpy.clock import Clock, ClockType  # noqa: E402
@@ -48,7 +48,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E40
                        ReliabilityPolicy, qos_profile_sensor_data)
 from rosgraph_msgs.msg import Clock as ClockMsg  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
-from std_msgs.msg import Float64, Float64MultiArray  # noqa: E402
+from std_msgs.msg import Float64, Float64MultiArray, String  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
@@ -56,8 +56,9 @@ from . import messages as ros_msgs  # noqa: E402
 from ..viz.frame import MirrorFrame  # noqa: E402
 from ..viz.geometry import lift_scale, load_arrows, model_extent  # noqa: E402
 from .common import first_line, topic_token  # noqa: E402
-from .params import (NODE_NAME, PARAM_NAMES, RUNTIME, TABLE, StartupError,  # noqa: E402
-                     check_change)
+from .params import (DOUBLES, NODE_NAME, RUNTIME, TABLE, StartupError,  # noqa: E402
+                     check_change, coerce, unknown_parameters)
+from .aircraft import ON_DEMAND  # noqa: E402
 from .sim import WingSim  # noqa: E402
 
 # QoS (documented in docs/node.md)
@@ -71,6 +72,11 @@ QOS_MARKERS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 QOS_CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.RELIABLE)
 QOS_DIAG = QoSProfile(depth=10)
+#: latched: the last message is kept for late subscribers (mass properties,
+#: added mass, gauge names: published seldom or once)
+QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN,
           "ERROR": DiagnosticStatus.ERROR}
 TYPE_NAMES = {"float": "a double (e.g. 100.0, not 100)", "int": "an integer",
@@ -79,8 +85,10 @@ TYPE_NAMES = {"float": "a double (e.g. 100.0, not 100)", "int": "an integer",
 
 def descriptor(prm) -> ParameterDescriptor:
     """The ROS descriptor of a :class:`~strainbeam_ros.node.params.Param` row."""
+    # doubles accept an integer (``-p rate_hz:=100``): declared with dynamic
+    # typing, coerced to float (params.coerce) and type-checked by the table
     d = ParameterDescriptor(description=prm.description, read_only=not prm.runtime,
-                            dynamic_typing=prm.dynamic_typing)
+                            dynamic_typing=prm.dynamic_typing or prm.name in DOUBLES)
     rng = prm.ros_range
     if rng and isinstance(prm.default, float):
         d.floating_point_range = [FloatingPointRange(from_value=float(rng[0]),
@@ -94,8 +102,10 @@ class WingNode(Node):
     """The node (rclpy must be initialised); raises StartupError.  ``core``:
     its :class:`WingSim`; ``p``: the parameter dict it shares with the core."""
 
-    def __init__(self, node_name=NODE_NAME, **kwargs):
+    def __init__(self, node_name=NODE_NAME, argv=None, **kwargs):
         super().__init__(node_name, **kwargs)
+        # the command line (to name the params file of an unknown parameter)
+        self._argv = sys.argv if argv is None else list(argv)
         self._closed = False
         self.mirror = None
         self.core = None
@@ -119,7 +129,8 @@ class WingNode(Node):
                     except ParameterUninitializedException:
                         values[name] = []
                 else:
-                    values[name] = self.declare_parameter(name, default, descriptor(prm)).value
+                    values[name] = coerce(
+                        name, self.declare_parameter(name, default, descriptor(prm)).value)
             except InvalidParameterTypeException as exc:
                 given = self._parameter_overrides.get(name)
                 got = given.value if given is not None else "?"
@@ -131,11 +142,12 @@ class WingNode(Node):
         if values.get("rerun_mode") is False:
             values["rerun_mode"] = "off"
         values["use_sim_time"] = bool(self.get_parameter("use_sim_time").value)
-        known = set(PARAM_NAMES) | {"use_sim_time"}
-        for name in self._parameter_overrides:
-            if name not in known and not name.startswith("qos_overrides."):
-                self.get_logger().warning(
-                    f"unknown parameter '{name}' ignored (known: {', '.join(PARAM_NAMES)})")
+        # rclpy ignores overrides nobody declares: a typo (body_axis: FRD)
+        # would run on the default (FLU, every input flipped). Refuse it.
+        unknown = unknown_parameters(self._parameter_overrides,
+                                     [n for n in self._parameters], self._argv)
+        if unknown:
+            raise StartupError("; ".join(unknown))
         return values
 
     def _setup(self):
@@ -210,6 +222,21 @@ class WingNode(Node):
         self.pub_root = {m.name: self.create_publisher(
             WrenchStamped, "root_wrench/" + topic_token(m.name), QOS_STREAM)
             for m in model.members if m.parent is None}
+        # the whole model (node/aircraft.py; docs/node.md "Aircraft"): its
+        # wrench on the body every tick; mass properties and added mass
+        # latched, computed only while subscribed; the gauge names once
+        self.pub_body = self.create_publisher(WrenchStamped, "body_wrench", QOS_STREAM)
+        self.pub_inertia = {None: self.create_publisher(InertiaStamped, "inertia",
+                                                        QOS_LATCHED)}
+        self.pub_added = {None: self.create_publisher(Float64MultiArray, "added_mass",
+                                                      QOS_LATCHED)}
+        for name in self.pub_root:
+            self.pub_inertia[name] = self.create_publisher(
+                InertiaStamped, "inertia/" + topic_token(name), QOS_LATCHED)
+            self.pub_added[name] = self.create_publisher(
+                Float64MultiArray, "added_mass/" + topic_token(name), QOS_LATCHED)
+        self.pub_gauge_names = self.create_publisher(String, "gauges/names", QOS_LATCHED)
+        self.pub_gauge_names.publish(String(data="\n".join(core.gauge_names)))
         self.flap_topics = {}
         if core.aero is not None:
             # air loads (docs/node.md "Air loads"): air data and gust are flight
@@ -236,6 +263,13 @@ class WingNode(Node):
         self.diag_timer = self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
+        if not p["model_file"] and self.get_namespace() != "/":
+            # wing.launch.py namespace:=left_wing used to start the right wing
+            # without a word: a namespace never picks a model
+            self.get_logger().warning(
+                f"namespace {self.get_namespace()} runs the default model {self.model_file} "
+                "(the right wing); set model_file (e.g. hale_wing_flight_left.yaml) or run "
+                "the whole aircraft in one node (aircraft.launch.py)")
         renamed = [f"{n}->{t}" for n, t in {**self.station_topics, **self.member_topics}.items()
                    if not t.endswith("/" + n)]
         if renamed:
@@ -328,11 +362,18 @@ class WingNode(Node):
         """The core's ``wants``: the flight outputs (root wrench, IMU
         readings) and the lift arrows are evaluated only for the rerun
         mirror or a subscriber (about a solver step each at 1 kHz)."""
-        if self.mirror is not None or not self._pubs_ready:
+        if not self._pubs_ready:
+            return kind not in ON_DEMAND
+        if self.mirror is not None and kind in ("flight", "lift"):
             return True
         if kind == "flight":
             return any(pub.get_subscription_count() > 0
-                       for pub in (*self.pub_root.values(), *self.pub_imu.values()))
+                       for pub in (*self.pub_root.values(), *self.pub_imu.values(),
+                                   self.pub_body))
+        if kind == "inertia":
+            return any(pub.get_subscription_count() > 0 for pub in self.pub_inertia.values())
+        if kind == "added_mass":
+            return any(pub.get_subscription_count() > 0 for pub in self.pub_added.values())
         if kind == "lift":
             return self.pub_markers.get_subscription_count() > 0
         return True
@@ -367,6 +408,19 @@ class WingNode(Node):
                 pub.publish(ros_msgs.imu_message(
                     out.imu_specific_force[i], out.imu_angular_velocity[i], q,
                     f"{self.frame_id}/{name}", stamp))
+        if out.body_force is not None and self.pub_body.get_subscription_count():
+            self.pub_body.publish(ros_msgs.wrench_stamped(out.body_force, out.body_moment,
+                                                          self.frame_id, stamp))
+        if out.mass_properties is not None:
+            mp = out.mass_properties
+            for name, pub in self.pub_inertia.items():
+                props = mp["total"] if name is None else mp["members"][name]
+                pub.publish(ros_msgs.inertia_stamped(props, self.frame_id, stamp))
+        if out.added_mass is not None:
+            am = out.added_mass
+            for name, pub in self.pub_added.items():
+                pub.publish(ros_msgs.added_mass_message(
+                    am["total"] if name is None else am["members"][name]))
         if out.markers_due and self.pub_markers.get_subscription_count():
             o, v, kinds = load_arrows(self.model, out.H, out.point_loads, out.distributed_loads)
             ma = MarkerArray()
@@ -423,11 +477,12 @@ class WingNode(Node):
         return response
 
     def _on_set_parameters(self, params):
-        reason = check_change(self.p, {prm.name: prm.value for prm in params})
+        reason = check_change(self.p, {prm.name: coerce(prm.name, prm.value)
+                                       for prm in params})
         return SetParametersResult(successful=reason is None, reason=reason or "")
 
     def _after_set_parameters(self, params):
-        changes = {prm.name: prm.value for prm in params
+        changes = {prm.name: coerce(prm.name, prm.value) for prm in params
                    if prm.name in RUNTIME or prm.name == "use_sim_time"}
         retime = self.core.set_params(changes)
         for name, value in changes.items():
@@ -547,7 +602,7 @@ def main(argv=None) -> int:
     rc = 0
     try:
         try:
-            node = WingNode()
+            node = WingNode(argv=args)
         except StartupError as exc:
             print(f"wing_node: error: {exc}", file=sys.stderr)
             return 2

@@ -55,7 +55,7 @@ def _run(args, timeout=60):
 
 @pytest.mark.parametrize("ros_args,fragment", [
     (["-p", "rate_hz:=-5.0"], "rate_hz"),
-    (["-p", "rate_hz:=100"], "must be a double"),          # integer for a double
+    (["-p", "newton_max_iter:=2.5"], "must be an integer"),   # a double for an integer
     (["-p", "model_file:=/nonexistent/wing.yaml"], "model_file"),
     (["-p", "rerun_mode:=television"], "rerun_mode"),
     (["-p", "publish_clock:=true", "-p", "use_sim_time:=true"], "use_sim_time"),

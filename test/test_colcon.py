@@ -53,6 +53,10 @@ def test_colcon_install_layout(colcon_ws):
     assert (share / "config" / "hale_wing.yaml").is_file()
     assert (share / "config" / "wing_node.yaml").is_file()
     assert (share / "launch" / "wing.launch.py").is_file()
+    # the one-node aircraft: its launch file, its model and the launch helper
+    assert (share / "launch" / "aircraft.launch.py").is_file()
+    assert (share / "config" / "hale_aircraft.yaml").is_file()
+    assert list(inst.glob("lib/python*/site-packages/strainbeam_ros/node/launch_args.py"))
     assert (inst / "share" / "ament_index" / "resource_index" / "packages"
             / "strainbeam_ros").is_file()
 

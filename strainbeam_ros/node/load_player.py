@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Optional
 
 import rclpy
 import rclpy.duration
@@ -48,7 +49,10 @@ def build_parser():
     src = p.add_argument_group("loads from a file")
     src.add_argument("--loads", metavar="FILE", help="load file (YAML, strainbeam format)")
     src.add_argument("--model", metavar="FILE",
-                     help="model the load file refers to (default: the shipped default wing)")
+                     help="model the load file refers to (default: the shipped default "
+                     "wing); with --station / --member: the model they are checked "
+                     "against before anything is sent (without it they are checked "
+                     "against the running wing_node's topics)")
     one = p.add_argument_group("one load from arguments")
     one.add_argument("--station", help="point load at this station (topic loads/<station>)")
     one.add_argument("--member", help="distributed load on this member "
@@ -88,6 +92,50 @@ def build_parser():
     return p
 
 
+def check_target(a, model_path: str):
+    """PlayerError unless ``--station`` / ``--member`` of the parsed
+    arguments ``a`` is in the model file ``model_path`` (relative: the
+    working directory, then the package's config folder); the error lists
+    what the model has."""
+    from ..errors import ModelError
+    from ..formats.model_file import load_model
+    from ..resources import resolve_config
+    try:
+        model = load_model(str(resolve_config(model_path)))
+    except (ModelError, FileNotFoundError) as exc:
+        raise PlayerError(f"--model: {exc}") from exc
+    if a.station and a.station not in model.stations:
+        raise PlayerError(f"--station {a.station}: no such station in {model_path}; its "
+                          f"stations: {', '.join(model.stations) or 'none'}")
+    names = [m.name for m in model.members]
+    if a.member and a.member not in names:
+        raise PlayerError(f"--member {a.member}: no such member in {model_path}; its "
+                          f"members: {', '.join(names)}")
+
+
+def missing_targets(node, topics) -> Optional[str]:
+    """Why ``topics`` (relative, e.g. ``loads/nosuch``) have no wing_node
+    behind them while the node's namespace has other load topics with
+    subscribers (a wing_node runs there, with other stations / members),
+    or None.  The reason lists the stations and members it subscribes."""
+    have = {}
+    ns = node.get_namespace().rstrip("/")
+    for name, _ in node.get_topic_names_and_types():
+        for kind in ("loads", "distributed_loads"):
+            head = f"{ns}/{kind}/"
+            if name.startswith(head) and "/" not in name[len(head):] \
+                    and node.count_subscribers(name) > 0:
+                have.setdefault(kind, []).append(name[len(head):])
+    if not have:
+        return None                 # no wing_node here at all: only the warning
+    wanted = [t for t in topics if node.count_subscribers(node.resolve_topic_name(t)) == 0]
+    if not wanted:
+        return None
+    return (f"no wing_node subscribes to {', '.join(wanted)} in namespace {ns or '/'}; its "
+            f"stations: {', '.join(sorted(have.get('loads', []))) or 'none'}; members: "
+            f"{', '.join(sorted(have.get('distributed_loads', []))) or 'none'}")
+
+
 class LoadPlayer(Node):
     """Publishes a :class:`Schedule` (rclpy must be initialised).
     ``run(executor, stop)`` plays it and returns a one-line summary."""
@@ -125,6 +173,11 @@ class LoadPlayer(Node):
         True once a signal asks to stop."""
         wait_for_subscribers(self, ex, self.pubs.values(), self.subscribers, self.wait, stop,
                              " (is wing_node running in this namespace and ROS_DOMAIN_ID?)")
+        # a station or member the running wing_node does not have: fail
+        # (naming what it has) rather than publish into the void
+        why = missing_targets(self, list(self.pubs))
+        if why:
+            raise PlayerError(why)
         clock = player_clock(self, self.use_sim_time)
         if self.use_sim_time:
             wait_for_clock(self, ex, clock, self.wait, stop)
@@ -154,6 +207,8 @@ def main(argv=None) -> int:
     def prepare(rest):
         a = build_parser().parse_args(rest)
         schedule = schedule_from_args(a)
+        if a.model and not a.loads and (a.station or a.member):
+            check_target(a, a.model)
         return (lambda: LoadPlayer(schedule, rate=a.rate, use_sim_time=a.use_sim_time,
                                    wait=a.wait, subscribers=a.subscribers,
                                    namespace=a.namespace)), a.quiet

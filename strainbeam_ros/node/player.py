@@ -124,9 +124,14 @@ def play(prog: str, argv, prepare) -> int:
         node = make_node()
         ex = SingleThreadedExecutor()
         ex.add_node(node)
-        line = node.run(ex, lambda: stop["flag"])
-        if not quiet:
-            print(f"{prog}: {line}", flush=True)
+        try:
+            line = node.run(ex, lambda: stop["flag"])
+        except PlayerError as exc:       # found out against the running node
+            print(f"{prog}: error: {exc}", file=sys.stderr)
+            rc = 2
+        else:
+            if not quiet:
+                print(f"{prog}: {line}", flush=True)
         ex.shutdown()
     except (KeyboardInterrupt, ExternalShutdownException):
         rc = 130

@@ -114,3 +114,39 @@ def test_gauge_names_are_latched(probe, inproc_node, tiny_model):
     probe.node.create_subscription(String, "gauges/names", got.append, qos)
     probe.spin_until(lambda: got, 10, "the latched gauge names")
     assert got[-1].data.split("\n") == ["root_upper", "root_lower", "tip_upper"]
+
+
+def _player(args, timeout=60):
+    return subprocess.run([sys.executable, "-m", "strainbeam_ros.node.load_player", *args],
+                          capture_output=True, text=True, env=child_env(), timeout=timeout)
+
+
+def test_load_player_unknown_station_against_the_model(tiny_model):
+    """``--station nosuch --model FILE``: refused before ROS starts,
+    listing the model's stations (members for ``--member``)."""
+    r = _player(["--station", "nosuch", "--force", "0", "0", "1", "--model", str(tiny_model)])
+    assert r.returncode == 2, r.stdout + r.stderr
+    lines = [ln for ln in (r.stdout + r.stderr).splitlines() if ln.strip()]
+    assert len(lines) == 1, lines
+    assert "--station nosuch: no such station" in lines[0] and "mid, tip" in lines[0]
+    r = _player(["--member", "spar", "--force", "0", "0", "1", "--model", str(tiny_model)])
+    assert r.returncode == 2 and "members: wing" in r.stderr, r.stderr
+    r = _player(["--station", "tip", "--model", "hale_aircraft.yaml", "--duration", "0"])
+    assert "no such station" in r.stderr and "right_tip" in r.stderr, r.stderr
+
+
+def test_load_player_unknown_station_against_the_running_node(probe, start_node, tiny_model):
+    """Without --model the running wing_node's load topics say what it has:
+    ``--station nosuch`` fails (exit 2) listing its stations and members."""
+    from geometry_msgs.msg import PoseArray
+
+    from conftest import wait_first
+    node = start_node({"model_file": str(tiny_model)})
+    poses = probe.collect("poses", PoseArray)
+    wait_first(probe, poses, node)
+    r = _player(["--station", "nosuch", "--force", "0", "0", "1", "--wait", "2",
+                 "--duration", "0.2"])
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "no wing_node subscribes to loads/nosuch" in r.stderr, r.stderr
+    assert "stations: mid, tip" in r.stderr and "members: wing" in r.stderr, r.stderr
+    assert node.stop() == 0

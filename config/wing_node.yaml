@@ -1,9 +1,10 @@
 # Example parameters of wing_node (every parameter, at its default), for
 #   wing_node --ros-args --params-file config/wing_node.yaml
 #   ros2 run strainbeam_ros wing_node --ros-args --params-file <share>/config/wing_node.yaml
-# Doubles are written as doubles (100.0, not 100): a ROS parameter declared
-# as a double refuses an integer.  The top-level key is the node name ("/**"
-# matches any name and namespace).
+# An integer is accepted where a double is meant (rate_hz: 100 runs as
+# 100.0); an unknown name (a typo such as body_axis) stops the node with a
+# "did you mean".  The top-level key is the node name ("/**" matches any
+# name and namespace).
 /**:
   ros__parameters:
     model_file: ""            # empty: the shipped default wing config/hale_wing.yaml
@@ -43,3 +44,7 @@
     max_flap_deflection: 0.6  # rad on flaps/<name>
     # real-time headroom (docs/node.md "Timing")
     executor: single          # single (rclpy SingleThreadedExecutor) | events (EventsExecutor, for 1 kHz)
+    # the aircraft in one node (docs/node.md "Aircraft")
+    wrench_reference: [0.0, 0.0, 0.0]  # m, body frame: point of body_wrench and the total added_mass
+    mass_properties_period: 1.0        # s: inertia[/member] while subscribed; 0: once
+    added_mass_period: 0.0             # s: added_mass[/member] while subscribed; 0: once (costly)

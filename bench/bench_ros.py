@@ -2,7 +2,7 @@
 """Real-time headroom of wing_node as ROS processes: printed figures only
 (no pass/fail), the machine described as bench/bench.py does.
 
-Three parts (``--only startup,one,three`` picks some):
+Four parts (``--only startup,one,three,aircraft`` picks some):
 
 * ``startup``: launch -> first ``strain`` message received here, for
   ``--launches`` launches of ``wing_node`` each on the default wing
@@ -27,6 +27,16 @@ Three parts (``--only startup,one,three`` picks some):
   (``config/tail.yaml``), each from its static equilibrium and fed
   ``body_imu`` as above; overruns per node.
 
+* ``aircraft``: the whole aircraft in ONE ``wing_node``
+  (``config/hale_aircraft.yaml``: both flying wings and the tail, four
+  root members) against the deprecated recipe of three nodes (the left
+  and right flying wing and ``config/tail.yaml``), each at ``rate_hz`` 100
+  and 250 (``--aircraft-rates``), ``dt`` ``--aircraft-dt`` (default 4 ms),
+  ``--aircraft-seconds`` simulated, from the static equilibrium, fed
+  ``body_imu``, with every ``root_wrench/<member>``, every ``imu/<name>``
+  and ``poses`` of every node consumed by this process: tick median /
+  p99 and overrun fraction per node.
+
 ``--executor`` (default ``events``) sets the nodes' ``executor`` parameter
 for those runs (``single`` is the node's default).  ``--consume``
 subscribes this process to topics of every node (e.g.
@@ -41,6 +51,7 @@ environment or ``--domain``).
 
 Usage:  python3 bench/bench_ros.py [--seconds 60] [--three-seconds 60]
             [--launches 3] [--imu-rate 250] [--consume TOPICS] [--only PARTS]
+            [--aircraft-rates 100,250] [--aircraft-dt 0.004] [--aircraft-seconds 20]
 """
 
 import argparse
@@ -198,7 +209,8 @@ class Probe:
         from sensor_msgs.msg import Imu
         from std_msgs.msg import Float64MultiArray
         for t in topics:
-            typ = (PoseArray if t == "poses" else WrenchStamped if t.startswith("root_wrench")
+            typ = (PoseArray if t == "poses"
+                   else WrenchStamped if t.startswith(("root_wrench", "body_wrench"))
                    else Imu if t.startswith("imu/") else Float64MultiArray)
             self.subs.append(self.node.create_subscription(
                 typ, f"{ns}/{t}", lambda m: None, qos_profile_sensor_data))
@@ -301,6 +313,48 @@ def startup(probe, launches, log_dir):
               f"(min {min(times):.2f}, max {max(times):.2f}; {launches} launches)")
 
 
+def flight_topics(model_path) -> list:
+    """``root_wrench/<member>`` of every root member, ``imu/<name>`` of
+    every IMU of a model file, and ``poses``."""
+    import yaml
+    with open(model_path) as fh:
+        data = yaml.safe_load(fh)
+    return ([f"root_wrench/{m['name']}" for m in data["members"] if not m.get("parent")]
+            + [f"imu/{u['name']}" for u in data.get("imus", [])] + ["poses"])
+
+
+def aircraft(probe, a, log_dir):
+    """One node with the whole aircraft against three nodes, flight outputs
+    and poses consumed."""
+    flying = os.path.join(CONFIG, "hale_wing_flight.yaml")
+    one = [("/aircraft", os.path.join(CONFIG, "hale_aircraft.yaml"))]
+    three = [("/left_wing", os.path.join(CONFIG, "hale_wing_flight_left.yaml")),
+             ("/right_wing", flying), ("/tail", os.path.join(CONFIG, "tail.yaml"))]
+    for rate in (float(r) for r in a.aircraft_rates.split(",")):
+        for label, specs in (("one node, hale_aircraft.yaml", one),
+                             ("three nodes (deprecated recipe)", three)):
+            print(f"{label}: rate_hz {rate:g}, dt {a.aircraft_dt:g} s, "
+                  f"{a.aircraft_seconds:g} s simulated, start_static, body_imu at "
+                  f"{a.imu_rate:g} Hz each, executor {a.executor}; consumed: root_wrench/*, "
+                  "imu/*, poses of every node")
+            procs = [NodeProc({"model_file": mf, "rate_hz": rate, "dt": a.aircraft_dt,
+                               "start_static": True, "executor": a.executor,
+                               "stop_after": float(a.aircraft_seconds)}, ns, log_dir=log_dir)
+                     for ns, mf in specs]
+            for (ns, mf) in specs:
+                probe.consume(ns, flight_topics(mf))
+            probe.imu_feed([ns for ns, _ in specs], a.imu_rate)
+            deadline = time.monotonic() + 6.0 * a.aircraft_seconds + 90.0
+            try:
+                while any(p.proc.poll() is None for p in procs) and time.monotonic() < deadline:
+                    probe.spin_for(0.2)
+            finally:
+                for p in procs:
+                    p.stop()
+                probe.release()
+            print_run("", [(p.ns, p.summary(), p.log_path) for p in procs], rate)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=60.0,
@@ -316,7 +370,13 @@ def main():
                     help="body_imu rate [Hz] to every node; 0: no body motion")
     ap.add_argument("--consume", default="",
                     help="comma-separated topics to subscribe to on every node")
-    ap.add_argument("--only", default="startup,one,three")
+    ap.add_argument("--aircraft-rates", default="100,250",
+                    help="rate_hz values of the aircraft part")
+    ap.add_argument("--aircraft-dt", type=float, default=0.004,
+                    help="dt of the aircraft part's nodes")
+    ap.add_argument("--aircraft-seconds", type=float, default=20.0,
+                    help="simulated seconds of each aircraft run")
+    ap.add_argument("--only", default="startup,one,three,aircraft")
     ap.add_argument("--executor", default="events", choices=("single", "events"),
                     help="the nodes' executor parameter for the 1 kHz and 250 Hz runs")
     ap.add_argument("--domain", default=None, help="ROS_DOMAIN_ID (default: environment)")
@@ -363,6 +423,8 @@ def main():
                                     for ns, mf in specs],
                             a.three_seconds, a.imu_rate, consume, log_dir)
             print_run("", res, 250.0)
+        if "aircraft" in parts:
+            aircraft(probe, a, log_dir)
     finally:
         probe.close()
 

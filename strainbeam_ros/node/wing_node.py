@@ -360,8 +360,10 @@ class WingNode(Node):
 
     def _wants(self, kind: str) -> bool:
         """The core's ``wants``: the flight outputs (root wrench, IMU
-        readings) and the lift arrows are evaluated only for the rerun
-        mirror or a subscriber (about a solver step each at 1 kHz)."""
+        readings, body wrench) and the lift arrows are evaluated only for
+        the rerun mirror or a subscriber (about a solver step each at 1
+        kHz); the mass properties and the added mass only for a subscriber
+        of theirs."""
         if not self._pubs_ready:
             return kind not in ON_DEMAND
         if self.mirror is not None and kind in ("flight", "lift"):

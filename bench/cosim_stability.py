@@ -14,7 +14,10 @@ exchanging every DT (default 5 ms) for STEPS exchanges (default 200):
   and their largest acceleration error against the ``strong`` loop
   (Aitken, tolerance 1e-8) from the 10th exchange on (the first ones
   carry the one-exchange lag of the force step), relative to the
-  largest strong acceleration, where both ran through;
+  largest strong acceleration, where both ran through; "alt" the fraction
+  of sign changes of the last exchange-to-exchange differences (1: the
+  near-Nyquist oscillation of an exchange instability; a slow growth
+  without it is the coupled system's own motion);
 * the strong loop's iterations per exchange.
 
     /work/main/.venv/bin/python bench/cosim_stability.py [--steps N] [--dt DT]
@@ -114,8 +117,10 @@ def main(argv=None):
     print(f"  rigid diagonal (about B's origin): {' '.join(f'{v:.4g}' for v in np.diag(M6))}")
     ratios = [float(r) for r in args.ratios.split(",")]
     print()
-    print("axis  ratio  body      loose growth  loose err  added-mass growth  am err  "
-          "strong its")
+    print("axis  ratio  body      loose growth (alt)  loose err  added-mass growth (alt)  "
+          "am err  strong its")
+    print("(body: kg or kg m^2; alt: fraction of sign changes of the last 20 "
+          "exchange-to-exchange differences, 1 = near-Nyquist)")
     for dof in args.axes.split(","):
         j = DOFS.index(dof)
         ref_mass = M6[j, j]
@@ -128,14 +133,16 @@ def main(argv=None):
                 u, ok, _ = run(model, base, dof, r, scheme, args.dt, args.steps, ref_mass,
                                added_mass_matrix=A_O)
                 g = growth(u, ok=ok)
+                dd = np.diff(u)[-21:]
+                alt = float(np.mean(dd[1:] * dd[:-1] < 0)) if dd.size > 1 else np.nan
                 err = (np.abs(u - us)[10:].max() / scale if ok and oks and len(u) == len(us)
                        else np.nan)
-                cells.append((g, ok, err))
-            (g1, ok1, e1), (g2, ok2, e2) = cells
+                cells.append((g, ok, err, alt))
+            (g1, ok1, e1, a1), (g2, ok2, e2, a2) = cells
             it = f"{np.mean(its):.2f} (max {max(its)})" if oks else "failed"
             print(f"{dof:5s} {r:5.3g}  {r * ref_mass:8.4g}  {g1:8.4g}{'' if ok1 else ' blow'}"
-                  f"  {e1:9.3g}  {g2:12.4g}{'' if ok2 else ' blow'}      {e2:7.3g}  {it}",
-                  flush=True)
+                  f" ({a1:.2f})  {e1:9.3g}  {g2:12.4g}{'' if ok2 else ' blow'} ({a2:.2f})"
+                  f"  {e2:7.3g}  {it}", flush=True)
 
 
 if __name__ == "__main__":

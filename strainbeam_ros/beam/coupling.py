@@ -83,7 +83,8 @@ class TentativeStep:
     ``try_step`` starts again from the committed state; ``commit()`` makes
     the last try the state, ``discard()`` goes back.  A try from the same
     state with the same inputs repeats bit for bit (the factorization
-    is part of the snapshot)."""
+    is part of the snapshot).  A plain ``sim.step`` while a try is pending
+    continues from the tried state: commit or discard first."""
 
     def __init__(self, sim):
         self.sim = sim

@@ -50,8 +50,8 @@ def model_from_params(params: dict):
     """``(model, model_file, gauges)`` for a parameter set: the parameters
     validated, the model file read (empty ``model_file``: the shipped
     default wing; a relative path that is not in the working directory is
-    looked up in the package's config folder), ``damping`` applied (>= 0) and the gauges: the model's
-    plus the ``gauges`` parameter's.  Raises :class:`StartupError`."""
+    looked up in the package's config folder), ``damping`` applied (>= 0)
+    and the gauges: the model's plus the ``gauges`` parameter's.  Raises :class:`StartupError`."""
     errs = validate(params)
     if errs:
         raise StartupError("invalid parameter " + errs[0]

@@ -21,7 +21,7 @@ exchanging every DT (default 5 ms) for STEPS exchanges (default 200):
 * the strong loop's iterations per exchange.
 
     /work/main/.venv/bin/python bench/cosim_stability.py [--steps N] [--dt DT]
-        [--axes x,y,z] [--ratios 2,1,0.5,...] [--model PATH]
+        [--axes x,y,z] [--ratios 2,1,0.5,...] [--model PATH] [--wing-tol TOL]
 
 Prints figures only (no assertion); a long run (minutes).
 """
@@ -64,11 +64,11 @@ def growth(u, skip=5, ok=True):
     return (b / a) ** (1.0 / max(n - skip - w, 1))
 
 
-def run(model, base, dof, ratio, scheme, dt, steps, ref_mass, **kw):
+def run(model, base, dof, ratio, scheme, dt, steps, ref_mass, wing_tol=1e-10, **kw):
     j = DOFS.index(dof)
     F = np.zeros(6)
     F[j] = 1.0
-    sim = Transient(model, eps=base)
+    sim = Transient(model, eps=base, tol=wing_tol)
     m = ratio * ref_mass
     if j < 3:
         body = RigidBody(m, inertia_cm=np.eye(3), dofs=(dof,), force=lambda t, b: F)
@@ -96,6 +96,9 @@ def main(argv=None):
     ap.add_argument("--dt", type=float, default=5e-3)
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--axes", default="x,y,z")
+    ap.add_argument("--wing-tol", type=float, default=1e-10,
+                    help="the wing's Newton tolerance (below the strong loop's 1e-8: the "
+                         "wrench's iteration noise must not stall the interface iteration)")
     ap.add_argument("--ratios", default="2,1,0.5,0.25,0.15,0.1,0.05,0.01")
     args = ap.parse_args(argv)
     model = load_model(args.model)
@@ -126,12 +129,12 @@ def main(argv=None):
         ref_mass = M6[j, j]
         for r in ratios:
             us, oks, its = run(model, base, dof, r, "strong", args.dt, args.steps, ref_mass,
-                               tol=1e-8, max_iter=100)
+                               wing_tol=args.wing_tol, tol=1e-8, max_iter=100)
             scale = np.abs(us).max() if oks else np.nan
             cells = []
             for scheme in ("loose", "added_mass"):
                 u, ok, _ = run(model, base, dof, r, scheme, args.dt, args.steps, ref_mass,
-                               added_mass_matrix=A_O)
+                               wing_tol=args.wing_tol, added_mass_matrix=A_O)
                 g = growth(u, ok=ok)
                 dd = np.diff(u)[-21:]
                 alt = float(np.mean(dd[1:] * dd[:-1] < 0)) if dd.size > 1 else np.nan

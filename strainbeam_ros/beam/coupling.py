@@ -331,6 +331,9 @@ class Cosimulation:
       dynamic relaxation from ``omega0``) or ``accel='newton'`` (interface
       Newton with the Jacobian ``-(M_b + A)^-1 M_b``, A the added mass),
       until ``|r| <= tol * max(1, |u|)`` on the free DOFs (m/s^2, rad/s^2).
+      The wing's own Newton tolerance must keep the wrench's iteration
+      noise below that (``Transient(tol=1e-10)`` for ``tol=1e-8``), or the
+      interface iteration stalls at the noise.
     """
 
     def __init__(self, sim, body: RigidBody, dt: float, scheme: str = "loose",

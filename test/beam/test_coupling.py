@@ -225,8 +225,9 @@ def test_strong_coupling_matches_the_monolithic_reference(dof):
     Newton tolerance 1e-10 in both, the fixed point of the exchange (the
     monolithic solution of the time-discrete coupled system): equal to 1e-5
     of the acceleration (tolerance times a margin for the accumulation
-    over 200 exchanges of a damped system).  Loose-with-added-mass is
-    a different (lagged) scheme and further away."""
+    over 200 exchanges of a damped system).  Loose-with-added-mass, a
+    lagged scheme, is a hundred times further away at least (the check
+    tells the schemes apart)."""
     def force(t, b):
         f = np.zeros(6)
         f[DOFS.index(dof)] = np.sin(20.0 * t)
@@ -238,6 +239,8 @@ def test_strong_coupling_matches_the_monolithic_reference(dof):
     cs, u = _run(dof, 0.25, "strong", 200, accel="aitken", tol=1e-6, **kw)
     scale = np.abs(ref).max()
     assert np.abs(u - ref).max() <= 1e-5 * scale
+    _, lagged = _run(dof, 0.25, "added_mass", 200, **kw)
+    assert np.abs(lagged - ref).max() > 100 * np.abs(u - ref).max()
     assert max(cs.iterations) <= 10
     # each committed exchange satisfies the body's equation with the
     # wrench of the committed wing state

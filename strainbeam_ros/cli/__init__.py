@@ -37,7 +37,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import ModelError, SolverError
-from . import aero, static, transient
+from . import aero, campaign, static, transient
 from ._common import (EXIT_INPUT, EXIT_INTERNAL, EXIT_SOLVER, PROG, Parser, Progress,
                       UsageError)
 
@@ -54,7 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "docs/file-formats.md.")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
-    for group in (static, transient, aero):
+    for group in (static, transient, aero, campaign):
         _COMMANDS.update(group.add_parsers(sub))
     return p
 

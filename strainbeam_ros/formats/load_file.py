@@ -50,10 +50,11 @@ def load_loads(path, model: Model) -> LoadSet:
     return _build_loads(data, model, Checker(str(path), lines))
 
 
-def loads_from_dict(data, model: Model, source: str = "<dict>") -> LoadSet:
+def loads_from_dict(data, model: Model, source: str = "<dict>", lines: dict = None) -> LoadSet:
     """Validate loads given as plain Python data (the parsed YAML
-    structure); ``source`` names it in error messages."""
-    return _build_loads(data, model, Checker(source))
+    structure); ``source`` names it in error messages, ``lines`` (key path
+    -> line, from read_yaml) adds the line numbers of its file."""
+    return _build_loads(data, model, Checker(source, lines))
 
 
 def parse_signal(data, path: str = "signal", source: str = "<dict>") -> Signal:

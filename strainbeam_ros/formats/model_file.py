@@ -87,11 +87,12 @@ def load_model(path) -> Model:
     return _build_model(data, Checker(str(path), lines))
 
 
-def model_from_dict(data, source: str = "<dict>") -> Model:
+def model_from_dict(data, source: str = "<dict>", lines: dict = None) -> Model:
     """Validate and index a model given as plain Python data (the parsed
     YAML structure: dicts, lists, numbers, strings); ``source`` names it in
-    error messages."""
-    return _build_model(data, Checker(source))
+    error messages, ``lines`` (key path -> line, from read_yaml) adds the
+    line numbers of the file it was read from."""
+    return _build_model(data, Checker(source, lines))
 
 
 def _build_model(data, ck: Checker) -> Model:

@@ -102,7 +102,7 @@ def _fmt(v):
     if isinstance(v, int):
         return str(v)
     if isinstance(v, float):
-        return repr(v) if not v.is_integer() or abs(v) >= 1e16 else repr(v)
+        return repr(v)          # round-trips: the id names the exact value
     if isinstance(v, str) and re.fullmatch(r"[A-Za-z0-9_.+-]+", v):
         return v
     return None
@@ -273,10 +273,17 @@ def validate_cases(camp, cases, keep_going=False):
                 bad[c.id] = cache[key]
             continue
         try:
-            build_case(camp, c, (mdoc, ldoc))
-            cache[key] = None
+            model, _ = build_case(camp, c, (mdoc, ldoc))
         except ModelError as exc:
             if not keep_going:
                 raise
             cache[key] = bad[c.id] = str(exc)
+            continue
+        cache[key] = None
+        if camp.analysis["type"] != "flutter":
+            from .quantities import Probe
+            try:                        # the kept stations and gauges exist: always an error
+                Probe(model, camp.stations, camp.gauges, camp.source)
+            except ModelError as exc:
+                raise camp.checker().relocate(exc) from None
     return bad

@@ -13,7 +13,11 @@
     root_wrench, virtual imu, markers with lift, diagnostics); the
     players load_player and motion_player; and an optional rerun mirror,
     which needs the pip package rerun-sdk (not a rosdep key:
-    pip install "rerun-sdk==0.41.*").
+    pip install "rerun-sdk==0.41.*").  The load campaigns (strainbeam
+    campaign / envelope) need dask.distributed, pyarrow and matplotlib:
+    pip install "dask[distributed]" pyarrow matplotlib (Ubuntu 24.04 also
+    packages python3-dask and python3-distributed, 2022.12; pyarrow only
+    from pip); they are optional and not declared as rosdep keys.
   </description>
   <maintainer email="maintainers@users.noreply.strainbeamros.example">Strainbeamros maintainers</maintainer>
   <license file="LICENSE">Apache-2.0</license>

@@ -32,6 +32,8 @@ setup(
     install_requires=["numpy", "scipy", "numba>=0.58", "PyYAML"],
     extras_require={
         "rerun": ["rerun-sdk==0.41.*", "pyarrow"],
+        # strainbeam campaign / envelope (docs/campaigns.md)
+        "campaign": ["dask[distributed]", "pyarrow", "matplotlib", "bokeh>=3.1"],
         "test": ["pytest"],
     },
     zip_safe=False,

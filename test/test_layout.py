@@ -33,7 +33,8 @@ ALLOWED = {
     "formats": {"errors", "beam"},
     "viz": {"errors", "beam"},
     "node": {"errors", "beam", "formats", "viz", "resources"},
-    "cli": {"errors", "beam", "formats", "resources", "__version__"},
+    "cli": {"errors", "beam", "formats", "resources", "campaign", "__version__"},
+    "campaign": {"errors", "beam", "formats"},
 }
 #: third-party packages a layer must never import, at any depth
 FORBIDDEN = {
@@ -41,6 +42,7 @@ FORBIDDEN = {
     "formats": {"rclpy", "rerun"},
     "viz": {"rclpy"},
     "cli": {"rclpy", "rerun"},
+    "campaign": {"rclpy", "rerun"},
 }
 
 
@@ -94,7 +96,7 @@ def test_every_module_is_in_a_layer():
     top = sorted(p.name for p in PKG.glob("*.py"))
     assert top == ["__init__.py", "__main__.py", "errors.py", "resources.py"]
     assert sorted(p.name for p in PKG.iterdir() if p.is_dir() and p.name != "__pycache__") == \
-        ["beam", "cli", "formats", "node", "viz"]
+        ["beam", "campaign", "cli", "formats", "node", "viz"]
 
 
 def _loaded_after_import(modules):

@@ -63,11 +63,21 @@ def local_cluster(workers: int, dashboard="127.0.0.1:8787", host="127.0.0.1"):
                             silence_logs=40)
 
 
-def _warm(_=None):
-    """Import the solver (numba kernels from their cache) in a worker."""
+def _warm(camp=None, case=None):
+    """Import the solver in a worker and run a short version of a case
+    (numba loads each compiled kernel from its cache on its first call):
+    the first case a worker runs then costs what the others do."""
     os.environ.update(THREAD_ENV)
+    import copy
     from . import runner
     runner._library()
+    if camp is not None and camp.analysis["type"] in ("static", "transient"):
+        c = copy.copy(camp)
+        c.series = False
+        if camp.analysis["type"] == "transient":
+            c.analysis = dict(camp.analysis, duration=min(camp.analysis["duration"],
+                                                          2 * camp.analysis["dt"]))
+        runner.run_case_safe(c, case)        # a failure shows in the real run
     return os.getpid()
 
 
@@ -147,7 +157,7 @@ def _run_dask(camp, todo, record, scheduler, workers, dashboard, client, on_star
             else client.scheduler_info()
         dash = client.dashboard_link if dashboard is not None else ""
         try:
-            client.run(_warm)
+            client.run(_warm, camp, todo[0])
         except Exception:          # a worker without the package fails its tasks visibly
             pass
         if on_start:

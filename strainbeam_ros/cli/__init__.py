@@ -1,7 +1,8 @@
 """The ``strainbeam`` command line (also ``python -m strainbeam_ros``).
 
 One module per group of subcommands (``static.py``: static, modes;
-``transient.py``; ``aero.py``: flutter, linearize); ``_common.py`` holds the
+``transient.py``; ``aero.py``: flutter, linearize; ``campaign.py``: campaign,
+envelope); ``_common.py`` holds the
 parser, argument types and output helpers they share.
 
 Subcommands::
@@ -13,6 +14,9 @@ Subcommands::
     strainbeam flutter   MODEL [--loads LOADS] --speeds V0:V1:dV [--json]
     strainbeam linearize MODEL [--loads LOADS] [--speed V] [--inputs ...] [--outputs ...]
                          --out ss.npz|ss.mat
+    strainbeam campaign  CAMPAIGN --out DIR [--scheduler ADDR | --workers N | --serial]
+                         [--resume] [--keep-going]      (docs/campaigns.md)
+    strainbeam envelope  DIR [--station S] [--pairs My:Mx,...]
 
 All positions and axes are in the model's body frame B [m]; strains are per
 element ``[eps_x, k_x, k_y, k_z]`` [-, 1/m, 1/m, 1/m].  A load file's ``body_motion``

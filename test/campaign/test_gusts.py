@@ -94,3 +94,41 @@ def test_turbulence_seed_from_the_case_id(tmp_path):
     assert seeds == [apply_case(camp, c)[1]["gusts"][0]["seed"] for c in cases]
     camp.turbulence_seed = "file"
     assert apply_case(camp, cases[0])[1]["gusts"][0]["seed"] == 7
+
+
+def test_flutter_campaign_equals_flutter_sweep(tmp_path):
+    """A flutter sweep over two torsional stiffness variants of the HALE
+    wing equals beam.flutter.flutter_sweep called on the same models."""
+    import copy
+    from strainbeam_ros.beam.flutter import flutter_sweep
+    from strainbeam_ros.campaign.driver import run_campaign
+    from strainbeam_ros.campaign.store import read_results
+    from strainbeam_ros.formats.checker import read_yaml
+    from strainbeam_ros.formats.model_file import model_from_dict
+
+    doc = {"model": str(CONFIG / "hale_wing_aero.yaml"),
+           "analysis": {"type": "flutter", "speeds": [28.0, 36.0], "refine": False},
+           "matrix": {"GJ": {"path": "model.members[0].section.stiffness.GJ",
+                             "values": [1.0e4, 1.5e4]}},
+           # 4 elements (and strips): a coarse wing, cheap linearizations
+           "cases": [], "discrete_gust": None}
+    del doc["cases"], doc["discrete_gust"]
+    doc["matrix"]["n"] = {"path": "model.members[0].elements", "values": [4]}
+    (tmp_path / "f.yaml").write_text(yaml.safe_dump(doc))
+    s = run_campaign(load_campaign(tmp_path / "f.yaml"), tmp_path / "out", engine="serial")
+    assert s.ok == 2
+    res = read_results(tmp_path / "out")
+    base, _ = read_yaml(CONFIG / "hale_wing_aero.yaml")
+    for i, GJ in enumerate(res["GJ"]):
+        m = copy.deepcopy(base)
+        m["members"][0]["section"]["stiffness"]["GJ"] = GJ
+        m["members"][0]["elements"] = 4
+        ref = flutter_sweep(model_from_dict(m), [28.0, 36.0], refine=False)
+        got = res["flutter.speed.max"][i]
+        if ref.flutter_speed is None:
+            assert math.isnan(got)
+        else:
+            assert got == ref.flutter_speed
+    # the stiffer wing flutters later (or not in the sweep)
+    f = res["flutter.speed.max"]
+    assert not math.isnan(f[0]) and (math.isnan(f[1]) or f[1] > f[0])

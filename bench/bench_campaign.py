@@ -65,6 +65,7 @@ def write_campaign(tmp, duration, n_cases, dt=0.001, series=False):
 
 
 def write_static(tmp, n_cases):
+    """A static campaign of n_cases tip forces on the Table 1 cantilever."""
     loads = {"point_loads": [{"station": "tip", "force": [0.0, 5.0, 1.0]}]}
     with open(os.path.join(tmp, "sloads.yaml"), "w") as fh:
         yaml.safe_dump(loads, fh)
@@ -134,6 +135,11 @@ def main():
         tc = case_time(camp)
         print(f"case: Table 1 cantilever, 20 elements, dt 1 ms, {duration:g} s simulated: "
               f"{tc:.3f} s in this process (median of 3)")
+        t0 = time.monotonic()
+        run_campaign(camp, os.path.join(tmp, "serial"), engine="serial")
+        t_serial = (time.monotonic() - t0) / args.cases
+        print(f"serial engine (this process, with the journal and Parquet writes): "
+              f"{t_serial:.3f} s per case, {3600 / t_serial:.0f} cases/h")
         print(f"{'engine':<24} {'cases':>5} {'start s':>8} {'wall s':>8} {'cases/h':>9} "
               f"{'overhead/case':>14}")
         for label, w in (("LocalCluster 1 worker", 1), ("LocalCluster 2 workers", 2),
@@ -147,13 +153,17 @@ def main():
             print(f"{label:<24} {args.cases:>5} {start:8.1f} {wall:8.2f} "
                   f"{3600 * args.cases / wall:9.0f} {over:8.3f} s ({100 * over / tc:4.1f} %)"
                   f"   case in the worker: {statistics.mean(ws):.3f} s")
-        # the fixed cost of a case: 40 static cases of a few ms on one worker
-        st = write_static(tmp, 40)
-        ts = case_time(st, 5)
+        # the fixed cost of a case: 100 static cases of a few ms, serial engine
+        # and one Dask worker back to back
+        st = write_static(tmp, 100)
+        t0 = time.monotonic()
+        run_campaign(st, os.path.join(tmp, "static_serial"), engine="serial")
+        ts = (time.monotonic() - t0) / 100
         s, wall, start = timed_run(st, os.path.join(tmp, "static"), 1)
-        print(f"fixed cost: 40 static cases of {1e3 * ts:.1f} ms on 1 worker in {wall:.2f} s: "
-              f"{1e3 * (wall / 40 - ts):.1f} ms per case beyond the case itself "
-              f"({100 * (wall / 40 - ts) / 1.0:.2f} % of a 1 s case)")
+        print(f"fixed cost: 100 static cases, serial engine {1e3 * ts:.1f} ms per case, "
+              f"1 Dask worker {1e3 * wall / 100:.1f} ms per case: Dask adds "
+              f"{1e3 * (wall / 100 - ts):.1f} ms per case "
+              f"({100 * (wall / 100 - ts) / 1.0:.2f} % of a 1 s case)")
         if args.long:
             short = write_campaign(tmp, 0.02, args.long)
             samples = []

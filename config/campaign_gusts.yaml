@@ -8,9 +8,10 @@
 # sized for transport aircraft; this 32 m span, 25 m/s HALE wing takes a
 # flight profile alleviation factor F_g = 0.1 here to stay within
 # moderate gust angles (U_ds = 0.64 m/s EAS at H = 107 m, 2.4 m/s true at
-# the model's 20 km density).  Run (about 2 min on 2 cores):
+# the model's 20 km density).  Run (about 1 min on 2 cores):
 #   strainbeam campaign config/campaign_gusts.yaml --out /tmp/gusts --workers 2
-#   strainbeam envelope /tmp/gusts --station root.wing --pairs my:mx,my:mz
+#   strainbeam envelope /tmp/gusts --station root.wing --pairs mx:my,mx:mz
+# (the wing spans along body -y: root mx is its bending moment, my its torsion)
 # Format: docs/campaigns.md.
 name: hale_discrete_gusts
 model: hale_wing_flight.yaml

@@ -177,8 +177,20 @@ def potato_plot(out, results, qa, qb, png, title=None) -> dict:
     for k in hull:
         if who[k] not in critical:
             critical.append(who[k])
-        ax.annotate(who[k], (a[k], b[k]), fontsize=7, xytext=(4, 4),
-                    textcoords="offset points", color="crimson")
+    # one label per critical case, at its hull vertex farthest from the
+    # centroid (in axes scaled by the cloud's spread), pushed outwards
+    span = np.array([np.ptp(a) or 1.0, np.ptp(b) or 1.0])
+    centre = np.array([a[hull].mean(), b[hull].mean()])
+    for cid in critical:
+        ks = [k for k in hull if who[k] == cid]
+        d = [np.hypot(*((np.array([a[k], b[k]]) - centre) / span)) for k in ks]
+        k = ks[int(np.argmax(d))]
+        u = (np.array([a[k], b[k]]) - centre) / span
+        u = u / (np.linalg.norm(u) or 1.0)
+        ax.annotate(cid, (a[k], b[k]), fontsize=7, xytext=(14 * u[0], 14 * u[1]),
+                    textcoords="offset points", color="crimson",
+                    ha="left" if u[0] >= 0 else "right", va="bottom" if u[1] >= 0 else "top",
+                    arrowprops=dict(arrowstyle="-", color="crimson", lw=0.5))
     ua = _UNITS.get(qa.rsplit(".", 1)[1], "")
     ub = _UNITS.get(qb.rsplit(".", 1)[1], "")
     ax.set_xlabel(f"{qa} [{ua}]")
@@ -187,7 +199,7 @@ def potato_plot(out, results, qa, qb, png, title=None) -> dict:
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
-    fig.savefig(png)
+    fig.savefig(png, bbox_inches="tight")   # the outer labels too
     plt.close(fig)
     return {"png": png, "points": len(a),
             "hull": [(float(a[k]), float(b[k]), who[k]) for k in hull],

@@ -163,7 +163,7 @@ def test_worker_killed_mid_campaign(tmp_path, client):
     client.wait_for_workers(2, timeout=120)       # the nanny restarted it
 
 
-def test_driver_killed_and_resumed(tmp_path):
+def test_driver_killed_and_resumed(tmp_path, capsys):
     """Kill the CLI (driver and its LocalCluster, one process group) after
     some cases finished; --resume finishes the rest; each case once."""
     cfile = transient_campaign(tmp_path, n=6, duration=1.0, dt=0.005,
@@ -182,20 +182,19 @@ def test_driver_killed_and_resumed(tmp_path):
                 break
             time.sleep(0.05)
         assert p.poll() is None, p.communicate()
-        os.killpg(p.pid, signal.SIGKILL)
     finally:
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGKILL)
+        try:
+            os.killpg(p.pid, signal.SIGKILL)      # (again, if an assertion came first)
+        except ProcessLookupError:
+            pass
         p.communicate()
     first = journal_counts(out)
     assert 3 <= len(first) < 12
-    r = subprocess.run(cmd + ["--serial"], env=child_env(), cwd=REPO, capture_output=True,
-                       text=True, timeout=120)
-    assert r.returncode == 2 and "--resume" in r.stderr          # refuses to overwrite
-    r = subprocess.run(cmd + ["--serial", "--resume"], env=child_env(), cwd=REPO,
-                       capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr
-    assert f"{len(first)} already done" in r.stdout
+    # the second run in this process (the kill was the subprocess's)
+    args = ["campaign", str(cfile), "--out", str(out), "--quiet", "--serial"]
+    assert main(args) == 2 and "--resume" in capsys.readouterr().err   # no overwrite
+    assert main(args + ["--resume"]) == 0
+    assert f"{len(first)} already done" in capsys.readouterr().out
     counts = journal_counts(out)
     assert len(counts) == 12 and set(counts.values()) == {1}
     run_campaign(load_campaign(cfile), tmp_path / "ref", engine="serial")
@@ -309,3 +308,18 @@ def test_unknown_station_and_bad_analysis(tmp_path, capsys):
     def m2(d):
         d["analysis"] = {"type": "transient", "dt": 0.01}
     _bad(tmp_path, capsys, m2, "analysis.duration", "missing required key")
+
+
+def test_cli_on_an_existing_scheduler(tmp_path, client, capsys):
+    """--scheduler ADDRESS: the campaign runs on a cluster it did not
+    start (here the module's LocalCluster, by its address)."""
+    cfile = transient_campaign(tmp_path, forces=(1.0,), series=False)
+    addr = client.scheduler.address
+    code = main(["campaign", str(cfile), "--out", str(tmp_path / "out"), "--scheduler", addr,
+                 "--quiet"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    assert f"Dask scheduler {addr}, 2 workers" in out
+    assert "2 cases: 0 already done, 2 ok and 0 failed" in out
+    res = table(tmp_path / "out")
+    assert set(res["worker"]) <= set(client.scheduler_info()["workers"])

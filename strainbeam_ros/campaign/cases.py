@@ -268,9 +268,7 @@ def validate_cases(camp, cases, keep_going=False):
     for c in cases:
         mdoc, ldoc = apply_case(camp, c)       # path errors: raised
         key = json.dumps([mdoc, ldoc], sort_keys=True, default=str)
-        if key in cache:
-            if cache[key] is not None:
-                bad[c.id] = cache[key]
+        if key in cache and cache[key] is None:     # the same documents built already
             continue
         try:
             model, _ = build_case(camp, c, (mdoc, ldoc))

@@ -58,9 +58,11 @@ def local_cluster(workers: int, dashboard="127.0.0.1:8787", host="127.0.0.1"):
     with dask.config.set({"distributed.nanny.pre-spawn-environ":
                           {**dask.config.get("distributed.nanny.pre-spawn-environ", {}),
                            **env}}):
+        # pre-spawn: set before the worker process starts (before numpy loads);
+        # env: kept by the nanny for the workers it restarts
         return LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
                             host=host, dashboard_address=dashboard, scheduler_port=0,
-                            silence_logs=40)
+                            silence_logs=40, env=env)
 
 
 def _warm(camp=None, case=None):

@@ -110,6 +110,10 @@ def test_campaign_equals_library_case_by_case(tmp_path, client):
     res, ref = table(tmp_path / "dask"), table(tmp_path / "serial")
     assert_same_results(res, ref)
     assert len(set(res["worker"])) == 2          # both workers took cases
+    envs = client.run(lambda: [os.environ.get(k) for k in ("OMP_NUM_THREADS",
+                                                          "OPENBLAS_NUM_THREADS",
+                                                          "MKL_NUM_THREADS")])
+    assert all(v == ["1", "1", "1"] for v in envs.values())     # one BLAS thread
 
     base = yaml.safe_load((tmp_path / "wing.yaml").read_text())
     for i, cid in enumerate(res["case"]):
@@ -161,6 +165,8 @@ def test_worker_killed_mid_campaign(tmp_path, client):
     run_campaign(camp, tmp_path / "ref", engine="serial")
     assert_same_results(table(tmp_path / "killed"), table(tmp_path / "ref"))
     client.wait_for_workers(2, timeout=120)       # the nanny restarted it
+    # ... with the one-thread BLAS environment
+    assert set(client.run(lambda: os.environ.get("OPENBLAS_NUM_THREADS")).values()) == {"1"}
 
 
 def test_driver_killed_and_resumed(tmp_path, capsys):

@@ -101,9 +101,7 @@ def test_every_module_is_in_a_layer():
     top = sorted(p.name for p in PKG.glob("*.py"))
     assert top == ["__init__.py", "__main__.py", "errors.py", "resources.py"]
     assert sorted(p.name for p in PKG.iterdir() if p.is_dir() and p.name != "__pycache__") == \
-    "node": {"errors", "beam", "aero", "formats", "viz", "resources"},
-    "cli": {"errors", "beam", "aero", "formats", "resources", "campaign", "__version__"},
-    "campaign": {"errors", "beam", "aero", "formats"},
+        ["aero", "beam", "campaign", "cli", "formats", "node", "viz"]
 
 
 def _loaded_after_import(modules):

@@ -12,7 +12,7 @@ Stations and their quantities (docs/campaigns.md, "Results"):
   at a shared node, as the gauges are read).  The strain-based beam has no
   shear strain, so there are no section shear forces.
 * named stations also ``x y z``: position in B [m].
-* gauges: ``<gauge>.strain``, the surface strain [-] (beam/sensors.py).
+* gauges: ``<gauge>.strain``, the surface strain [-] (beam/outputs.py).
 
 Column names are ``<station>.<quantity>``.
 """
@@ -97,7 +97,7 @@ class Probe:
                 rows += list(R)
                 lin_names += [f"{s}.{c}" for c in SECTION]
         if gauges:
-            from ..beam.sensors import gauge_matrix
+            from ..beam.outputs import gauge_matrix
             sel = [g for g in model.gauges if g.name in gauges]
             G = gauge_matrix(model, sel)
             rows += list(G)

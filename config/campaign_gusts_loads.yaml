@@ -1,4 +1,4 @@
-# Load file of config/campaign_gusts.yaml: one vertical 1-cosine gust whose
+# Load file of config/campaign_gusts.yaml (model config/hale_wing_flight.yaml): one vertical 1-cosine gust whose
 # length and amplitude the campaign's discrete_gust block sets per case
 # (CS-25.341(a) formula, docs/campaigns.md); the values here are
 # placeholders.  The gust front passes the wing root at t = 0.5 s.

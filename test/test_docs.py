@@ -112,6 +112,14 @@ def test_config_file_loads(name):
         model = load_model(path)
         assert model.n_elements > 0
         return
+    if "analysis" in data and ("matrix" in data or "cases" in data):
+        from strainbeam_ros.campaign.cases import expand_cases, validate_cases
+        from strainbeam_ros.campaign.spec import load_campaign
+        camp = load_campaign(path)             # a campaign file (docs/campaigns.md)
+        cases = expand_cases(camp)
+        assert cases
+        validate_cases(camp, cases)
+        return
     ros = [v for v in data.values() if isinstance(v, dict) and "ros__parameters" in v]
     if ros:
         from strainbeam_ros.node import params

@@ -63,7 +63,7 @@ class TimeHistogram:
 class Window:
     """One report window: started at clock time ``t0`` [s] and simulated
     time ``sim0`` [s]; its ticks, the sum and max of their step times [s],
-    its overruns and skipped ticks."""
+    its overruns and skipped ticks; the largest lag of its ticks [s]."""
 
     t0: float
     sim0: float
@@ -72,6 +72,7 @@ class Window:
     step_max: float = 0.0
     overruns: int = 0
     skipped: int = 0
+    lag_max: float = 0.0
 
 
 def diagnostics_values(sim, now: float, rerun_dropped: int = 0) -> dict:
@@ -109,18 +110,48 @@ def diagnostics_values(sim, now: float, rerun_dropped: int = 0) -> dict:
         "active_nodal_loads": len(sim._nodal_point_loads()),
         "air_velocity_held": "freestream" in sim.inputs["air"],
         "active_flaps": len(sim.inputs["flaps"]),
+        # lag and lockstep (docs/node.md "Diagnostics", "Lockstep with a flight stack")
+        "lag_s": sim.lag_s,
+        "lag_max_s": w.lag_max,
+        "input_stamp": 0.0 if sim.tick_input_ns is None else sim.tick_input_ns * 1e-9,
+        "input_age_s": -1.0 if sim.input_age_s is None else sim.input_age_s,
+        "lockstep": sim.lockstep,
+        "lockstep_samples": sim.lockstep_samples,
+        "lockstep_silence_s": sim.lockstep_silence(now) if sim.lockstep else 0.0,
+        "lockstep_stamp_gaps": sim.lockstep_stamp_gaps,
+        "tentative_steps": sim.tentative_steps,
+        "tentative_failures": sim.tentative_failures,
     }
 
 
-def report_level(window: Window, solver_error: str, new_rejects: int, paused: bool):
+def report_level(window: Window, solver_error: str, new_rejects: int, paused: bool,
+                 lag: float = 0.0, period: float = float("inf"),
+                 lag_error: float = float("inf"), clock: str = "wall",
+                 silence: float = None, silence_timeout: float = 0.0):
     """``(level, message)`` of a report window: ERROR while a solver
-    failure is held; WARN for overruns or skipped ticks, else for messages
-    rejected in the window; else OK (``paused`` or ``running``)."""
+    failure is held, or when the last tick's outputs were more than
+    ``lag_error`` [s] behind the driving ``clock`` (its name for the
+    message); WARN for overruns or skipped ticks, for a lag above one tick
+    ``period`` [s], for a lockstep flight stack silent for ``silence`` [s]
+    > ``silence_timeout`` (> 0), else for messages rejected in the window;
+    else OK (``paused`` or ``running``).  The lag counts only while
+    running (a paused node is deliberately behind)."""
     if solver_error:
         return "ERROR", "solver failure, holding the last good state: " + solver_error[:200]
+    lagging = not paused and lag > period * (1.0 + 1e-9)
+    if lagging and lag > lag_error:
+        return "ERROR", (f"outputs {lag:.3f} s behind the {clock} clock (more than "
+                         f"lag_error_s {lag_error:g} s): the node cannot follow it")
     if window.overruns or window.skipped:
         return "WARN", (f"{window.overruns} tick overrun(s), {window.skipped} skipped "
-                        "tick(s) in the last second")
+                        "tick(s) in the last second"
+                        + (f"; outputs {lag:.3f} s behind the {clock} clock" if lagging
+                           else ""))
+    if lagging:
+        return "WARN", f"outputs {lag:.3f} s behind the {clock} clock (more than one tick)"
+    if silence is not None and silence_timeout > 0.0 and silence > silence_timeout:
+        return "WARN", (f"lockstep: no body_imu sample for {silence:.1f} s (lockstep_timeout "
+                        f"{silence_timeout:g} s): the flight stack is silent")
     if new_rejects:
         return "WARN", f"{new_rejects} message(s) rejected in the last second"
     return "OK", "paused" if paused else "running"

@@ -30,7 +30,9 @@ class TickOutput:
     z, w (IMU frame in the world of the held body attitude) or None when no
     attitude is held.  lift: on marker ticks of a model with ``aero``, the
     strips' positions (n, 3) [m] and air force per unit span (n, 3) [N/m],
-    body frame; else None."""
+    body frame; else None.  input_stamp_ns: the stamp [ns] of the body_imu
+    sample the tick held (its motion gave these outputs), None when none
+    was held (docs/node.md "Output stamps")."""
 
     t: float
     H: np.ndarray
@@ -50,3 +52,4 @@ class TickOutput:
     imu_angular_velocity: np.ndarray = None
     imu_orientation: Optional[np.ndarray] = None
     lift: Optional[tuple] = None
+    input_stamp_ns: Optional[int] = None

@@ -33,6 +33,10 @@ EXECUTORS = ("single", "events")
 #: body_axes values: REP-103 FLU (x forward, y left, z up) or FRD (x
 #: forward, y right, z down: PX4, ArduPilot)
 BODY_AXES = ("FLU", "FRD")
+#: lockstep_topic values: '' (off: the timer drives the ticks) or the
+#: body-motion input whose every sample drives one tick (docs/node.md
+#: "Lockstep with a flight stack")
+LOCKSTEP_TOPICS = ("", "body_imu")
 
 
 class StartupError(Exception):
@@ -118,6 +122,13 @@ def _body_axes(v):
 def _executor(v):
     if v not in EXECUTORS:
         return f"must be one of {', '.join(EXECUTORS)}, got '{v}'"
+    return None
+
+
+def _lockstep_topic(v):
+    if v not in LOCKSTEP_TOPICS:
+        return (f"must be one of '', {', '.join(t for t in LOCKSTEP_TOPICS if t)} "
+                f"('' = off), got '{v}'")
     return None
 
 
@@ -248,6 +259,22 @@ TABLE = [
     Param("max_specific_force", 500.0,
           "Largest accepted |specific force| on body_imu [m/s^2] (about 50 g).", True,
           lo=0.0, hi=INF, lo_open=True),
+    # lockstep and lag (docs/node.md, "Lockstep with a flight stack", "Diagnostics")
+    Param("lockstep_topic", "",
+          "Lockstep with a flight stack: '' (off: the timer drives the ticks) or body_imu "
+          "(every body_imu sample is the body state of the next tick: the node advances "
+          "exactly 1/rate_hz per sample, publishes that tick's outputs stamped with the "
+          "sample's stamp plus 1/rate_hz and waits for the next; the subscription is "
+          "reliable and keeps every sample; no timer, no wall-clock or /clock dependence).",
+          False, check=_lockstep_topic),
+    Param("lockstep_timeout", 1.0,
+          "Lockstep: seconds (wall clock) without a sample after which diagnostics report "
+          "the flight stack as silent (WARN; the node keeps serving and never blocks); "
+          "0 disables the report.", True, lo=0.0, hi=INF),
+    Param("lag_error_s", 1.0,
+          "Diagnostics go ERROR when the outputs' time is more than this many seconds "
+          "behind the clock that drives the node (wall clock, or /clock under "
+          "use_sim_time); WARN above one tick.", True, lo=0.0, hi=INF, lo_open=True),
     # real-time headroom (docs/node.md, "Timing")
     Param("executor", "single",
           "Executor that spins the node: single (rclpy's SingleThreadedExecutor) or events "
@@ -297,6 +324,9 @@ def validate(values: dict) -> list:
     if _finite(rate) and _finite(dt) and rate > 0 and dt > 0 and 1.0 / (rate * dt) > MAX_SUBSTEPS:
         errors.append(f"dt: {dt:g} s makes {math.ceil(1.0 / (rate * dt))} solver steps per "
                       f"tick at rate_hz {rate:g}; at most {MAX_SUBSTEPS} (raise dt or rate_hz)")
+    if values.get("lockstep_topic") and values.get("publish_clock"):
+        errors.append("lockstep_topic: lockstep follows the flight stack's samples; it "
+                      "cannot also publish /clock (publish_clock: false)")
     rtf = values.get("realtime_factor", 1.0)
     if _finite(rtf) and rtf > 1.0 and not values.get("publish_clock"):
         errors.append(f"realtime_factor: {rtf:g} > 1 needs publish_clock: true "

@@ -63,6 +63,7 @@ from . import flight
 from .drive import StepperDrive
 from .diagnostics import (Report, TimeHistogram, Window, diagnostics_values, report_level,
                           summary_line)
+from .lockstep import LockstepCore
 from .inputs import (REJECT_KINDS, HeldInputs, Rejected, Wrench, check_air_vector,
                      check_airspeed, check_body_accel, check_body_imu, check_flap,
                      check_nodal_loads, check_wrench)
@@ -77,7 +78,7 @@ def _python_log(level, text, throttle=False):
 
 
 # ---------------------------------------------------------------- the core
-class WingSim(StepperDrive):
+class WingSim(StepperDrive, LockstepCore):
     """The simulation driven tick by tick.  See the module docstring.
 
     model: a Model; params: a complete, valid parameter dict (the node's
@@ -167,6 +168,7 @@ class WingSim(StepperDrive):
         self.last_violation = 0.0
         self.last_substeps = 0
         self.started = self.clock()
+        self._init_lockstep()
         self._last_tick_at = None
         self._epoch_ns = None
         self._markers_next = 0
@@ -343,14 +345,16 @@ class WingSim(StepperDrive):
 
     def receive_body_imu(self, angular_velocity, specific_force, frame: str = "",
                          orientation=None, stamp: float = 0.0,
-                         now: float = None) -> Optional[str]:
+                         now: float = None, stamp_ns: int = None) -> Optional[str]:
         """A ``body_imu`` message: angular velocity [rad/s] and specific
         force [m/s^2] (IMU convention: +9.81 up at rest) in the ``body_axes``
         parameter's axes, ``header.frame_id`` (empty, ``frame_id``, or with
         FRD also ``<frame_id>_frd``), the attitude (x, y, z, w) or None
         (orientation_covariance[0] == -1), its header stamp [s] (0: none,
         the receive clock is used).  Held until replaced or
-        ``body_motion_timeout``.  Returns None or the reason it was rejected
+        ``body_motion_timeout``.  ``stamp_ns``: the same stamp in integer
+        nanoseconds (exact; echoed as the tick's input stamp), None: from
+        ``stamp``.  Returns None or the reason it was rejected
         (counted; checks: :func:`~strainbeam_ros.node.inputs.check_body_imu`)."""
         axes = self.p["body_axes"]
         try:
@@ -370,6 +374,8 @@ class WingSim(StepperDrive):
             alpha = alpha * (amax / an)
         self.body_motion.put("imu", flight.BodySample(w, f, q, t, alpha), now,
                              same=lambda a, b: False)
+        self.body_stamp_ns = (int(stamp_ns) if stamp_ns is not None
+                              else int(round(stamp * 1e9)) if stamp else None)
         return None
 
     def receive_body_accel(self, angular_acceleration, frame: str = "",
@@ -478,15 +484,23 @@ class WingSim(StepperDrive):
         """Simulated time ``t`` on the stamp clock: epoch + t, with the
         epoch moved back whenever that would be ahead of the clock (a late
         first tick; skipped ticks never move it forward), so stamps never
-        run ahead of the clock and never go back.  With ``publish_clock``:
-        t from 0 (the /clock the node itself publishes)."""
+        run ahead of the clock and never go back; after ticks held (paused,
+        a solver failure) the first tick that advances starts the epoch
+        afresh, so a deliberate hold is not lag.  With ``publish_clock``:
+        t from 0 (the /clock the node itself publishes).  In lockstep: the
+        sample's stamp plus one tick.  Records the lag (clock - stamp)."""
+        if self.lockstep and self._ls_out_ns is not None:
+            self._lag_ns = 0          # driven by the samples (docs/node.md)
+            return self._ls_out_ns
         t_ns = int(round(t * 1e9))
         if self.p["publish_clock"]:
             self._epoch_ns = 0
+            self._lag_ns = 0
         else:
             cand = int(self.stamp_clock()) - t_ns
             if self._epoch_ns is None or cand < self._epoch_ns:
                 self._epoch_ns = cand
+            self._lag_ns = cand - self._epoch_ns
         return self._epoch_ns + t_ns
 
     # ------------------------------------------------------------ tick
@@ -499,7 +513,8 @@ class WingSim(StepperDrive):
         towards an overrun).  ``now``: the core's clock at the tick's start
         (default: read it).  Returns the outputs."""
         now = self.clock() if now is None else now
-        timed = not self.p["use_sim_time"]     # an external clock sets its own pace
+        # an external clock, or the samples in lockstep, set their own pace
+        timed = not self.p["use_sim_time"] and not self.lockstep
         period_wall = self.timer_period()
         if self._last_tick_at is not None and timed:
             missed = int((now - self._last_tick_at) / period_wall + 0.5) - 1
@@ -508,20 +523,28 @@ class WingSim(StepperDrive):
                 self._window.skipped += missed
         self._last_tick_at = now
         self.apply_inputs(now)
+        self.tick_input_ns = self.body_stamp_ns if "imu" in self.body_motion else None
         step_time = 0.0
         advanced = 0.0
         # after a failure: retry only with changed inputs, and at most once
         # per RETRY_INTERVAL_S (a failing retry costs up to 31 substeps; a
         # load stream changing every tick must not turn the node into one
-        # long retry)
-        blocked = bool(self.solver_error) and (
+        # long retry); in lockstep every sample is a retry (deterministic)
+        blocked = bool(self.solver_error) and not self.lockstep and (
             self._failed_version == self.inputs_version
             or now - self._failed_at < RETRY_INTERVAL_S)
         stepped = not self.paused and not blocked
         if stepped:
             step_time, advanced = self._advance(now)
+        if advanced <= 0.0:
+            self._held_stamps = True
+        elif self._held_stamps:           # resumed: the stamps follow the clock again
+            self._held_stamps = False
+            if not self.lockstep:
+                self._epoch_ns = None
         out = self.outputs()
         out.advanced = advanced
+        self.note_lag(out)
         if publish is not None:
             publish(out)
         self.ticks += 1
@@ -543,9 +566,7 @@ class WingSim(StepperDrive):
         return out
 
     def _advance(self, now):
-        period = 1.0 / self.p["rate_hz"]
-        n = max(1, math.ceil(period / self.p["dt"] - 1e-9))
-        h = period / n
+        n, h = self.substeps()
         tr = self.transient
         t0 = self.clock()
         t_before = self.t
@@ -631,7 +652,7 @@ class WingSim(StepperDrive):
             markers_due=due, point_loads=pl,
             distributed_loads=[(k, w.force, w.follower)
                                for k, w in self.distributed_loads.items()],
-            advanced=0.0, tick=self.ticks)
+            advanced=0.0, tick=self.ticks, input_stamp_ns=self.tick_input_ns)
         if due and self.aero is not None and self.wants("lift"):
             out.lift = self.lift_distribution(H)
         r = self.current_readings()
@@ -731,7 +752,11 @@ class WingSim(StepperDrive):
         vals = self.diagnostics(now, rerun_dropped)
         new_rejects = self.rejected - self._reported_rejected
         self._reported_rejected = self.rejected
-        level, msg = report_level(self._window, self.solver_error, new_rejects, self.paused)
+        level, msg = report_level(
+            self._window, self.solver_error, new_rejects, self.paused, lag=self.lag_s,
+            period=1.0 / self.p["rate_hz"], lag_error=self.p["lag_error_s"],
+            clock="/clock" if self.p["use_sim_time"] else "wall",
+            silence=self.lockstep_silence(now), silence_timeout=self.p["lockstep_timeout"])
         self._window = Window(now, self.t)
         return Report(level, msg, vals)
 

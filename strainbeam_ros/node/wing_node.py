@@ -47,7 +47,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E402
                        ReliabilityPolicy, qos_profile_sensor_data)
 from rosgraph_msgs.msg import Clock as ClockMsg  # noqa: E402
-from sensor_msgs.msg import Imu  # noqa: E402
+from sensor_msgs.msg import Imu, TimeReference  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
@@ -71,6 +71,16 @@ QOS_MARKERS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 QOS_CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.RELIABLE)
 QOS_DIAG = QoSProfile(depth=10)
+# lockstep (docs/node.md "Lockstep with a flight stack"): every sample is
+# taken (reliable, keep all: the middleware queues what arrives during a
+# tick), every tick's flight outputs are delivered (reliable; a best-effort
+# subscriber matches too)
+QOS_LOCKSTEP_IN = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
+QOS_LOCKSTEP_OUT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                              reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.VOLATILE)
 LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN,
           "ERROR": DiagnosticStatus.ERROR}
 TYPE_NAMES = {"float": "a double (e.g. 100.0, not 100)", "int": "an integer",
@@ -201,15 +211,34 @@ class WingNode(Node):
         # flight stack (docs/node.md "Flight stack"): best-effort subscriptions
         # match both reliable and best-effort publishers (a PX4 bridge is the
         # latter); nodal_loads is a load like the others (reliable)
-        self.subs.append(self.create_subscription(Imu, "body_imu", self._on_body_imu,
-                                                  QOS_STREAM))
+        lockstep = p["lockstep_topic"] == "body_imu"
+        if lockstep:
+            self.subs.append(self.create_subscription(Imu, "body_imu", self._on_lockstep_imu,
+                                                      QOS_LOCKSTEP_IN))
+            self.subs.append(self.create_subscription(
+                Imu, "tentative/body_imu", self._on_tentative_imu, QOS_LOCKSTEP_IN))
+        else:
+            self.subs.append(self.create_subscription(Imu, "body_imu", self._on_body_imu,
+                                                      QOS_STREAM))
+        qos_flight = QOS_LOCKSTEP_OUT if lockstep else QOS_STREAM
         self.subs.append(self.create_subscription(AccelStamped, "body_accel",
                                                   self._on_body_accel, QOS_STREAM))
         self.subs.append(self.create_subscription(Float64MultiArray, "nodal_loads",
                                                   self._on_nodal_loads, QOS_LOADS))
         self.pub_root = {m.name: self.create_publisher(
-            WrenchStamped, "root_wrench/" + topic_token(m.name), QOS_STREAM)
+            WrenchStamped, "root_wrench/" + topic_token(m.name), qos_flight)
             for m in model.members if m.parent is None}
+        # the stamp of the body sample each tick used (docs/node.md "Output stamps")
+        self.pub_input_stamp = self.create_publisher(TimeReference, "body_sample_stamp",
+                                                     qos_flight)
+        self.pub_try_root, self.pub_try_imu = {}, {}
+        if lockstep:
+            self.pub_try_root = {m.name: self.create_publisher(
+                WrenchStamped, "tentative/root_wrench/" + topic_token(m.name),
+                QOS_LOCKSTEP_OUT) for m in model.members if m.parent is None}
+            self.pub_try_imu = {u.name: self.create_publisher(
+                Imu, "tentative/imu/" + topic_token(u.name), QOS_LOCKSTEP_OUT)
+                for u in model.imus}
         self.flap_topics = {}
         if core.aero is not None:
             # air loads (docs/node.md "Air loads"): air data and gust are flight
@@ -224,7 +253,7 @@ class WingNode(Node):
                 QOS_LOADS) for name, topic in self.flap_topics.items()]
         self.lift_scale = None
         self.pub_imu = {u.name: self.create_publisher(Imu, "imu/" + topic_token(u.name),
-                                                      QOS_STREAM) for u in model.imus}
+                                                      qos_flight) for u in model.imus}
         self._poses_msg = None             # refilled tick after tick (messages.pose_array)
         self._pubs_ready = True
         self.srv_reset = self.create_service(Trigger, "~/reset", self._srv_reset)
@@ -246,6 +275,8 @@ class WingNode(Node):
             f"elements, {model.n_nodes} nodes, stations {', '.join(model.stations) or '-'}, "
             f"gauges {len(core.gauges)}; {p['rate_hz']:g} Hz, dt {p['dt']:g} s"
             + (f", /clock lockstep x{p['realtime_factor']:g}" if p["publish_clock"] else "")
+            + (f", lockstep on {p['lockstep_topic']} (one tick per sample)" if lockstep
+               else "")
             + (f"; rerun {p['rerun_mode']}: {self.mirror.target}" if self.mirror else ""))
 
     def make_core(self, params: dict) -> WingSim:
@@ -272,6 +303,9 @@ class WingNode(Node):
     def _make_timer(self):
         if self.timer is not None:
             self.destroy_timer(self.timer)
+            self.timer = None
+        if self.core.lockstep:       # the samples drive the ticks
+            return
         clock = self.get_clock() if self.p["use_sim_time"] else self.steady
         self.timer = self.create_timer(self.core.timer_period(), self._on_timer, clock=clock)
         self.core.retimed()
@@ -291,9 +325,44 @@ class WingNode(Node):
 
     def _on_body_imu(self, msg):
         w, f, q = ros_msgs.imu_to_numpy(msg)
-        stamp = ros_msgs.stamp_seconds(msg.header.stamp)
+        st = msg.header.stamp
+        stamp = ros_msgs.stamp_seconds(st)
         self._warn_rejected("body_imu", self.core.receive_body_imu(
-            w, f, msg.header.frame_id, orientation=q, stamp=stamp))
+            w, f, msg.header.frame_id, orientation=q, stamp=stamp,
+            stamp_ns=(st.sec * 1_000_000_000 + st.nanosec) or None))
+
+    def _on_lockstep_imu(self, msg):
+        # one tick per sample, run here: the callback computes, it never
+        # waits (the next sample is queued by the middleware meanwhile)
+        if not self.context.ok():
+            return
+        w, f, q = ros_msgs.imu_to_numpy(msg)
+        st = msg.header.stamp
+        self._warn_rejected("body_imu", self.core.lockstep_sample(
+            w, f, msg.header.frame_id, orientation=q,
+            stamp_ns=st.sec * 1_000_000_000 + st.nanosec, publish=self._publish))
+
+    def _on_tentative_imu(self, msg):
+        if not self.context.ok():
+            return
+        w, f, q = ros_msgs.imu_to_numpy(msg)
+        st = msg.header.stamp
+        r, stamp_ns, reason = self.core.tentative_sample(
+            w, f, msg.header.frame_id, orientation=q,
+            stamp_ns=st.sec * 1_000_000_000 + st.nanosec)
+        if reason:
+            self._warn_rejected("tentative/body_imu", reason)
+            return
+        stamp = ros_msgs.time_from_ns(stamp_ns)
+        for i, name in enumerate(r.root_members):
+            pub = self.pub_try_root.get(name)
+            if pub is not None:
+                pub.publish(ros_msgs.wrench_stamped(r.root_force[i], r.root_moment[i],
+                                                    self.frame_id, stamp))
+        for i, name in enumerate(r.imus):
+            self.pub_try_imu[name].publish(ros_msgs.imu_message(
+                r.imu_specific_force[i], r.imu_angular_velocity[i], None,
+                f"{self.frame_id}/{name}", stamp))
 
     def _on_body_accel(self, msg):
         a = msg.accel.angular
@@ -345,6 +414,13 @@ class WingNode(Node):
         stamp = ros_msgs.time_from_ns(out.stamp_ns)
         if self.pub_clock is not None:
             self.pub_clock.publish(ClockMsg(clock=stamp))
+        if self.pub_input_stamp.get_subscription_count():
+            ref = TimeReference(source="body_imu" if out.input_stamp_ns is not None else "")
+            ref.header.stamp = stamp
+            ref.header.frame_id = self.frame_id
+            if out.input_stamp_ns is not None:
+                ref.time_ref = ros_msgs.time_from_ns(out.input_stamp_ns)
+            self.pub_input_stamp.publish(ref)
         if self.pub_poses.get_subscription_count():
             self._poses_msg = ros_msgs.pose_array(out.H, self.frame_id, stamp,
                                                   reuse=self._poses_msg)

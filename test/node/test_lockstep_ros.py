@@ -252,3 +252,30 @@ def test_tentative_steps_strong_coupling_matches_the_monolithic_reference(
     assert np.abs(u - u_ref).max() <= 1e-5 * scale
     assert 2 <= max(iters) <= 10
     assert node.stop() == 0
+
+
+def test_silent_flight_stack_is_a_diagnostic_not_a_hang(probe, start_node, wing_file):
+    """No sample: no tick and no output, diagnostics WARN after
+    lockstep_timeout (the flight stack is silent), services are answered
+    (the executor is never blocked), a sample then runs its tick, and
+    SIGINT stops the idle node cleanly (exit code 0)."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from std_srvs.srv import SetBool
+
+    node = start_node(node_params(wing_file, lockstep_timeout=0.5))
+    diags = probe.diagnostics()
+    ros = RosWing(probe, node)
+
+    def silent():
+        st = latest_status(diags, "wing_node")
+        return st is not None and st.level == DiagnosticStatus.WARN and "silent" in st.message
+    probe.spin_until(silent, 30, "a 'silent flight stack' WARN")
+    v = diag_values(latest_status(diags, "wing_node"))
+    assert float(v["lockstep_silence_s"]) > 0.5 and v["lockstep_samples"] == "0"
+    assert not ros.wrench
+    assert probe.call(SetBool, "wing_node/pause", SetBool.Request(data=False)).success
+    F, M = ros.exchange(*motion(0), T0_NS)
+    assert np.all(np.isfinite(F)) and len(ros.wrench) == 1
+    probe.spin(0.5)
+    assert len(ros.wrench) == 1                       # nothing without a sample
+    assert node.stop() == 0

@@ -14,7 +14,9 @@ Clocks
 everything the core decides on: skipped and overrunning ticks, the step
 time, the retry interval and input timeouts.  ``stamp_clock()`` (integer
 nanoseconds; the node passes its ROS clock) is what output stamps must
-never be ahead of.
+never be ahead of, and what the lag is measured against.  In lockstep
+(:mod:`.lockstep`) neither decides anything: the samples drive the ticks
+and give the stamps.
 
 Held inputs
 -----------

@@ -16,7 +16,10 @@ simulation by exactly ``1 / rate_hz`` in ``ceil(period / dt)`` equal
 substeps of at most ``dt``.  A tick whose work takes longer than its wall
 period is counted (``tick_overruns``); ticks the timer then skips are
 counted (``ticks_skipped``) and never replayed, so simulated time falls
-behind wall time rather than running ahead of it.
+behind wall time rather than running ahead of it (diagnostics report the
+lag).  With ``lockstep_topic: body_imu`` there is no tick timer: each
+sample runs one tick in its callback (docs/node.md "Lockstep with a
+flight stack"; tentative steps on ``tentative/body_imu``).
 """
 
 from __future__ import annotations

@@ -198,7 +198,8 @@ def test_tentative_steps_strong_coupling_matches_the_monolithic_reference(
     iteration to 1e-12 (wing Newton tolerance 1e-10 in both: the fixed
     point of the exchange, the monolithic solution of the time-discrete
     coupled system): equal to 1e-5 of the acceleration, the tolerance of
-    the library's own test of the same comparison."""
+    the library's own test of the same comparison (measured 2e-12 and
+    2e-16 of it); and bit for bit the library's Aitken loop."""
     j = DOFS.index(dof)
 
     def force(t, b):
@@ -251,6 +252,11 @@ def test_tentative_steps_strong_coupling_matches_the_monolithic_reference(
     scale = np.abs(u_ref).max()
     assert np.abs(u - u_ref).max() <= 1e-5 * scale
     assert 2 <= max(iters) <= 10
+    # and the library's own Aitken loop over TentativeStep, iterate for
+    # iterate: the same numbers (the node's tries are the library's)
+    lib = Cosimulation(make_transient(load_model(wing_file), p), body(), DT, scheme="strong",
+                       accel="aitken", tol=tol, omega0=omega0)
+    assert np.array_equal(u, lib.run(n)["u"][:, j]) and iters == lib.iterations
     assert node.stop() == 0
 
 

@@ -9,7 +9,7 @@ The ROS transport of the same is test_lockstep_ros.py."""
 import numpy as np
 import pytest
 
-from conftest import REPO  # noqa: F401  (the checkout first on sys.path)
+from conftest import REPO
 from strainbeam_ros.beam.coupling import DOFS, Cosimulation, RigidBody
 from strainbeam_ros.formats.model_file import load_model
 from strainbeam_ros.node.params import defaults, validate
@@ -245,3 +245,24 @@ def test_plunge_and_sway_closed_through_the_core_equal_the_library(wing_file, do
     assert np.array_equal(u, u_ref)
     m = 3.0 * ratio + 3.0
     assert abs(u[-1, j] - 1.0 / m) <= 1e-6 / m
+
+
+def test_tentative_steps_of_the_flying_wing(tmp_path):
+    """config/hale_wing_flight.yaml (air loads, inflow states in the step:
+    part of what a try must put back): tries with other samples between
+    the committed ticks leave the run bit for bit the plain one's."""
+    wing = REPO / "config" / "hale_wing_flight.yaml"
+    runs = []
+    for tries in (False, True):
+        sim = WingSim.from_params({**lockstep_params(wing), "rate_hz": 100.0, "dt": 0.01})
+        outs = []
+        for k in range(8):
+            w, f = motion(k)
+            s = T0_NS + k * 10_000_000
+            if tries:
+                for dw in (0.05, -0.02):
+                    assert sim.tentative_sample(w + dw, f + 3 * dw, stamp_ns=s)[2] is None
+            assert sim.lockstep_sample(w, f, stamp_ns=s, publish=outs.append) is None
+        runs.append((wrenches(outs), sim.transient.mu.copy(), sim.eps.copy()))
+    (a, mu_a, eps_a), (b, mu_b, eps_b) = runs
+    assert np.array_equal(a, b) and np.array_equal(mu_a, mu_b) and np.array_equal(eps_a, eps_b)

@@ -119,6 +119,7 @@ def diagnostics_values(sim, now: float, rerun_dropped: int = 0) -> dict:
         "lockstep_samples": sim.lockstep_samples,
         "lockstep_silence_s": sim.lockstep_silence(now) if sim.lockstep else 0.0,
         "lockstep_stamp_gaps": sim.lockstep_stamp_gaps,
+        "lockstep_waiting": sim.lockstep_waiting,
         "tentative_steps": sim.tentative_steps,
         "tentative_failures": sim.tentative_failures,
     }

@@ -46,7 +46,7 @@ from typing import Optional
 import numpy as np
 
 from ..errors import SolverError
-from .inputs import Rejected
+from .inputs import Rejected, check_body_accel, check_body_imu
 from .stepper import SOLVER_ERRORS, FlightStepper
 
 #: stamps of successive lockstep samples may differ from one tick by this
@@ -89,6 +89,8 @@ class LockstepCore:
         # starts the stamps' epoch afresh (see WingSim._stamp_ns)
         self._held_stamps = False
         self._tent = None
+        self._ls_parts = {}               # stamp -> the parts of a tick received
+        self._try_parts = {}              # kind -> (stamp, args) of the try in flight
 
     # ------------------------------------------------------------ state
     @property
@@ -123,26 +125,78 @@ class LockstepCore:
                                     f"the last committed sample's {last * 1e-9:.9f} s")
 
     # ------------------------------------------------------------ lockstep
+    @property
+    def lockstep_parts(self) -> tuple:
+        """The messages one lockstep tick takes: ``("imu",)``, or with
+        ``lockstep_topic: body_imu+body_accel`` ``("imu", "accel")`` (paired
+        by their stamps)."""
+        return ("imu", "accel") if self.p.get("lockstep_topic") == "body_imu+body_accel" \
+            else ("imu",)
+
+    def _check_part(self, kind, args, stamp_ns, topic):
+        """Reject (raise) a lockstep part that cannot be taken: stamp, and
+        the message checks of its kind (so a bad part is refused at once)."""
+        self._check_lockstep_stamp(stamp_ns, topic)
+        if kind == "accel":
+            if "accel" not in self.lockstep_parts:
+                raise Rejected("unknown_target", f"{topic}: lockstep_topic is "
+                                                 f"'{self.p['lockstep_topic']}'")
+            check_body_accel(args[0], args[1], self.p)
+        else:
+            check_body_imu(args[0], args[1], args[3], args[2], self.p)
+
     def lockstep_sample(self, angular_velocity, specific_force, frame: str = "",
                         orientation=None, stamp_ns: int = 0, publish=None,
                         now: float = None) -> Optional[str]:
         """A lockstep ``body_imu`` sample (as :meth:`receive_body_imu`;
         ``stamp_ns``: its header stamp [ns], required): held, then one tick
         is run and its outputs handed to ``publish`` (a TickOutput, stamp
-        ``stamp_ns + period_ns()``).  Returns None, or the reason the sample
-        was rejected (counted; no tick)."""
+        ``stamp_ns + period_ns()``).  With ``body_imu+body_accel`` the tick
+        runs once the ``body_accel`` of the same stamp is there too
+        (:meth:`lockstep_accel`; ticks in stamp order, whichever part
+        arrives first).  Returns None, or the reason the sample was
+        rejected (counted; no tick)."""
+        return self._lockstep_part("imu", (angular_velocity, specific_force, frame,
+                                           orientation), stamp_ns, publish, now, "body_imu")
+
+    def lockstep_accel(self, angular_acceleration, frame: str = "", stamp_ns: int = 0,
+                       publish=None, now: float = None) -> Optional[str]:
+        """The ``body_accel`` part of a lockstep tick (``lockstep_topic:
+        body_imu+body_accel``): angular acceleration [rad/s^2], ``body_axes``
+        axes, held for the tick of the same stamp instead of the
+        differentiated rate.  Returns None or the reason it was rejected."""
+        return self._lockstep_part("accel", (angular_acceleration, frame), stamp_ns, publish,
+                                   now, "body_accel")
+
+    def _lockstep_part(self, kind, args, stamp_ns, publish, now, topic):
         now = self.clock() if now is None else now
         stamp_ns = int(stamp_ns)
         try:
-            self._check_lockstep_stamp(stamp_ns, "body_imu")
+            self._check_part(kind, args, stamp_ns, topic)
+            parts = self._ls_parts.setdefault(stamp_ns, {})
+            if kind in parts:
+                raise Rejected("range", f"{topic}: a second sample stamped "
+                                        f"{stamp_ns * 1e-9:.9f} s")
         except Rejected as exc:
             return self._reject(exc)
-        reason = self.receive_body_imu(angular_velocity, specific_force, frame,
-                                       orientation=orientation,
-                                       stamp=stamp_seconds_ns(stamp_ns), stamp_ns=stamp_ns,
-                                       now=now)
-        if reason:
-            return reason
+        parts[kind] = args
+        self._ls_last_at = now
+        while self._ls_parts:
+            first = min(self._ls_parts)
+            got = self._ls_parts[first]
+            if not all(k in got for k in self.lockstep_parts):
+                break
+            del self._ls_parts[first]
+            self._lockstep_tick(first, got, publish, now)
+        return None
+
+    def _lockstep_tick(self, stamp_ns, parts, publish, now):
+        if "accel" in parts:
+            a, frame = parts["accel"]
+            self.receive_body_accel(a, frame, now=now)
+        w, f, frame, q = parts["imu"]
+        self.receive_body_imu(w, f, frame, orientation=q, stamp=stamp_seconds_ns(stamp_ns),
+                              stamp_ns=stamp_ns, now=now)
         last, period = self._ls_last_stamp_ns, self.period_ns()
         if last is not None and abs(stamp_ns - last - period) > STAMP_SLACK_NS:
             self.lockstep_stamp_gaps += 1
@@ -150,11 +204,15 @@ class LockstepCore:
                                 f"after the last, not one tick ({period * 1e-9:g} s): the "
                                 "node advances one tick per sample", throttle=True)
         self._ls_last_stamp_ns = stamp_ns
-        self._ls_last_at = now
         self.lockstep_samples += 1
         self._ls_out_ns = stamp_ns + period
         self.tick(now=now, publish=publish)
-        return None
+
+    @property
+    def lockstep_waiting(self) -> int:
+        """Stamps with parts received whose tick has not run yet (a part
+        missing, or an earlier stamp's)."""
+        return len(self._ls_parts)
 
     def tentative_sample(self, angular_velocity, specific_force, frame: str = "",
                          orientation=None, stamp_ns: int = 0, now: float = None):
@@ -166,17 +224,40 @@ class LockstepCore:
         period_ns()``), or ``(None, None, reason)`` when the sample was
         rejected (counted) or the step failed (counted in
         ``tentative_failures``, logged; the committed state is untouched
-        either way)."""
+        either way).  With ``body_imu+body_accel`` the try waits for its
+        :meth:`tentative_accel` of the same stamp: ``(None, None, None)``
+        until both are there."""
+        return self._tentative_part("imu", (angular_velocity, specific_force, frame,
+                                            orientation), stamp_ns, now,
+                                    "tentative/body_imu")
+
+    def tentative_accel(self, angular_acceleration, frame: str = "", stamp_ns: int = 0,
+                        now: float = None):
+        """The ``body_accel`` part of a try (``body_imu+body_accel``); as
+        :meth:`tentative_sample`."""
+        return self._tentative_part("accel", (angular_acceleration, frame), stamp_ns, now,
+                                    "tentative/body_accel")
+
+    def _tentative_part(self, kind, args, stamp_ns, now, topic):
         now = self.clock() if now is None else now
         stamp_ns = int(stamp_ns)
         try:
-            self._check_lockstep_stamp(stamp_ns, "tentative/body_imu")
+            self._check_part(kind, args, stamp_ns, topic)
             if not isinstance(self.transient, FlightStepper):
                 raise Rejected("unknown_target", "the stepper gives no root wrench")
             if self.paused:
-                raise Rejected("range", "tentative/body_imu: the node is paused")
+                raise Rejected("range", f"{topic}: the node is paused")
         except Rejected as exc:
             return None, None, self._reject(exc)
+        # one try in flight: a part of another stamp replaces the waiting one
+        self._try_parts = {k: v for k, v in self._try_parts.items() if v[0] == stamp_ns}
+        self._try_parts[kind] = (stamp_ns, args)
+        if not all(k in self._try_parts for k in self.lockstep_parts):
+            return None, None, None
+        parts, self._try_parts = self._try_parts, {}
+        return self._try(stamp_ns, {k: v[1] for k, v in parts.items()}, now)
+
+    def _try(self, stamp_ns, parts, now):
         from ..beam.coupling import TentativeStep
 
         saved = (copy.deepcopy(self.inputs["body_motion"]), copy.deepcopy(self._rate_filter),
@@ -186,27 +267,27 @@ class LockstepCore:
             self._tent = TentativeStep(tr)
         readings, reason = None, None
         try:
-            reason = self.receive_body_imu(angular_velocity, specific_force, frame,
-                                           orientation=orientation,
-                                           stamp=stamp_seconds_ns(stamp_ns),
-                                           stamp_ns=stamp_ns, now=now)
-            if reason is None:
-                self.apply_inputs(now)
-                n, h = self.substeps()
-                readings = self._tent.try_step(h)
-                for _ in range(n - 1):
-                    tr.step(h)
-                if n > 1:
-                    readings = tr.outputs()
-                if not all(np.all(np.isfinite(x)) for x in (
-                        readings.root_force, readings.root_moment,
-                        readings.imu_specific_force, readings.imu_angular_velocity)):
-                    raise SolverError("the tried state is not finite")
+            if "accel" in parts:
+                a, frame = parts["accel"]
+                self.receive_body_accel(a, frame, now=now)
+            w, f, frame, q = parts["imu"]
+            self.receive_body_imu(w, f, frame, orientation=q,
+                                  stamp=stamp_seconds_ns(stamp_ns), stamp_ns=stamp_ns, now=now)
+            self.apply_inputs(now)
+            n, h = self.substeps()
+            readings = self._tent.try_step(h)
+            for _ in range(n - 1):
+                tr.step(h)
+            if n > 1:
+                readings = tr.outputs()
+            if not all(np.all(np.isfinite(x)) for x in (
+                    readings.root_force, readings.root_moment,
+                    readings.imu_specific_force, readings.imu_angular_velocity)):
+                raise SolverError("the tried state is not finite")
         except SOLVER_ERRORS as exc:
             self.tentative_failures += 1
             reason = f"tentative step failed: {type(exc).__name__}: {exc}"
             self.log("error", f"lockstep: {reason}", throttle=True)
-            readings = None
         finally:
             # the committed state back: the stepper's, the held sample's,
             # the rate filter's; the held body motion is handed to the

@@ -36,7 +36,7 @@ BODY_AXES = ("FLU", "FRD")
 #: lockstep_topic values: '' (off: the timer drives the ticks) or the
 #: body-motion input whose every sample drives one tick (docs/node.md
 #: "Lockstep with a flight stack")
-LOCKSTEP_TOPICS = ("", "body_imu")
+LOCKSTEP_TOPICS = ("", "body_imu", "body_imu+body_accel")
 
 
 class StartupError(Exception):
@@ -265,7 +265,9 @@ TABLE = [
           "(every body_imu sample is the body state of the next tick: the node advances "
           "exactly 1/rate_hz per sample, publishes that tick's outputs stamped with the "
           "sample's stamp plus 1/rate_hz and waits for the next; the subscription is "
-          "reliable and keeps every sample; no timer, no wall-clock or /clock dependence).",
+          "reliable and keeps every sample; no timer, no wall-clock or /clock dependence); "
+          "body_imu+body_accel: each tick also takes the body_accel of the same stamp "
+          "(the angular acceleration, instead of the differentiated rate).",
           False, check=_lockstep_topic),
     Param("lockstep_timeout", 1.0,
           "Lockstep: seconds (wall clock) without a sample after which diagnostics report "

@@ -214,7 +214,8 @@ class WingNode(Node):
         # flight stack (docs/node.md "Flight stack"): best-effort subscriptions
         # match both reliable and best-effort publishers (a PX4 bridge is the
         # latter); nodal_loads is a load like the others (reliable)
-        lockstep = p["lockstep_topic"] == "body_imu"
+        lockstep = bool(p["lockstep_topic"])
+        paired = p["lockstep_topic"] == "body_imu+body_accel"
         if lockstep:
             self.subs.append(self.create_subscription(Imu, "body_imu", self._on_lockstep_imu,
                                                       QOS_LOCKSTEP_IN))
@@ -224,8 +225,15 @@ class WingNode(Node):
             self.subs.append(self.create_subscription(Imu, "body_imu", self._on_body_imu,
                                                       QOS_STREAM))
         qos_flight = QOS_LOCKSTEP_OUT if lockstep else QOS_STREAM
-        self.subs.append(self.create_subscription(AccelStamped, "body_accel",
-                                                  self._on_body_accel, QOS_STREAM))
+        if paired:
+            self.subs.append(self.create_subscription(
+                AccelStamped, "body_accel", self._on_lockstep_accel, QOS_LOCKSTEP_IN))
+            self.subs.append(self.create_subscription(
+                AccelStamped, "tentative/body_accel", self._on_tentative_accel,
+                QOS_LOCKSTEP_IN))
+        else:
+            self.subs.append(self.create_subscription(AccelStamped, "body_accel",
+                                                      self._on_body_accel, QOS_STREAM))
         self.subs.append(self.create_subscription(Float64MultiArray, "nodal_loads",
                                                   self._on_nodal_loads, QOS_LOADS))
         self.pub_root = {m.name: self.create_publisher(
@@ -345,16 +353,38 @@ class WingNode(Node):
             w, f, msg.header.frame_id, orientation=q,
             stamp_ns=st.sec * 1_000_000_000 + st.nanosec, publish=self._publish))
 
+    def _on_lockstep_accel(self, msg):
+        if not self.context.ok():
+            return
+        a, st = msg.accel.angular, msg.header.stamp
+        self._warn_rejected("body_accel", self.core.lockstep_accel(
+            [a.x, a.y, a.z], msg.header.frame_id,
+            stamp_ns=st.sec * 1_000_000_000 + st.nanosec, publish=self._publish))
+
     def _on_tentative_imu(self, msg):
         if not self.context.ok():
             return
         w, f, q = ros_msgs.imu_to_numpy(msg)
         st = msg.header.stamp
-        r, stamp_ns, reason = self.core.tentative_sample(
+        self._publish_try("tentative/body_imu", *self.core.tentative_sample(
             w, f, msg.header.frame_id, orientation=q,
-            stamp_ns=st.sec * 1_000_000_000 + st.nanosec)
+            stamp_ns=st.sec * 1_000_000_000 + st.nanosec))
+
+    def _on_tentative_accel(self, msg):
+        if not self.context.ok():
+            return
+        a, st = msg.accel.angular, msg.header.stamp
+        self._publish_try("tentative/body_accel", *self.core.tentative_accel(
+            [a.x, a.y, a.z], msg.header.frame_id,
+            stamp_ns=st.sec * 1_000_000_000 + st.nanosec))
+
+    def _publish_try(self, topic, r, stamp_ns, reason):
+        """A try's outputs on tentative/* (nothing: rejected, failed, or
+        waiting for its other part)."""
         if reason:
-            self._warn_rejected("tentative/body_imu", reason)
+            self._warn_rejected(topic, reason)
+            return
+        if r is None:
             return
         stamp = ros_msgs.time_from_ns(stamp_ns)
         for i, name in enumerate(r.root_members):

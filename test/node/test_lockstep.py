@@ -266,3 +266,94 @@ def test_tentative_steps_of_the_flying_wing(tmp_path):
         runs.append((wrenches(outs), sim.transient.mu.copy(), sim.eps.copy()))
     (a, mu_a, eps_a), (b, mu_b, eps_b) = runs
     assert np.array_equal(a, b) and np.array_equal(mu_a, mu_b) and np.array_equal(eps_a, eps_b)
+
+
+def _loose_paired(sim, body, T, n, accel_first=False):
+    """The loose loop with the angular acceleration sent too
+    (body_imu+body_accel), each tick's two parts in the given order."""
+    us, outs = [body.accel.copy()], []
+    for k in range(n):
+        u0 = body.accel.copy()
+        w = body.velocity[3:] + 0.5 * DT * (body.accel[3:] + u0[3:])
+        s = T0_NS + k * PERIOD_NS
+        calls = [lambda: sim.lockstep_sample(w, u0[:3], stamp_ns=s, publish=outs.append),
+                 lambda: sim.lockstep_accel(u0[3:], stamp_ns=s, publish=outs.append)]
+        for c in (calls[::-1] if accel_first else calls):
+            assert c() is None
+        assert len(outs) == k + 1
+        o = outs[-1]
+        W = sum(Ti @ np.concatenate([o.root_force[i], o.root_moment[i]])
+                for i, Ti in enumerate(T))
+        w1 = body.velocity[3:] + DT * u0[3:]
+        f = body.external(sim.t) + W - body.bias(w1)
+        u1 = np.zeros(6)
+        kf = body.free
+        u1[kf] = np.linalg.solve(body.M6[np.ix_(kf, kf)], f[kf])
+        body.velocity = body.velocity + 0.5 * DT * (u0 + u1)
+        body.accel = u1
+        us.append(u1)
+    return np.array(us)
+
+
+def test_roll_closed_through_the_core_with_body_accel(wing_file):
+    """lockstep_topic body_imu+body_accel: each tick takes the angular
+    acceleration of its stamp (not the differentiated rate), so a rolling
+    body (32 kg m^2, twice the wing's 16 about the root, under 1 N m) closed
+    through the core equals Cosimulation's loose loop bit for bit whichever
+    part of a tick arrives first, and ends in the uniform angular
+    acceleration M / (I_body + I_wing) (to 1e-4: the bending of the
+    rolling wing still settling at 300 ticks)."""
+    j = DOFS.index("roll")
+    F = np.zeros(6)
+    F[j] = 1.0
+
+    def body():
+        return RigidBody(3.0, inertia_cm=32.0 * np.eye(3), dofs=("roll",),
+                         force=lambda t, b: F)
+    p = lockstep_params(wing_file, lockstep_topic="body_imu+body_accel")
+    ref = Cosimulation(make_transient(load_model(wing_file), p), body(), DT, scheme="loose")
+    u_ref = ref.run(300)["u"]
+    for accel_first in (False, True):
+        sim, _, _ = core(wing_file, lockstep_topic="body_imu+body_accel")
+        u = _loose_paired(sim, body(), ref._T, 300, accel_first)
+        assert np.array_equal(u, u_ref)
+    assert abs(u[-1, j] * 48.0 - 1.0) <= 1e-4
+    assert ref.body.velocity[3] > 0.02                 # it really rolls
+
+
+def test_paired_parts_in_stamp_order_and_tries(wing_file):
+    """Parts of several ticks in any interleaving run the ticks in stamp
+    order once complete; a missing part holds its tick and the later ones
+    (lockstep_waiting); duplicates and body_accel without pairing are
+    rejected; a paired try runs once both its parts are there and equals
+    the commit."""
+    a, _, _ = core(wing_file, lockstep_topic="body_imu+body_accel")
+    b, _, _ = core(wing_file, lockstep_topic="body_imu+body_accel")
+    oa, ob = [], []
+    acc = [np.array([0.5, -0.2, 0.1]) * k for k in range(6)]
+    for k in range(6):
+        a.lockstep_sample(*motion(k), stamp_ns=T0_NS + k * PERIOD_NS, publish=oa.append)
+        a.lockstep_accel(acc[k], stamp_ns=T0_NS + k * PERIOD_NS, publish=oa.append)
+    for k in range(6):                                   # all accels first, reversed
+        b.lockstep_accel(acc[5 - k], stamp_ns=T0_NS + (5 - k) * PERIOD_NS, publish=ob.append)
+    assert ob == [] and b.lockstep_waiting == 6
+    for k in (1, 2, 0, 3, 5):
+        b.lockstep_sample(*motion(k), stamp_ns=T0_NS + k * PERIOD_NS, publish=ob.append)
+    assert len(ob) == 4 and b.lockstep_waiting == 2      # 4 waits for its body_imu, 5 for 4
+    b.lockstep_sample(*motion(4), stamp_ns=T0_NS + 4 * PERIOD_NS, publish=ob.append)
+    assert np.array_equal(wrenches(oa), wrenches(ob))
+    assert [o.stamp_ns for o in ob] == [T0_NS + (k + 1) * PERIOD_NS for k in range(6)]
+    s = T0_NS + 6 * PERIOD_NS
+    assert "second sample" in (a.lockstep_accel(acc[1], stamp_ns=s)
+                               or a.lockstep_accel(acc[1], stamp_ns=s))
+    single, _, _ = core(wing_file)
+    assert "lockstep_topic" in single.lockstep_accel(acc[1], stamp_ns=T0_NS)
+    # a try: nothing until both parts, then the readings of the commit
+    s = T0_NS + 7 * PERIOD_NS
+    w, f = motion(7)
+    assert b.tentative_sample(w, f, stamp_ns=s) == (None, None, None)
+    r, stamp, reason = b.tentative_accel(acc[2], stamp_ns=s)
+    assert reason is None and stamp == s + PERIOD_NS
+    b.lockstep_accel(acc[2], stamp_ns=s, publish=ob.append)
+    b.lockstep_sample(w, f, stamp_ns=s, publish=ob.append)
+    assert np.array_equal(r.root_moment, ob[-1].root_moment)

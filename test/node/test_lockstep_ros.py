@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 import pytest
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import AccelStamped, WrenchStamped
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, TimeReference
 
@@ -86,6 +86,18 @@ class RosWing:
 
     def send(self, w, f, stamp_ns):
         self.pub.publish(self.imu(w, f, stamp_ns))
+
+    def send_accel(self, alpha, stamp_ns):
+        if not hasattr(self, "pub_accel"):
+            self.pub_accel = self.probe.node.create_publisher(AccelStamped, "body_accel", QOS)
+            self.probe.spin_until(lambda: self.pub_accel.get_subscription_count() > 0, 20,
+                                  "the node's body_accel")
+            self.probe.spin(0.2)
+        msg = AccelStamped()
+        msg.header.stamp = ros_msgs.time_from_ns(stamp_ns)
+        msg.header.frame_id = "base_link"
+        msg.accel.angular.x, msg.accel.angular.y, msg.accel.angular.z = map(float, alpha)
+        self.pub_accel.publish(msg)
 
     def _wait(self, table, key, what):
         def got():
@@ -284,4 +296,43 @@ def test_silent_flight_stack_is_a_diagnostic_not_a_hang(probe, start_node, wing_
     assert np.all(np.isfinite(F)) and len(ros.wrench) == 1
     probe.spin(0.5)
     assert len(ros.wrench) == 1                       # nothing without a sample
+    assert node.stop() == 0
+
+
+def test_roll_closed_through_ros_with_body_accel(probe, start_node, wing_file):
+    """lockstep_topic body_imu+body_accel: the rolling body of
+    test_lockstep.py (32 kg m^2 under 1 N m) closed through ROS, each tick's
+    body_accel sent before its body_imu, 150 ticks: bit for bit
+    Cosimulation's loose loop (the angular acceleration reaches the wing
+    exactly, paired by the stamp)."""
+    j = DOFS.index("roll")
+    F = np.zeros(6)
+    F[j] = 1.0
+
+    def body():
+        return RigidBody(3.0, inertia_cm=32.0 * np.eye(3), dofs=("roll",),
+                         force=lambda t, b: F)
+    n = 150
+    p = node_params(wing_file, lockstep_topic="body_imu+body_accel")
+    ref = Cosimulation(make_transient(load_model(wing_file), lockstep_params(wing_file)),
+                       body(), DT, scheme="loose")
+    u_ref = ref.run(n)["u"]
+    node = start_node(p)
+    ros = RosWing(probe, node)
+    b = body()
+    us = [b.accel.copy()]
+    for k in range(n):
+        u0 = b.accel.copy()
+        w = b.velocity[3:] + DT * u0[3:]
+        ros.send_accel(u0[3:], T0_NS + k * PERIOD_NS)
+        Fr, Mr = ros.exchange(w, u0[:3], T0_NS + k * PERIOD_NS)
+        W = ref._T[0] @ np.concatenate([Fr, Mr])
+        f = b.external(0.0) + W - b.bias(w)
+        u1 = np.zeros(6)
+        u1[b.free] = np.linalg.solve(b.M6[np.ix_(b.free, b.free)], f[b.free])
+        b.velocity = b.velocity + 0.5 * DT * (u0 + u1)
+        b.accel = u1
+        us.append(u1)
+    assert np.array_equal(np.array(us), u_ref)
+    assert b.velocity[3] > 0.005
     assert node.stop() == 0

@@ -482,6 +482,7 @@ def test_diagnostics_values(model):
                        "active_nodal_loads", "air_velocity_held", "active_flaps",
                        "lag_s", "lag_max_s", "input_stamp", "input_age_s", "lockstep",
                        "lockstep_samples", "lockstep_silence_s", "lockstep_stamp_gaps",
+                       "lockstep_waiting",
                        "tentative_steps", "tentative_failures"]
     assert v["tick_rate_hz"] == pytest.approx(100.0, rel=1e-9)
     assert v["real_time_factor"] == pytest.approx(1.0, rel=1e-9)

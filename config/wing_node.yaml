@@ -42,7 +42,7 @@
     min_airspeed: 1.0         # m/s: slower air_velocity (or air velocity with gust) is rejected
     max_flap_deflection: 0.6  # rad on flaps/<name>
     # lockstep and lag (docs/node.md "Lockstep with a flight stack", "Diagnostics")
-    lockstep_topic: ""        # "" (timer) | body_imu: one tick per body_imu sample, no timer
+    lockstep_topic: ""        # "" (timer) | body_imu | body_imu+body_accel: one tick per sample
     lockstep_timeout: 1.0     # s of wall clock without a lockstep sample: diagnostics WARN
     lag_error_s: 1.0          # s behind the driving clock: diagnostics ERROR (WARN above a tick)
     # real-time headroom (docs/node.md "Timing")

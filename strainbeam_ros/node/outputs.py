@@ -37,7 +37,10 @@ class TickOutput:
     mass_properties: on ticks that computed them, ``{"members": {root
     member: MassProperties}, "total": MassProperties}`` (kg, m, kg m^2,
     body frame) else None; added_mass: on ticks that computed it,
-    ``{"members": {root member: (6, 6)}, "total": (6, 6)}`` else None."""
+    ``{"members": {root member: (6, 6)}, "total": (6, 6)}`` else None.
+    input_stamp_ns: the stamp [ns] of the body_imu
+    sample the tick held (its motion gave these outputs), None when none
+    was held (docs/node.md "Output stamps")."""
 
     t: float
     H: np.ndarray
@@ -61,3 +64,4 @@ class TickOutput:
     body_moment: Optional[np.ndarray] = None
     mass_properties: Optional[dict] = None
     added_mass: Optional[dict] = None
+    input_stamp_ns: Optional[int] = None

@@ -38,6 +38,8 @@ imports the aerodynamics package (strainbeam_ros/aero/__init__.py).
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import numpy as np
 
 from .body_motion import BodyMotion
@@ -76,7 +78,8 @@ def as_gust_field(gust):
 class StepperInputs:
     """The input half of :class:`~strainbeam_ros.beam.transient.Transient`
     (a mixin: it uses ``self.sys``, ``self.aero``, ``self.t``, ``self.q``,
-    ``self.v``, ``self.mu``).  See the module docstring."""
+    ``self.v``, ``self.mu``; :meth:`holding` clears ``self._balance_cache``).
+    See the module docstring."""
 
     def _init_inputs(self, loads, gust):
         self._pending = {}
@@ -117,6 +120,24 @@ class StepperInputs:
         """Names of the inputs given to :meth:`set_inputs` and not yet
         applied (they take effect at the next step)."""
         return tuple(k for k in _NAMES if k in self._pending)
+
+    @contextmanager
+    def holding(self, *, body_motion=KEEP):
+        """Inputs in effect at once for a ``with`` block only, for
+        evaluations at the current state under other inputs (the added mass
+        of beam/coupling.py); the homes get their values back on leaving,
+        pending inputs stay pending.  body_motion: as in :meth:`set_inputs`
+        (B components, read at the simulated time)."""
+        new = {} if body_motion is KEEP else {"body_motion": body_motion}
+        self._check_inputs(new)
+        saved = self._body_motion
+        self._apply(new)
+        try:
+            yield self
+        finally:
+            self._body_motion = saved
+            # a balance() evaluation under the held motion is not the state's
+            self._balance_cache = None
 
     def _check_inputs(self, new):
         aero = self.aero

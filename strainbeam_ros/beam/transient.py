@@ -632,3 +632,24 @@ class Transient(StepperInputs):
         if status == _eom.ACCEPTED:
             return it, rel, eom.state(q, v, bufs), bufs, q, v, qdd
         return it, rel, None, None, q, v, qdd
+
+    def newton_residual(self, h):
+        """The Newton residual of a step of ``h`` [s] ending at the current
+        state, with the current inputs, in the order of the step's unknowns:
+        Eq. 68 with the constraint forces A^T lam (n_s,) [generalized
+        forces], the constraint rows beta' Phi (m,) and, aero models, the
+        inflow rows mu' - mu'_model of the unsteady strips [m/s^2]; about 0
+        (to ``tol``) after a step.  Its Jacobian is the step's iteration
+        matrix (exact at rest; beam/coupling.py's added mass).  The
+        evaluation is kept for balance() and outputs() at this state."""
+        s = self.state
+        st, r, _ = self._residual(s.q, s.v, s.qdd, s.t)
+        parts = [r]
+        if self.cons.m:
+            Phi, A = self.cons.evaluate(st)
+            bp = (1 - self.am) / (self.beta * h * h * (1 - self.af))
+            parts = [r + A.T @ s.lam, bp * Phi]
+        if self.aero is not None:
+            parts.append((s.mud - self._mud_model)[self.aero.state_strips].ravel())
+        self._balance_cache = (self._balance_key(), self._last_bufs)
+        return np.concatenate(parts)

@@ -18,59 +18,67 @@ as stable as the added mass allows (docs/cosimulation.md):
   recipe) and ``strong`` (per-exchange fixed point, Aitken relaxation or
   the interface Newton iteration whose Jacobian is the added mass).
 
-Transient internals this module relies on (the only ones; named here so
-that a refactor of beam/transient.py knows what to keep or to replace):
-``_STATE`` (the state attributes a step rebinds), ``_lu`` / ``_lu_h`` (the
-kept factorization), ``_st`` / ``_balance_cache`` (lazy kinematics and
-balance cache, cleared on restore), ``_body_motion`` / ``_body_motion_set``
-(the held body motion), ``_residual(q, v, qdd, t, mu)`` with
-``_last_bufs`` (indices 6 H, 11 applied loads, 12 M times the inertial
-acceleration) and ``_mud_model``, ``_tangent(q, h, bp, gp)``,
-``_tangent_aero(q, v, qdd, mu, h, bp, gp, cmu)``, the module function
-``_solve(factors, b)`` and the generalized-alpha constants ``am, af, gamma,
-beta``; its public ``step``, ``body_state``, ``cons``, ``aero``, ``sys``.
+What this module uses of the Transient (named here so that a refactor of
+beam/transient.py knows what to keep or to replace): its public ``state``
+(a StepState; a step never writes one in place, so a saved one is a
+snapshot), ``step``, ``outputs``, ``body_state``, ``set_body_motion``,
+``holding`` (beam/step_inputs.py), ``newton_residual``, ``stats``, ``H``,
+``cons``, ``aero``, ``sys`` and the generalized-alpha constants ``am, af,
+gamma, beta``; beam/linalg.py ``solve``; and three internals: the kept
+factorization ``_lu`` / ``_lu_h`` (its factors and step size: put back on
+restore, which the ``state`` setter forgets, so that a retried step
+repeats bit for bit) and the iteration matrices ``_tangent(q, h, bp, gp)``
+and ``_tangent_aero(q, v, qdd, mu, h, bp, gp, cmu)`` of a step of h from
+the current state.
 """
 
 from __future__ import annotations
 
-from contextlib import contextmanager
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import SolverError
-from .body_motion import BodyMotion, skew
+from .body_motion import BodyMotion
+from .linalg import solve
 from .mass_properties import MassProperties, spatial_inertia, wrench_transform
-from .outputs import FlightOutputs, constraint_loads
+from .outputs import FlightOutputs
 
-__all__ = ["snapshot", "restore", "TentativeStep", "added_mass", "added_mass_at", "RigidBody",
-           "Cosimulation", "DOFS"]
+__all__ = ["Snapshot", "snapshot", "restore", "TentativeStep", "added_mass", "added_mass_at",
+           "RigidBody", "Cosimulation", "DOFS"]
 
 #: the six rigid-body degrees of freedom, in the order of every 6-vector here
 DOFS = ("x", "y", "z", "roll", "pitch", "yaw")
-
-#: Transient attributes a snapshot holds beyond its ``_STATE`` (the kept
-#: factorization: a restored step then repeats bit for bit)
-_SNAPSHOT_EXTRA = ("_lu", "_lu_h")
 
 
 # --------------------------------------------------------------------------
 # tentative steps
 
-def snapshot(sim) -> dict:
-    """The state of a Transient ``sim`` (references: a step rebinds, never
-    mutates, the state arrays), for :func:`restore`."""
-    return {k: getattr(sim, k) for k in tuple(sim._STATE) + _SNAPSHOT_EXTRA}
+@dataclass(frozen=True)
+class Snapshot:
+    """What :func:`restore` puts back: the integrator state (a StepState)
+    and the kept factorization of the iteration matrix with its step size
+    [s] (None: none kept)."""
+
+    state: object
+    factors: object
+    factors_h: float
 
 
-def restore(sim, snap: dict):
-    """Put ``sim`` back into the state of ``snap``.  The kinematics and the
-    balance cache are evaluated afresh (the compiled loop's buffers they
-    live in may have been overwritten since)."""
-    for k, val in snap.items():
-        setattr(sim, k, val)
-    sim._st = None
-    sim._balance_cache = None
+def snapshot(sim) -> Snapshot:
+    """The state of a Transient ``sim`` for :func:`restore` (references: a
+    step replaces the StepState, never writes it)."""
+    return Snapshot(sim.state, sim._lu, sim._lu_h)
+
+
+def restore(sim, snap: Snapshot):
+    """Put ``sim`` back into the state of ``snap``: the StepState (the
+    ``state`` setter forgets the kinematics and balance() evaluation, as
+    the rollback of a failed step does) and the factorization, so that a
+    step from there repeats bit for bit."""
+    sim.state = snap.state
+    sim._lu, sim._lu_h = snap.factors, snap.factors_h
 
 
 class TentativeStep:
@@ -123,38 +131,17 @@ class TentativeStep:
 # --------------------------------------------------------------------------
 # added mass
 
-@contextmanager
-def _held(sim, w, alpha, a):
-    """Temporarily hold the body motion (w, alpha, a) on sim (a: the
-    inertial linear acceleration of B's origin, not a specific force)."""
-    saved = (sim._body_motion, sim._body_motion_set)
-    sim.body_motion = BodyMotion(w, alpha, a)
-    try:
-        yield
-    finally:
-        sim._body_motion, sim._body_motion_set = saved
-
-
-def _evaluate(sim, fo, x, t, w, u, bp):
-    """Full Newton residual (structure [+ constraints] [+ inflow rows]) and
-    root wrench (n_roots, 6) [N; N m about each root point] at the state x
-    = (q, v, qdd, lam, mu, mud) and time t with the body motion (w, u)."""
-    q, v, qdd, lam, mu, mud = x
-    with _held(sim, w, u[3:], u[:3]):
-        st, r, _ = sim._residual(q, v, qdd, t, mu)
-        bufs = sim._last_bufs
-        H = bufs[6]
-        ftot = bufs[11] - bufs[12]
-        parts = [r]
-        if sim.cons.m:
-            Phi, A = sim.cons.evaluate(st)
-            parts = [r + A.T @ lam, bp * Phi]
-            ftot = ftot + constraint_loads(sim.cons, st, lam)
-        if sim.aero is not None:
-            ss = sim.aero.state_strips
-            parts.append((mud - sim._mud_model)[ss].ravel())
-        F, M = fo.wrench(H, ftot)
-    return np.concatenate(parts), np.concatenate([F, M], axis=1)
+def _evaluate(sim, x, w, u, h):
+    """Full Newton residual (structure [+ constraints] [+ inflow rows]) of a
+    step of h ending at the StepState x, and its root wrench (n_roots, 6)
+    [N; N m about each root point], with the body motion (w, u) held (u =
+    [a; alpha], a the inertial linear acceleration of B's origin).  Leaves
+    ``sim`` at x: the caller restores."""
+    with sim.holding(body_motion=BodyMotion(w, u[3:], u[:3])):
+        sim.state = x
+        R = sim.newton_residual(h)
+        r = sim.outputs()
+    return R, np.concatenate([r.root_force, r.root_moment], axis=1)
 
 
 def added_mass(sim, dt: float, about: str = "root", eps: float = 1e-3) -> dict:
@@ -187,8 +174,6 @@ def added_mass(sim, dt: float, about: str = "root", eps: float = 1e-3) -> dict:
     of the convective and Coriolis loads in motion (docs/theory/
     time-integration.md Sec. 2).  Returns {member: (6, 6)}.
     """
-    from .transient import _solve
-
     dt = float(dt)
     if about not in ("root", "origin"):
         raise ValueError(f"added_mass: about must be 'root' or 'origin', got {about!r}")
@@ -196,9 +181,7 @@ def added_mass(sim, dt: float, about: str = "root", eps: float = 1e-3) -> dict:
     try:
         sim.step(dt)
         subs = sim.stats.get("substeps", 1)
-        x1 = (sim.q, sim.v, sim.qdd, sim.lam, getattr(sim, "mu", None),
-              getattr(sim, "mud", None))
-        t1 = sim.t
+        x1 = sim.state
     finally:
         restore(sim, snap)
     if subs != 1:
@@ -209,38 +192,42 @@ def added_mass(sim, dt: float, about: str = "root", eps: float = 1e-3) -> dict:
     bp = (1 - am) / (beta * h * h * (1 - af))
     gp = gamma / (beta * h)
     cmu = h * gamma * (1 - af) / (1 - am)
-    q1, v1, qdd1, lam1, mu1, mud1 = x1
+    q1, v1, qdd1, lam1, mu1, mud1 = x1.q, x1.v, x1.qdd, x1.lam, x1.mu, x1.mud
+    # the step's iteration matrix from the committed state, at the end state
     if sim.aero is None:
         fac = sim._tangent(q1, h, bp, gp)
     else:
         fac = sim._tangent_aero(q1, v1, qdd1, mu1, h, bp, gp, cmu)
-    bs = sim.body_state(t1)
+    bs = sim.body_state(x1.t)
     w = np.zeros(3) if bs is None else np.asarray(bs.w, float)
     u0 = np.zeros(6) if bs is None else np.concatenate([bs.a, bs.alpha])
     fo = FlightOutputs(sim.sys)
     ns = sim.sys.ns
     ss = None if sim.aero is None else sim.aero.state_strips
     dWdu = np.empty((len(fo.root_members), 6, 6))
-    for j in range(6):
-        e = np.zeros(6)
-        e[j] = eps
-        Rp, _ = _evaluate(sim, fo, x1, t1, w, u0 + e, bp)
-        Rm, _ = _evaluate(sim, fo, x1, t1, w, u0 - e, bp)
-        d = -_solve(fac, (Rp - Rm) / (2 * eps))
-        dq = d[:ns]
-        dlam = bp * d[ns:] if sim.cons.m else 0.0
-        Wpm = []
-        for sgn in (1.0, -1.0):
-            s = sgn * eps
-            x = [q1 + s * dq, v1 + s * gp * dq, qdd1 + s * bp * dq, lam1 + s * dlam, mu1, mud1]
-            if ss is not None and ss.size:
-                dmu = d[ns:].reshape(len(ss), -1)
-                x[4] = mu1.copy()
-                x[5] = mud1.copy()
-                x[4][ss] += s * dmu
-                x[5][ss] += s * dmu / cmu
-            Wpm.append(_evaluate(sim, fo, tuple(x), t1, w, u0 + sgn * e, bp)[1])
-        dWdu[:, :, j] = (Wpm[0] - Wpm[1]) / (2 * eps)
+    try:
+        for j in range(6):
+            e = np.zeros(6)
+            e[j] = eps
+            Rp, _ = _evaluate(sim, x1, w, u0 + e, h)
+            Rm, _ = _evaluate(sim, x1, w, u0 - e, h)
+            d = -solve(fac, (Rp - Rm) / (2 * eps))
+            dq = d[:ns]
+            dlam = bp * d[ns:] if sim.cons.m else 0.0
+            Wpm = []
+            for sgn in (1.0, -1.0):
+                s = sgn * eps
+                x = dict(q=q1 + s * dq, v=v1 + s * gp * dq, qdd=qdd1 + s * bp * dq,
+                         lam=lam1 + s * dlam)
+                if ss is not None and ss.size:
+                    dmu = d[ns:].reshape(len(ss), -1)
+                    x["mu"], x["mud"] = mu1.copy(), mud1.copy()
+                    x["mu"][ss] += s * dmu
+                    x["mud"][ss] += s * dmu / cmu
+                Wpm.append(_evaluate(sim, dataclasses.replace(x1, **x), w, u0 + sgn * e, h)[1])
+            dWdu[:, :, j] = (Wpm[0] - Wpm[1]) / (2 * eps)
+    finally:
+        restore(sim, snap)
     out = {}
     H = sim.H
     for i, name in enumerate(fo.root_members):

@@ -10,6 +10,7 @@ loop iterated to 1e-12 as the monolithic reference of the tentative-step
 Aitken loop.  Small wings (4 elements), a few hundred 5 ms exchanges.
 """
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,9 @@ from beams import LumpedMass, member, section
 from strainbeam_ros.beam.coupling import (DOFS, Cosimulation, RigidBody, TentativeStep,
                                           added_mass, added_mass_at)
 from strainbeam_ros.beam.mass_properties import mass_properties, wrench_transform
+from strainbeam_ros.beam.body_motion import BodyMotion
 from strainbeam_ros.beam.model import Model
+from strainbeam_ros.beam.newton import step_residual
 from strainbeam_ros.beam.transient import Transient
 from strainbeam_ros.formats.model_file import load_model
 
@@ -163,6 +166,52 @@ def test_wrench_transform_moves_the_moment():
     p = np.array([0.3, -1.0, 2.0])
     out = wrench_transform(p) @ np.concatenate([F, M])
     assert np.allclose(out, np.concatenate([F, M + np.cross(p, F)]), rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("name", ["propped_cantilever.yaml", "hale_wing_flight.yaml"])
+def test_newton_residual_is_the_steps_equations(name):
+    """Transient.newton_residual(h), which added_mass linearizes, after
+    three converged steps of h (tol 1e-8, body accelerating upwards): its
+    strain rows are at the step's tolerance (newton.step_residual, measured
+    1e-10 and 7e-10) and its extra rows -- the propped cantilever's
+    constraint rows beta' Phi, the flying wing's inflow rows -- below 1e-5
+    of what a relative change of 1e-4 of the strains (inflow states) makes
+    of them (measured 2e-7 and 5e-9): the rows are the step's equations."""
+    sim = Transient(load_model(CONFIG / name), tol=1e-8)
+    sim.set_body_motion((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 3.0))
+    for _ in range(3):
+        sim.step(DT)
+    ns, s = sim.sys.ns, sim.state
+    R = sim.newton_residual(DT)
+    assert R.shape == (ns + sim.cons.m + (0 if sim.aero is None else
+                                          sim.aero.state_strips.size * sim.aero.N),)
+    assert R.size > ns
+    _, scale = sim.residual(s.q, s.v, s.qdd, s.t)
+    assert step_residual(R[:ns], scale) <= sim.tol
+    if sim.cons.m:
+        sim.state = dataclasses.replace(s, q=s.q + 1e-4 * np.abs(s.q).max())
+    else:
+        sim.state = dataclasses.replace(s, mu=s.mu * (1 + 1e-4))
+    R2 = sim.newton_residual(DT)
+    assert np.abs(R[ns:]).max() <= 1e-5 * np.abs(R2[ns:]).max()
+
+
+def test_holding_a_body_motion_for_a_block():
+    """Transient.holding: the body motion is in effect inside the block
+    (the root wrench changes), the old one and its readings are back after
+    it, and a pending input stays pending."""
+    sim = Transient(_small_wing())
+    bm = BodyMotion((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
+    sim.set_body_motion((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    before, old = _wrench(sim.outputs()), sim.body_motion
+    sim.set_inputs(loads=None)
+    with sim.holding(body_motion=bm):
+        assert sim.body_motion is bm
+        held = _wrench(sim.outputs())
+    assert sim.body_motion is old and sim.pending_inputs == ("loads",)
+    assert np.array_equal(_wrench(sim.outputs()), before)
+    # 1 m/s^2 upwards: the wing's 3 kg weigh 3 N more
+    assert held[2] == pytest.approx(before[2] - 3.0, rel=1e-9)
 
 
 # ---------------------------------------------------------------------------

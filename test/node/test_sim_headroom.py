@@ -12,6 +12,7 @@ the histogram (its quantiles are bin upper edges, so within one bin width).
 import numpy as np
 import pytest
 
+from strainbeam_ros.node.aircraft import ON_DEMAND
 from strainbeam_ros.node.diagnostics import TimeHistogram
 
 from test_sim_flight import flight_model, real_sim
@@ -40,7 +41,9 @@ def test_flight_readings_only_when_wanted_and_equal_to_eager(tmp_path):
     eager, eclock, _ = real_sim(m)
     n = Counted(lazy)
     want = {"flight": False}
-    lazy.wants = lambda kind: want.get(kind, True)
+    # everything else wanted, but the on-demand aircraft outputs (added mass
+    # steps the stepper tentatively: it calls outputs() of its own)
+    lazy.wants = lambda kind: want.get(kind, kind not in ON_DEMAND)
     for sim in (lazy, eager):
         sim.receive_body_imu([0.1, 0.0, 0.2], [1.0, 0.0, 9.81], stamp=1.0)
     for _ in range(4):

@@ -116,9 +116,10 @@ def test_unknown_method(capsys):
     assert code == 2 and err.count("\n") == 1 and "invalid choice" in err
 
 
-def test_transient_requires_loads(capsys):
-    code, _, err = call(capsys, "transient", TABLE1, "--duration", "1", "--dt", "0.01")
-    assert code == 2 and err.count("\n") == 1 and "--loads" in err
+def test_transient_loads_optional(capsys):
+    # --loads is optional since issue 16 item 6 (test/test_cli_flight.py)
+    code, _, err = call(capsys, "transient", TABLE1, "--duration", "0.01", "--dt", "0.01")
+    assert code == 0, err
 
 
 @pytest.mark.parametrize("args,frag", [

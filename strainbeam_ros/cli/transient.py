@@ -17,11 +17,14 @@ from ._common import (COMPONENTS, Progress, isatty, load_inputs, model_summary,
 def add_parsers(sub) -> dict:
     """Register ``transient``; returns {name: command function}."""
     t = sub.add_parser("transient", help="time response (CSV)",
-                       description="Time response from rest at the initial strain under "
-                                   "LOADS (with their signals) and gravity; CSV to --csv "
-                                   "OUT or stdout.")
+                       description="Time response under LOADS (with their signals; "
+                                   "none: gravity alone and, with 'aero', the file's air) "
+                                   "from rest at the initial strain (--start rest) or at "
+                                   "the static equilibrium at t = 0 (--start static); CSV "
+                                   "to --csv OUT or stdout.")
     t.add_argument("model", metavar="MODEL", help="model file (YAML)")
-    t.add_argument("--loads", metavar="LOADS", required=True, help="load file (YAML)")
+    t.add_argument("--loads", metavar="LOADS", default=None,
+                   help="load file (YAML); default none (gravity and the model's air only)")
     t.add_argument("--duration", metavar="T", type=positive_float, required=True,
                    help="simulated time [s]")
     t.add_argument("--dt", metavar="DT", type=positive_float, required=True,
@@ -29,6 +32,10 @@ def add_parsers(sub) -> dict:
     t.add_argument("--rho-inf", metavar="R", type=rho_inf_arg, default=None,
                    help="generalized-alpha spectral radius at infinity in [0, 1] "
                         "(default: the solver's, 0.9; 1 = no numerical damping)")
+    t.add_argument("--start", choices=("rest", "static"), default="rest",
+                   help="initial state: 'rest' (default) at the model's initial strain, or "
+                        "'static': at rest at the static equilibrium under the loads, the "
+                        "body motion and (with aero) the air loads at t = 0")
     t.add_argument("--csv", metavar="OUT", help="write the CSV here instead of stdout")
     t.add_argument("--every", metavar="N", type=positive_int, default=1,
                    help="write every N-th step (default 1; the last step is always written)")
@@ -62,6 +69,10 @@ def _run_transient(args, model, loads, fh, out) -> int:
     # one stepper for every model: with 'aero' the air loads and their
     # inflow states are integrated in the same step (beam/transient.py)
     sim = Transient(model, loads=loads, **kwargs)
+    if args.start == "static":
+        # at rest at the equilibrium of the t = 0 loads and body motion (the
+        # static solver's tolerance, 1e-10 relative; steady inflow states)
+        sim.solve_static()
     n_steps = max(1, int(math.ceil(args.duration / args.dt - 1e-9)))
 
     stations = list(model.stations.values())
@@ -130,6 +141,7 @@ def _run_transient(args, model, loads, fh, out) -> int:
         fh.flush()
     if to_file:
         msg = [model_summary(model, args.model, loads, args.loads),
+               f"start: {'static equilibrium at t = 0' if args.start == 'static' else 'rest'}",
                f"transient: {n_steps} steps of {args.dt:g} s to t = {sim.t:.6g} s in "
                f"{wall:.3g} s wall ({sim.t / wall if wall > 0 else float('inf'):.3g}x real "
                f"time), at most {max_iter} Newton iterations per step",

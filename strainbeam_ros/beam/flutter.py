@@ -25,6 +25,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import ModelError, SolverError
+from .flutter_tracking import ModeTrack, track_modes  # noqa: F401  (re-exported)
 from .static import StaticProblem, solve_static
 from .system import BeamSystem
 
@@ -131,14 +132,23 @@ class FlutterResult:
     divergence_speed: float = None
     sweep: list = field(default_factory=list)
 
+    def modes(self) -> list:
+        """The roots tracked across the sweep's speeds (:func:`track_modes`)."""
+        return track_modes([p["speed"] for p in self.sweep],
+                           [p["eigenvalues"] for p in self.sweep])
+
     def to_json(self) -> dict:
+        """flutter_speed, flutter_frequency_hz, divergence_speed, sweep
+        (every speed's eigenvalues as [re, im] [1/s]) and ``modes``: the
+        :func:`track_modes` tracks."""
         return dict(flutter_speed=self.flutter_speed,
                     flutter_frequency_hz=self.flutter_frequency_hz,
                     divergence_speed=self.divergence_speed,
                     sweep=[dict(speed=float(p["speed"]),
                                 eigenvalues=[[float(z.real), float(z.imag)]
                                              for z in p["eigenvalues"]])
-                           for p in self.sweep])
+                           for p in self.sweep],
+                    modes=[m.to_json() for m in self.modes()])
 
 
 #: growth measure of a root: sigma/|s| (minus the damping ratio); roots

@@ -49,6 +49,12 @@ class LinearAeroelastic:
     M: np.ndarray = None
     C: np.ndarray = None
     K: np.ndarray = None
+    #: the AeroModel linearized (None for a structural model), the body
+    #: motion of the load case (BodyState or None) and the flap deflections
+    #: [rad] of the equilibrium (beam/linear.py builds its outputs on them)
+    aero: object = None
+    body: object = None
+    delta: np.ndarray = None
 
     @property
     def A(self) -> np.ndarray:
@@ -95,8 +101,8 @@ def linearize(model, loads=None, speed: float = None, system: BeamSystem = None,
     _, Kt, _, _ = prob.residual(eps, np.zeros(0))
     # a steady body rotation of the load case: in the strips' air
     # velocities (as in the equilibrium) and as the gyroscopic matrix
-    blk = aero.linear_blocks(st, delta=aero.flap_deflection(loads, 0.0),
-                             body=aero.air_motion(prob.body))
+    delta = aero.flap_deflection(loads, 0.0)
+    blk = aero.linear_blocks(st, delta=delta, body=aero.air_motion(prob.body))
     ns = sys.ns
     nm = blk["A_mu"].shape[0]
     M = sys.M_FF(st) + blk["M_A"]
@@ -116,7 +122,52 @@ def linearize(model, loads=None, speed: float = None, system: BeamSystem = None,
     F[2 * ns:, :ns] = blk["W_eps"]
     F[2 * ns:, ns:2 * ns] = blk["W_epsd"]
     F[2 * ns:, 2 * ns:] = blk["A_mu"]
-    return LinearAeroelastic(E, F, aero.speed, static, blk, ns, nm, M, C, K)
+    return LinearAeroelastic(E, F, aero.speed, static, blk, ns, nm, M, C, K, aero=aero,
+                             body=prob.body, delta=delta)
+
+
+def linearize_structure(model, loads=None, system: BeamSystem = None,
+                        eps_start=None) -> LinearAeroelastic:
+    """Linear structural model (no air; an 'aero' block is ignored) about
+    the static equilibrium under ``loads`` (a LoadSet, its body motion
+    included: centrifugal stiffness in K, gyroscopic matrix in C) and the
+    model's gravity: ``E x' = F x`` with x = [d eps; d eps'] (n_mu = 0),
+    speed 0.  Constrained models are refused."""
+    sys = system or BeamSystem(model)
+    if model.constraints:
+        raise ModelError(model.source, "constraints",
+                         "linearization of constrained models is not supported")
+    sys.require_mass("linearization")
+    prob = StaticProblem(sys, loads, aero=False)
+    static = solve_static(model, loads, system=sys, eps_start=eps_start) \
+        if sys.aero is None else _solve_static_without_air(sys, prob, eps_start)
+    eps = static.eps.ravel()
+    st = sys.kin.evaluate(eps.reshape(-1, 4), order=2)
+    _, K, _, _ = prob.residual(eps, np.zeros(0))
+    ns = sys.ns
+    M = sys.M_FF(st)
+    C = np.array(sys.C, float, copy=True)
+    if prob.body is not None and prob.body.rotating:
+        from .body_motion import gyroscopic
+        C = C + gyroscopic(sys, st, prob.body)
+    E = np.eye(2 * ns)
+    E[ns:, ns:] = M
+    F = np.zeros((2 * ns, 2 * ns))
+    F[:ns, ns:] = np.eye(ns)
+    F[ns:, :ns] = -K
+    F[ns:, ns:] = -C
+    return LinearAeroelastic(E, F, 0.0, static, {}, ns, 0, M, C, K, body=prob.body)
+
+
+def _solve_static_without_air(sys, prob, eps_start):
+    from .static import _newton
+    from .newton import POLICY
+    eps = sys.eps0.copy() if eps_start is None else np.array(eps_start, float).ravel()
+    res = _newton(prob, eps, np.zeros(prob.cons.m), 1e-10, POLICY.max_iter_static, POLICY)
+    if not res.converged:
+        raise SolverError(f"static solution did not converge ({res.iterations} iterations, "
+                          f"relative residual {res.residual:.3g})")
+    return res
 
 
 @dataclass

@@ -40,21 +40,29 @@ def add_parsers(sub) -> dict:
     f.add_argument("--speeds", metavar="V0:V1:dV", type=_speeds, required=True,
                    help="airspeeds [m/s]: from V0 to V1 in steps of dV")
     f.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    li = sub.add_parser("linearize", help="linear state-space model A, B, C, D (model with aero)",
-                        description="Linear model about the static aeroelastic equilibrium "
-                                    "(strains, strain rates, inflow states) with named inputs "
-                                    "and outputs, written to .npz or .mat.")
-    li.add_argument("model", metavar="MODEL", help="model file (YAML) with an 'aero' block")
+    li = sub.add_parser("linearize", help="linear state-space model A, B, C, D",
+                        description="Linear model about the static equilibrium (strains, "
+                                    "strain rates and, with 'aero', inflow states at the "
+                                    "static aeroelastic equilibrium; without 'aero' the "
+                                    "structural model under the loads and gravity) with "
+                                    "named inputs and outputs, written to .npz or .mat.")
+    li.add_argument("model", metavar="MODEL", help="model file (YAML)")
     li.add_argument("--loads", metavar="LOADS", help="load file (YAML) of the equilibrium")
     li.add_argument("--speed", metavar="V", type=float, default=None,
-                    help="airspeed [m/s] (default: |freestream| of the file)")
+                    help="airspeed [m/s] (default: |freestream| of the file; aero only)")
     li.add_argument("--inputs", metavar="LIST", default=None,
-                    help="comma-separated: force:<station>:<x|y|z>, moment:<station>:<x|y|z>, "
-                         "flap:<name>, gust:<x|y|z>, gust_rate:<x|y|z> (default: every flap "
-                         "and gust:z)")
+                    help="comma-separated: force:<station>:<x|y|z> [N], "
+                         "moment:<station>:<x|y|z> [N m], flap:<name> [rad], gust:<x|y|z> "
+                         "[m/s], gust_rate:<x|y|z> [m/s^2], body_accel:<x|y|z> [m/s^2], "
+                         "body_alpha:<x|y|z> [rad/s^2], body_rate:<x|y|z> [rad/s] (body "
+                         "frame; default: every flap and gust:z with aero, body_accel:z "
+                         "without)")
     li.add_argument("--outputs", metavar="LIST", default=None,
                     help="comma-separated: gauge:<name>, station:<name>:<x|y|z>, "
-                         "root:<member>:<N|Mx|My|Mz> (default: every gauge and station z)")
+                         "root:<member>:<N|Mx|My|Mz>, root_force:<member>:<x|y|z> [N], "
+                         "root_moment:<member>:<x|y|z> [N m] (wing on body, body frame, "
+                         "about the root point), imu:<name>:<fx|fy|fz|wx|wy|wz> [m/s^2, "
+                         "rad/s] (local frame) (default: every gauge and station z)")
     li.add_argument("--out", metavar="FILE", required=True, help="output .npz or .mat")
     return {"flutter": cmd_flutter, "linearize": cmd_linearize}
 
@@ -115,8 +123,8 @@ def cmd_flutter(args, out) -> int:
 def cmd_linearize(args, out) -> int:
     """``strainbeam linearize``: named A, B, C, D to .npz / .mat."""
     model, loads = load_inputs(args)
-    if getattr(model, "aero", None) is None:
-        raise ModelError(args.model, "aero", "linearize needs a model with an 'aero' block")
+    if getattr(model, "aero", None) is None and args.speed is not None:
+        raise ModelError(args.model, "aero", "--speed needs a model with an 'aero' block")
     if not str(args.out).endswith((".npz", ".mat")):
         raise ModelError("<arguments>", "--out", f"expected a .npz or .mat file, got "
                                                  f"{args.out!r}")
@@ -127,7 +135,9 @@ def cmd_linearize(args, out) -> int:
     ssm = state_space(model, loads, split(args.inputs), split(args.outputs), args.speed)
     save(ssm, args.out)
     ev = np.linalg.eigvals(ssm.A)
-    out.write(f"{args.model}: linear model at {ssm.speed:.6g} m/s: {ssm.A.shape[0]} states, "
+    where = (f"at {ssm.speed:.6g} m/s" if getattr(model, "aero", None) is not None
+             else "(structural, no air)")
+    out.write(f"{args.model}: linear model {where}: {ssm.A.shape[0]} states, "
               f"{len(ssm.input_names)} inputs ({', '.join(ssm.input_names)}), "
               f"{len(ssm.output_names)} outputs; largest eigenvalue real part "
               f"{ev.real.max():.4g} 1/s; wrote {args.out}\n")

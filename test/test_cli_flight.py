@@ -97,3 +97,65 @@ def test_transient_bad_start(capsys):
     code, _, err = call(capsys, "transient", TABLE1, "--duration", "1", "--dt", "0.1",
                         "--start", "moving")
     assert code == 2 and err.count("\n") == 1 and "--start" in err
+
+
+# --------------------------------------------------------------------------
+# linearize: body-motion inputs, root wrench and IMU outputs, no aero needed
+
+def test_linearize_structural_model_with_body_inputs(tmp_path, capsys):
+    out = tmp_path / "ss.npz"
+    code, text, err = call(capsys, "linearize", HALE, "--inputs",
+                           "body_accel:z,body_alpha:x,body_rate:y",
+                           "--outputs", "root_force:wing:z,root_moment:wing:x,imu:wingtip:wx",
+                           "--out", out)
+    assert code == 0, err
+    assert "structural, no air" in text
+    d = np.load(out)
+    assert list(d["input_names"]) == ["body_accel:z", "body_alpha:x", "body_rate:y"]
+    assert list(d["output_names"]) == ["root_force:wing:z", "root_moment:wing:x",
+                                       "imu:wingtip:wx"]
+    n = d["A"].shape[0]
+    assert n == 2 * 4 * 16 and d["B"].shape == (n, 3) and d["D"].shape == (3, 3)
+    # feedthrough: the wing's inertia into the root force, the body rate
+    # into the IMU rate (test/beam/test_linear_body.py checks the values)
+    assert d["D"][0, 0] < 0 and abs(d["D"][2, 2]) > 0.5
+
+
+def test_linearize_default_input_without_aero(tmp_path, capsys):
+    code, text, err = call(capsys, "linearize", HALE, "--out", tmp_path / "ss.mat")
+    assert code == 0, err
+    assert "(body_accel:z)" in text
+
+
+@pytest.mark.parametrize("args,frag", [
+    (["--inputs", "flap:aileron"], "needs a model with 'aero'"),
+    (["--speed", "20"], "--speed"),
+    (["--outputs", "imu:nose:fz"], "an IMU of wingtip, wing_mid"),
+    (["--inputs", "body_accel:w"], "body_accel:<x|y|z>"),
+])
+def test_linearize_bad_names_one_line(tmp_path, capsys, args, frag):
+    code, _, err = call(capsys, "linearize", HALE, *args, "--out", tmp_path / "ss.npz")
+    assert code == 2 and err.count("\n") == 1 and frag in err, err
+
+
+# --------------------------------------------------------------------------
+# flutter --json: tracked modes
+
+def test_flutter_json_modes(capsys):
+    code, text, err = call(capsys, "flutter", HALE_AERO, "--speeds", "31.5:33.5:0.5", "--json")
+    assert code == 0, err
+    doc = json.loads(text)
+    for key in ("flutter_speed", "flutter_frequency_hz", "divergence_speed", "sweep"):
+        assert key in doc
+    modes = doc["modes"]
+    assert modes and set(modes[0]) == {"id", "speeds", "eigenvalues", "frequency_hz",
+                                       "damping_ratio", "neutral", "crosses_at"}
+    assert [m["id"] for m in modes] == list(range(len(modes)))
+    crossing = [m for m in modes if m["crosses_at"] is not None]
+    assert len(crossing) == 1 and not crossing[0]["neutral"]
+    # linear interpolation over 0.5 m/s vs the Brent-refined speed (measured
+    # 0.002 m/s apart; test/beam/test_flutter_tracking.py bounds it properly)
+    assert abs(crossing[0]["crosses_at"] - doc["flutter_speed"]) < 0.05
+    assert any(m["neutral"] for m in modes)
+    m = crossing[0]
+    assert len(m["speeds"]) == len(m["eigenvalues"]) == len(m["frequency_hz"]) == 5

@@ -86,7 +86,8 @@ def test_flutter_cli_json():
     proc = run("flutter", CONFIG / "goland_wing.yaml", "--speeds", "130:140:10", "--json")
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
-    assert set(doc) == {"flutter_speed", "flutter_frequency_hz", "divergence_speed", "sweep"}
+    assert set(doc) == {"flutter_speed", "flutter_frequency_hz", "divergence_speed", "sweep",
+                        "modes"}              # modes: test/beam/test_flutter_tracking.py
     assert 130 < doc["flutter_speed"] < 140 and doc["divergence_speed"] is None
     assert [p["speed"] for p in doc["sweep"]] == [130.0, 140.0]
     ev = np.array(doc["sweep"][0]["eigenvalues"])

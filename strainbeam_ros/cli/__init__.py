@@ -8,7 +8,7 @@ Subcommands::
 
     strainbeam static    MODEL [--loads LOADS] [--method newton|fixed_point] [--json]
     strainbeam modes     MODEL [--loads LOADS] [--count K] [--json]
-    strainbeam transient MODEL --loads LOADS --duration T --dt DT
+    strainbeam transient MODEL [--loads LOADS] --duration T --dt DT [--start rest|static]
                          [--rho-inf R] [--csv OUT] [--every N] [--quiet]
     strainbeam flutter   MODEL [--loads LOADS] --speeds V0:V1:dV [--json]
     strainbeam linearize MODEL [--loads LOADS] [--speed V] [--inputs ...] [--outputs ...]

@@ -171,3 +171,48 @@ def test_unknown_and_air_inputs_without_aero():
         state_space(m, None, ["body_accel:z"], ["imu:nose:fz"])
     with pytest.raises(ModelError, match="a root member of wing"):
         state_space(m, None, ["body_accel:z"], ["root_force:tail:z"])
+
+
+def test_structural_linearization_of_an_aero_model_ignores_the_air():
+    """linearize_structure on the aero HALE wing: the air is left out, so
+    its eigenvalues are the structural modes (beam/modal.py, an independent
+    eigen-solve; no damping in this model, relative 1e-6 as in
+    test/beam/test_linear.py) and equal those of the model without 'aero'."""
+    from strainbeam_ros.beam.flutter import linearize_structure
+    from strainbeam_ros.beam.modal import solve_modes
+    m = load_model(CONFIG / "hale_wing_aero.yaml")
+    lin = linearize_structure(m)
+    assert lin.n_mu == 0 and lin.aero is None
+    ev = np.linalg.eigvals(lin.A)
+    w = np.sort(np.abs(ev.imag[ev.imag > 1e-3]))
+    m.aero = None
+    for om in solve_modes(m, count=6).omega:
+        assert np.min(np.abs(w - om)) < 1e-6 * om
+
+
+def test_body_rate_about_a_steady_rotation():
+    """About a steady yaw rotation w0 = 0.5 rad/s of the load case (the
+    equilibrium carries centrifugal loads, the linear model the gyroscopic
+    matrix): the body_rate:z and body_rate:x DC gains are the central
+    differences (Richardson, as in the module docstring) of the nonlinear
+    statics at w0 +- h e."""
+    m = hale(False)
+    w0 = np.array([0.0, 0.0, 0.5])
+    loads = loads_from_dict({"body_motion": {"angular_velocity": list(w0)}}, m)
+    ss = state_space(m, loads, ["body_rate:z", "body_rate:x"], OUTS)
+    dc = ss.D - ss.C @ np.linalg.solve(ss.A, ss.B)
+
+    def at(w):
+        sim = Transient(m, loads=loads)
+        sim.set_inputs(body_motion=BodyMotion(angular_velocity=w))
+        sim.solve_static()
+        return read(m, sim)
+    for j, k in enumerate((2, 0)):
+        e = np.zeros(3)
+        e[k] = 1.0
+        d = [(at(w0 + s * e) - at(w0 - s * e)) / (2 * s) for s in (1e-2, 5e-3)]
+        rich = (4 * d[1] - d[0]) / 3
+        err = np.abs(rich - dc[:, j]).max() / np.abs(rich).max()
+        assert err < 1e-6, (k, err, rich, dc[:, j])
+    # the yaw rate's centrifugal tension lifts the sagged tip (d z / d w > 0)
+    assert dc[OUTS.index("station:tip:z"), 0] > 1e-3, dc[:, 0]

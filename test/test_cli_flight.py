@@ -159,3 +159,30 @@ def test_flutter_json_modes(capsys):
     assert any(m["neutral"] for m in modes)
     m = crossing[0]
     assert len(m["speeds"]) == len(m["eigenvalues"]) == len(m["frequency_hz"]) == 5
+
+
+def test_transient_start_static_with_air(tmp_path, capsys):
+    """An aero model (HALE wing at 25 m/s) with a tip force of 50 N and a
+    nose-up tip moment of 50 N m: --start static begins at the static
+    aeroelastic equilibrium (solve_static with the air loads: the twist
+    makes lift, tip z 7.3 m against 3.3 m without air) with the steady
+    inflow states, and the transient stays there (tolerance as in
+    test_transient_start_static_stays_at_equilibrium, relative to a 7 m
+    deflection here: 1e-6 m is 1.4e-7 of it)."""
+    from strainbeam_ros.beam.static import solve_static
+    from strainbeam_ros.formats.load_file import load_loads
+    from strainbeam_ros.formats.model_file import load_model
+    lf = tmp_path / "tip.yaml"
+    lf.write_text("point_loads:\n  - {station: tip, force: [0.0, 0.0, 50.0], "
+                  "moment: [0.0, -50.0, 0.0], frame: body}\n")
+    model = load_model(HALE_AERO)
+    res = solve_static(model, load_loads(str(lf), model))
+    tip = res.H[model.stations["tip"].node, 0]
+    assert tip[2] > 7.0                            # the air doubles the deflection
+    out = tmp_path / "a.csv"
+    code, _, err = call(capsys, "transient", HALE_AERO, "--loads", lf, "--duration", "0.05",
+                        "--dt", "0.01", "--start", "static", "--csv", out)
+    assert code == 0, err
+    for r in read_csv(out):
+        p = np.array([float(r[f"tip.{c}"]) for c in "xyz"])
+        assert np.abs(p - tip).max() < 1e-6, (r["t"], p - tip)

@@ -101,7 +101,8 @@ def test_neutral_roots_are_marked_and_not_flutter(sweep):
 def test_track_modes_synthetic_crossing_pair():
     """Two roots whose frequencies cross (1.5 + (V - 1) and 1.5 - (V - 1)/2
     rad/s, real parts 0.03 apart: at V = 1 each moves by more per step
-    than their distance, so plain nearest-eigenvalue matching would swap): nearest-eigenvalue continuation with the linear predictor
+    than their distance, so plain nearest-eigenvalue matching would swap):
+    nearest-eigenvalue continuation with the linear predictor
     keeps each on its straight line through the crossing; a root at the
     origin with round-off real part is neutral; a root whose damping ratio
     goes from +0.1 to -0.1 linearly in V crosses at the midpoint."""

@@ -114,7 +114,7 @@ def make_recording(path, duration=10.0, extra=3.0, rate=100.0):
     dt = 1.0 / rate
     for k in range(int(round((duration + extra) * rate))):
         on = (k + 1) * dt <= duration
-        sim.loads = loads if on else LoadSet()
+        sim.set_inputs(loads=loads if on else LoadSet())    # used by this step
         sim.step(dt)
         # what the node mirrors: the loads held at this tick, in N (body frame)
         pl = [(pl.node, np.asarray(pl.force, float) * pl.signal(sim.t), pl.follower)

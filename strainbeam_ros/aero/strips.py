@@ -408,20 +408,10 @@ class AeroModel:
         """Freestream (3,) [m/s, B]: ``air.velocity`` (a copy)."""
         return self._V.copy()
 
-    @V_inf.setter
-    def V_inf(self, value):
-        # node-port: remove when node uses set_inputs
-        self.air = AirData(value, self._air.density)
-
     @property
     def rho(self) -> float:
         """Air density [kg/m^3]: ``air.density``."""
         return self._air.density
-
-    @rho.setter
-    def rho(self, value):
-        # node-port: remove when node uses set_inputs
-        self.air = AirData(self._air.velocity, value)
 
     @property
     def spec(self) -> AeroSpec:

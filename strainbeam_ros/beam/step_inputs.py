@@ -166,32 +166,16 @@ class StepperInputs:
         """The load set the step uses (set with :meth:`set_inputs`)."""
         return self._loads
 
-    @loads.setter
-    def loads(self, value):
-        # node-port: remove when node uses set_inputs (immediate, not at the
-        # next step: the node swaps the load set around solve_static)
-        self._apply({"loads": value})
-
     @property
     def body_motion(self):
         """The prescribed body-frame motion the step uses (BodyMotion or
         None), read at the simulated time."""
         return self._body_motion
 
-    @body_motion.setter
-    def body_motion(self, value):
-        # node-port: remove when node uses set_inputs
-        self._apply({"body_motion": value})
-
     @property
     def gust(self):
         """The gust field the step uses instead of the load set's (or None)."""
         return self._gust_field
-
-    @gust.setter
-    def gust(self, value):
-        # node-port: remove when node uses set_inputs
-        self._gust_field = as_gust_field(value)
 
     def set_body_motion(self, angular_velocity, angular_acceleration=(0.0, 0.0, 0.0),
                         linear_acceleration=(0.0, 0.0, 0.0), specific_force=False):

@@ -212,7 +212,9 @@ def test_outputs_reuse_the_last_evaluation():
     terms when the step was accepted on its residual (stats['acceptance']
     'residual'); the readings equal those of a fresh evaluation at the
     same state (round-off; reassigning the state forgets the cache), and a
-    changed load set at the same time is not served from the cache."""
+    changed body motion at the same time (set_body_motion applies at once)
+    is not served from the cache; a load set given to set_inputs waits for
+    the next step."""
     model, loads = _moving_case()
     sim = Transient(model, loads)
     sim.set_body_motion((0.3, 0.0, 0.1), (0.0, 0.0, 0.0), (0.0, 0.0, 9.81))
@@ -229,9 +231,12 @@ def test_outputs_reuse_the_last_evaluation():
         np.testing.assert_allclose(a.root_moment, b.root_moment, rtol=1e-13, atol=1e-12)
     assert hits > 0
     before = sim.outputs().root_force.copy()
-    sim.loads = LoadSet()
+    sim.set_inputs(loads=LoadSet())                    # pending: not this state's
+    np.testing.assert_array_equal(sim.outputs().root_force, before)
+    # B accelerating at 10 g instead of 1 g (rotation kept): ~0.1 kg x 9 g
+    sim.set_body_motion((0.3, 0.0, 0.1), (0.0, 0.0, 0.0), (0.0, 0.0, 10 * 9.81))
     after = sim.outputs().root_force
-    assert np.abs(after - before).max() > 1.0          # the 20 N tip load is gone
+    assert np.abs(after - before).max() > 1.0
 
 
 def test_compiled_loop_reports_nonfinite_residual():
@@ -244,7 +249,7 @@ def test_compiled_loop_reports_nonfinite_residual():
     sim.step(1e-3)
     state = sim.state
     q, t = sim.q.copy(), sim.t
-    sim.loads = LoadSet([PointLoad(tip, np.array([0.0, 0.0, np.nan]), np.zeros(3))])
+    sim.set_inputs(loads=LoadSet([PointLoad(tip, np.array([0.0, 0.0, np.nan]), np.zeros(3))]))
     with pytest.raises(SolverError):
         sim.step(1e-3)
     assert sim.state is state and sim.t == t

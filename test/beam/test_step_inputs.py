@@ -4,13 +4,14 @@ the flap deflection the strips see (held + scheduled) and the one for the
 body rotation they see; the same input objects in the static solver and
 the linearization.
 
-The references are the paths the inputs took before ``set_inputs``
-(writing ``AeroModel.V_inf/rho/delta``, installing a gust closure,
-assigning ``Transient.body_motion``), which the node still uses through
-marked shims: the new path must give the same arithmetic, so the states
-are compared for equality, and each comparison is paired with a check
-that the input changed the response (so that it cannot pass by ignoring
-the input).  Closed forms: the flap sum and the strip rotation
+The references are independent routes to the same input: a stepper
+built with it (a model whose file air is the new air, the constructor's
+``gust`` closure, a load set's constant flap schedule or body motion) and
+put at the first stepper's initial state (``Transient.state``), so both
+step from the same state with the same input: the same arithmetic, so the
+states are compared for equality, and each comparison is paired with a
+check that the input changed the response (so that it cannot pass by
+ignoring the input).  Closed forms: the flap sum and the strip rotation
 ``V_inf - w x p`` of docs/theory/aerodynamics.md Secs. 1 and 6.
 """
 
@@ -21,7 +22,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from strainbeam_ros.aero import AirData, Flap
+from strainbeam_ros.aero import AeroSpec, AirData, Flap
 from strainbeam_ros.aero.gust import FlapInput
 from strainbeam_ros.beam.body_motion import BodyMotion
 from strainbeam_ros.beam.flutter import linearize
@@ -54,21 +55,30 @@ def _run(tr, n=6):
     return tr
 
 
-def test_air_input_applies_at_the_next_step_like_the_old_path():
+def _from_state_of(a, model, **kw):
+    """A stepper of ``model`` (built with the input under test) put at
+    ``a``'s current state."""
+    b = Transient(model, tol=1e-10, **kw)
+    b.state = a.state
+    return b
+
+
+def test_air_input_applies_at_the_next_step_like_the_model_files_air():
     """set_inputs(air=...) leaves the current state's air (and its air
     loads) alone until the next step, then the step sees it: the same
-    states as writing AeroModel.V_inf/rho before the step (the old path),
-    and not the states of the unchanged air."""
-    a, b = _pair()
+    states as a stepper of a model whose file air is the new air, started
+    from the same state, and not the states of the unchanged air."""
+    a, _ = _pair()
     ref = _run(Transient(_wing(), eps=a.eps, tol=1e-10))
     air = AirData((-24.0, 0.0, 0.5), 1.0)
+    m_air = _wing()
+    m_air.aero = AeroSpec(air.density, air.velocity, m_air.aero.surfaces)
+    b = _from_state_of(a, m_air)
     f0 = a.air_loads()
     a.set_inputs(air=air)
     assert a.pending_inputs == ("air",)
     assert a.aero.air != air
     np.testing.assert_array_equal(a.air_loads(), f0)      # not before the step
-    b.aero.V_inf = air.velocity                           # the old path (node shim)
-    b.aero.rho = air.density
     _run(a)
     _run(b)
     assert a.pending_inputs == () and a.aero.air == air
@@ -114,27 +124,28 @@ def test_each_input_reaches_the_step_once():
 
 
 @pytest.mark.parametrize("kind", ["gust", "flaps", "body_motion"])
-def test_inputs_equal_the_old_paths(kind):
+def test_inputs_equal_the_constructors(kind):
     """A uniform gust, held flaps and a body motion through set_inputs give
-    the states of the old paths (a gust closure installed on the stepper,
-    AeroModel.delta written, Transient.body_motion assigned), and change
-    the response."""
-    a, b = _pair()
+    the states of a stepper built with them (a gust closure given to the
+    constructor, a load set with a constant flap schedule or with the body
+    motion) started from the same state, and change the response."""
+    a, _ = _pair()
     ref = _run(Transient(_wing(), eps=a.eps, tol=1e-10))
     if kind == "gust":
         g = np.array([0.0, 0.0, 0.8])
-        a.set_inputs(gust=g)
 
         def uniform(t, p):
             return np.broadcast_to(g, p.shape).copy(), np.zeros(p.shape)
-        b.gust = uniform
+        b = _from_state_of(a, _wing(), gust=uniform)
+        a.set_inputs(gust=g)
     elif kind == "flaps":
+        sched = LoadSet(flaps=[FlapInput("aileron", 0.05, Signal())])
+        b = _from_state_of(a, _wing(), loads=sched)
         a.set_inputs(flaps={"aileron": 0.05})
-        b.aero.delta = np.array([0.05])
     else:
         bm = BodyMotion((0.05, 0.0, 0.0), (0.2, 0.0, 0.0))
+        b = _from_state_of(a, _wing(), loads=LoadSet(body_motion=bm))
         a.set_inputs(body_motion=bm)
-        b.body_motion = bm
     _run(a)
     _run(b)
     np.testing.assert_array_equal(a.eps, b.eps)
@@ -171,8 +182,8 @@ def test_bad_inputs_are_refused_when_given():
 def test_flap_deflection_is_held_plus_scheduled():
     """AeroModel.flap_deflection: held deflection plus the load case's
     schedules (a ramp to 0.1 rad over 1 s and a constant -0.02), summed
-    per flap; the static solver's flaps input equals the held deflection
-    written into the model (old path) and moves the equilibrium."""
+    per flap; the static solver's flaps input equals the same deflection
+    given as one more constant schedule and moves the equilibrium."""
     m = _wing()
     aero = BeamSystem(m).aero
     loads = LoadSet(flaps=[FlapInput("aileron", 0.1, Signal("ramp", t0=0.0, t1=1.0)),
@@ -183,9 +194,8 @@ def test_flap_deflection_is_held_plus_scheduled():
         np.testing.assert_allclose(got, [want], rtol=0, atol=1e-15)
     np.testing.assert_array_equal(aero.flap_deflection(None, 0.0), [0.0])
     new = solve_static(m, loads, t=0.25, flaps={"aileron": 0.03}, tol=1e-12)
-    sys_old = BeamSystem(m)
-    sys_old.aero.delta = np.array([0.03])
-    old = solve_static(m, loads, t=0.25, system=sys_old, tol=1e-12)
+    scheduled = LoadSet(flaps=loads.flaps + [FlapInput("aileron", 0.03, Signal())])
+    old = solve_static(m, scheduled, t=0.25, tol=1e-12)
     plain = solve_static(m, loads, t=0.25, tol=1e-12)
     np.testing.assert_array_equal(new.eps, old.eps)
     assert np.abs(new.eps - plain.eps).max() > 1e-3 * np.abs(plain.eps).max()

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from conftest import REPO
+from strainbeam_ros.aero import AirData
 from strainbeam_ros.beam.loads import LoadSet
 from strainbeam_ros.beam.static import solve_static
 from strainbeam_ros.beam.system import BeamSystem
@@ -93,17 +94,15 @@ def model_without_aero(tiny_model):
 def test_static_with_held_air_data_and_flap_is_the_engines(flight_model):
     """~/solve_static with a held airspeed of 22 m/s, a 0.05 rad aileron
     and air_density 0.08 equals the engine's static solution of the same
-    model with set_speed(22), delta = 0.05 and rho = 0.08 (round-off)."""
+    model with the air scaled to 22 m/s at rho = 0.08 and flaps 0.05 (round-off)."""
     sim, clock, _ = real_sim(flight_model, air_density=0.08)
     assert sim.receive_air_velocity([22.0, 0.0, 0.0]) is None
     assert sim.receive_flap("aileron", 0.05) is None
     ok, msg = sim.solve_static()
     assert ok, msg
-    s = BeamSystem(flight_model)
-    s.aero.set_speed(22.0)
-    s.aero.delta = np.array([0.05])
-    s.aero.rho = 0.08
-    ref = solve_static(flight_model, LoadSet(), system=s)
+    air = BeamSystem(flight_model).aero.air.at_speed(22.0)
+    ref = solve_static(flight_model, LoadSet(), air=AirData(air.velocity, 0.08),
+                       flaps={"aileron": 0.05})
     assert np.allclose(sim.eps, ref.eps, atol=1e-10, rtol=0)
 
 

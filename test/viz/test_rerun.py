@@ -69,12 +69,11 @@ def _seconds(v):
 
 def test_mirror_save_contains_beam_and_strain(tmp_path, tiny_model):
     model = load_model(tiny_model)
-    sim = Transient(model)
     path = tmp_path / "mirror.rrd"
     mirror = RerunMirror(model, "save", path=str(path), gauge_names=["root_upper", "root_lower"])
     tip = model.stations["tip"].node
     from strainbeam_ros.beam.loads import LoadSet, PointLoad
-    sim.loads = LoadSet(point=[PointLoad(tip, np.array([0.0, 0.0, 5.0]), np.zeros(3))])
+    sim = Transient(model, LoadSet(point=[PointLoad(tip, np.array([0.0, 0.0, 5.0]), np.zeros(3))]))
     n = 20
     for k in range(n):
         sim.step(0.01)

@@ -5,6 +5,7 @@ readings, logged tick by tick or batched by the worker, read back from the
 import numpy as np
 
 from strainbeam_ros.beam.body_motion import BodyMotion
+from strainbeam_ros.beam.loads import LoadSet
 from strainbeam_ros.beam.transient import Transient
 from strainbeam_ros.viz.frame import MirrorFrame
 from strainbeam_ros.viz.rerun_mirror import RerunMirror
@@ -24,8 +25,8 @@ def test_root_wrench_and_imu_series_round_trip(tmp_path):
     """Values logged are the values read back (float64 scalars), on the
     sim_time of their tick, for both paths (log and the batching worker)."""
     model = _flight_model(tmp_path)
-    sim = Transient(model)
-    sim.body_motion = BodyMotion.hold([0, 0, 0.5], [0, 0, 0], [0, 0, 2 * 9.81])
+    sim = Transient(model, LoadSet(body_motion=BodyMotion.hold([0, 0, 0.5], [0, 0, 0],
+                                                                 [0, 0, 2 * 9.81])))
     for worker in (False, True):
         path = tmp_path / f"flight_{worker}.rrd"
         mirror = RerunMirror(model, "save", path=str(path), root_members=["wing"],

@@ -26,33 +26,14 @@ from typing import Optional
 
 import numpy as np
 
+from ..beam.quaternion import quat_multiply
+
 #: FRD -> FLU for vectors: diag(1, -1, -1) (a rotation of pi about x)
 FRD_TO_FLU = np.array([1.0, -1.0, -1.0])
 #: q_FRD_FLU: rotation of pi about x
 Q_FRD_FLU = np.array([1.0, 0.0, 0.0, 0.0])
 #: q_ENU_NED: rotation of pi about (1, 1, 0)/sqrt(2) (swaps x, y; flips z)
 Q_ENU_NED = np.array([math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0])
-
-
-def quat_multiply(a, b) -> np.ndarray:
-    """Hamilton product a * b of (x, y, z, w) quaternions; shapes (4,) or
-    (n, 4), broadcast."""
-    a = np.asarray(a, float)
-    b = np.asarray(b, float)
-    ax, ay, az, aw = np.moveaxis(a, -1, 0)
-    bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw,
-                     aw * bw - ax * bx - ay * by - az * bz], axis=-1)
-
-
-def quat_to_matrix(q) -> np.ndarray:
-    """Rotation matrix (3, 3) of the unit quaternion q (x, y, z, w)."""
-    x, y, z, w = np.asarray(q, float)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 def to_flu(v, axes: str) -> np.ndarray:

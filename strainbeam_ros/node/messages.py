@@ -15,7 +15,7 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import ColorRGBA, Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker
 
-from ..viz.geometry import quaternions_from_axes
+from ..beam.quaternion import quaternions_from_axes
 
 
 def time_from_ns(ns: int) -> Time:

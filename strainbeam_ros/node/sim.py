@@ -641,10 +641,10 @@ class WingSim(StepperDrive):
                 r.imus, r.imu_specific_force, r.imu_angular_velocity)
             s = self.body_motion.get("imu")
             if s is not None and s.q is not None and len(r.imus):
-                from ..viz.geometry import quaternions_from_axes
+                from ..beam.quaternion import quat_multiply, quaternions_from_axes
                 nodes = [u.node for u in self.model.imus]
                 # world <- body (held attitude) <- IMU node frame (columns w_x, w_y, w_z)
-                out.imu_orientation = flight.quat_multiply(
+                out.imu_orientation = quat_multiply(
                     s.q, quaternions_from_axes(H[nodes, 1:4]))
         return out
 

@@ -1,9 +1,7 @@
 """Geometry shared by the ROS outputs and the rerun mirror (no ROS, no rerun).
 
-* Node orientation as a quaternion: the node's local frame is the rotation
-  matrix whose COLUMNS are w_x, w_y, w_z resolved in the body frame (the
-  solver stores them as the ROWS of ``H[n, 1:4]``), so a vector with
-  local components v_l has body components ``R @ v_l``.
+* Node orientations as quaternions: strainbeam_ros/beam/quaternion.py
+  (the one module for them).
 * Load arrows in the body frame: point forces at their node, follower
   components turned by the node's frame; distributed forces drawn at each
   element's mid node as the element's resultant q * ds (N), so point and
@@ -15,50 +13,6 @@ from __future__ import annotations
 from typing import Optional
 
 import numpy as np
-
-
-def quaternions_from_axes(axes: np.ndarray) -> np.ndarray:
-    """(n, 3, 3) axes (rows w_x, w_y, w_z) -> (n, 4) unit quaternions
-    (x, y, z, w), w >= 0.  Shepperd's method, vectorized."""
-    a = np.asarray(axes, float).reshape(-1, 3, 3)
-    R = np.transpose(a, (0, 2, 1))          # columns = w_x, w_y, w_z
-    n = R.shape[0]
-    q = np.empty((n, 4))
-    tr = R[:, 0, 0] + R[:, 1, 1] + R[:, 2, 2]
-    d = np.stack([tr, R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]], axis=1)
-    k = np.argmax(d, axis=1)
-    # case w largest
-    m = k == 0
-    if m.any():
-        s = np.sqrt(np.maximum(1.0 + tr[m], 0.0)) * 2.0
-        q[m, 3] = 0.25 * s
-        q[m, 0] = (R[m, 2, 1] - R[m, 1, 2]) / s
-        q[m, 1] = (R[m, 0, 2] - R[m, 2, 0]) / s
-        q[m, 2] = (R[m, 1, 0] - R[m, 0, 1]) / s
-    m = k == 1
-    if m.any():
-        s = np.sqrt(np.maximum(1.0 + R[m, 0, 0] - R[m, 1, 1] - R[m, 2, 2], 0.0)) * 2.0
-        q[m, 3] = (R[m, 2, 1] - R[m, 1, 2]) / s
-        q[m, 0] = 0.25 * s
-        q[m, 1] = (R[m, 0, 1] + R[m, 1, 0]) / s
-        q[m, 2] = (R[m, 0, 2] + R[m, 2, 0]) / s
-    m = k == 2
-    if m.any():
-        s = np.sqrt(np.maximum(1.0 + R[m, 1, 1] - R[m, 0, 0] - R[m, 2, 2], 0.0)) * 2.0
-        q[m, 3] = (R[m, 0, 2] - R[m, 2, 0]) / s
-        q[m, 0] = (R[m, 0, 1] + R[m, 1, 0]) / s
-        q[m, 1] = 0.25 * s
-        q[m, 2] = (R[m, 1, 2] + R[m, 2, 1]) / s
-    m = k == 3
-    if m.any():
-        s = np.sqrt(np.maximum(1.0 + R[m, 2, 2] - R[m, 0, 0] - R[m, 1, 1], 0.0)) * 2.0
-        q[m, 3] = (R[m, 1, 0] - R[m, 0, 1]) / s
-        q[m, 0] = (R[m, 0, 2] + R[m, 2, 0]) / s
-        q[m, 1] = (R[m, 1, 2] + R[m, 2, 1]) / s
-        q[m, 2] = 0.25 * s
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    q[q[:, 3] < 0] *= -1.0
-    return q
 
 
 def model_extent(model) -> float:

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from strainbeam_ros.beam.loads import LoadSet, PointLoad
+from strainbeam_ros.beam.quaternion import quat_to_matrix
 from strainbeam_ros.beam.static import solve_static
 from strainbeam_ros.formats.model_file import load_model
 from strainbeam_ros.node import flight
@@ -82,11 +83,11 @@ def test_frd_vectors_and_attitude_become_flu():
     for _ in range(5):
         q = rng.normal(size=4)
         q /= np.linalg.norm(q)
-        got = flight.quat_to_matrix(flight.attitude_to_flu(q, "FRD"))
-        assert np.allclose(got, R_EN @ flight.quat_to_matrix(q) @ R_FB, atol=1e-12)
+        got = quat_to_matrix(flight.attitude_to_flu(q, "FRD"))
+        assert np.allclose(got, R_EN @ quat_to_matrix(q) @ R_FB, atol=1e-12)
     # level flight heading north in PX4 (identity in NED/FRD) is heading
     # north in ENU/FLU: body x along world y (north), body z up
-    R = flight.quat_to_matrix(flight.attitude_to_flu([0, 0, 0, 1.0], "FRD"))
+    R = quat_to_matrix(flight.attitude_to_flu([0, 0, 0, 1.0], "FRD"))
     assert np.allclose(R @ [1, 0, 0], [0, 1, 0]) and np.allclose(R @ [0, 0, 1], [0, 0, 1])
 
 
@@ -244,9 +245,9 @@ def test_stiff_spinning_wing_imu_reads_rigid_body_kinematics(tmp_path):
     sim.receive_body_imu([0, 0, -Om], [0, 0, -G], orientation=[0, 0, math.sin(0.2),
                                                                math.cos(0.2)])
     out = sim.tick()
-    R = flight.quat_to_matrix(out.imu_orientation[i])
+    R = quat_to_matrix(out.imu_orientation[i])
     Rn = out.H[m.imus[i].node, 1:4].T            # columns w_x, w_y, w_z
-    assert np.allclose(R, flight.quat_to_matrix(q) @ Rn, atol=1e-9)
+    assert np.allclose(R, quat_to_matrix(q) @ Rn, atol=1e-9)
 
 
 def test_nodal_loads_equal_point_loads_and_zero_removes(tmp_path):

@@ -5,9 +5,7 @@ small bend-twist deflection, dt = 5 ms, tol 1e-6).  Run it from a checkout:
 
     PYTHONPATH=$PWD python bench/step_rate.py [repeats]
 
-Falls back to AeroTransient where the checkout's Transient has no aero
-keywords (trees before the single stepper), so that before/after figures
-come from one script.  Median of the repeats, first step (initial
+Median of the repeats, first step (initial
 factorization) not timed.  On a shared machine the wall clock swings by
 2-4x between runs, so the figure is CPU time of this process (BLAS held
 to one thread so that CPU time is the work done), with the wall-clock rate
@@ -51,12 +49,7 @@ def main(repeats=3, cfg=CFG):
     e = BeamSystem(ma).eps0.reshape(-1, 4).copy()
     e[:, 2] += 2e-3
     e[:, 1] += 1e-3
-    try:
-        Transient(ma, LoadSet(), eps=e, speed=None)
-        T = Transient
-    except TypeError:
-        # trees before the single stepper (not this one)
-        from strainbeam_ros.beam.aero_transient import AeroTransient as T
+    T = Transient
     cases = [(f"Table 1 beam ({len(m1.ds)} el., dt 1 ms)", lambda: Transient(m1, l1), 400, 1e-3),
              (f"HALE aero wing ({len(ma.ds)} el., dt 5 ms)", lambda: T(ma, LoadSet(), eps=e),
               100, 5e-3)]

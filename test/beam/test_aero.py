@@ -1,4 +1,4 @@
-"""Strip-theory aerodynamics (beam/aero.py) against closed forms and
+"""Strip-theory aerodynamics (aero/strips.py) against closed forms and
 classical unsteady thin-airfoil theory.
 
 References (none of them written here):
@@ -319,7 +319,7 @@ def theodorsen_k_method(a, xth, r2, sigma, mu_m):
     """Flutter speed U/(b w_theta) and frequency of the typical section
     with Theodorsen's exact loads by the k-method (g = 0, exact at the
     crossing), written from Bisplinghoff, Ashley & Halfman / Hodges &
-    Pierce independently of beam/aero.py (b = 1, rho = 1, w_theta = 1)."""
+    Pierce independently of aero/strips.py (b = 1, rho = 1, w_theta = 1)."""
     m = mu_m * np.pi
     Ms = m * np.array([[1.0, xth], [xth, r2]])
     Ks = m * np.diag([sigma ** 2, r2])

@@ -2,7 +2,7 @@
 
 One stepper (beam/transient.py) integrates structure, inflow states and the
 prescribed body motion; the body frame's rotation enters the strips' air
-velocities (``w x p``, beam/aero.py) and the air loads enter the root
+velocities (``w x p``, aero/strips.py) and the air loads enter the root
 wrench (beam/outputs.py).
 
 References (none of them written here):

@@ -1,4 +1,4 @@
-"""Gust fields (beam/gust.py).
+"""Gust fields (aero/gust.py).
 
 * 1-cosine: the regulations' shape (w0/2)(1 - cos(2 pi x/L_g)) over the
   gust length, convected with the freestream (front reaches a strip at

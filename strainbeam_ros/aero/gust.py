@@ -70,8 +70,13 @@ class OneMinusCosine(_Convected):
         return w[:, None] * self.n, wd[:, None] * self.n
 
 
-def _filter_ss(kind, sigma, T):
-    """(A, B, C) of the turbulence filter (controllable canonical form)."""
+def turbulence_filter(kind, sigma, T):
+    """(A, B, C) of the turbulence shaping filter, controllable canonical
+    form: ``x' = A x + B n``, ``w = C x`` [m/s] for white noise n of unit
+    intensity; ``kind`` 'dryden' or 'von_karman' (rational approximation),
+    ``sigma`` the gust intensity [m/s], ``T = L / V`` [s] (length scale
+    over airspeed).  Its stationary output variance is sigma^2 (Dryden;
+    the von Karman approximation within 5 %), docs/theory/gusts.md Sec. 3."""
     if kind == "dryden":
         num = sigma * math.sqrt(T) * np.array([0.0, math.sqrt(3) * T, 1.0])
         den = np.array([T * T, 2 * T, 1.0])
@@ -102,7 +107,7 @@ class Turbulence(_Convected):
         from scipy.linalg import expm
         self.kind = kind
         T = float(length_scale) / float(airspeed)
-        A, B, C = _filter_ss(kind, float(sigma), T)
+        A, B, C = turbulence_filter(kind, float(sigma), T)
         n = A.shape[0]
         Z = np.zeros((n + 1, n + 1))
         Z[:n, :n] = A * dt

@@ -549,8 +549,8 @@ def test_body_motion_tangent_against_finite_differences():
     # transient: d r / d q at rest (body stiffness) and d r / d q' (gyroscopic)
     sim = Transient(model, loads)
     z = np.zeros(sys.ns)
-    Kq = _fd_columns(lambda q: sim._residual(q, z, z, 0.0)[1], eps, 1e-5)
-    Kv = _fd_columns(lambda v: sim._residual(eps, v, z, 0.0)[1], z, 1e-2)   # linear in v at 0
+    Kq = _fd_columns(lambda q: sim.residual(q, z, z, 0.0)[0], eps, 1e-5)
+    Kv = _fd_columns(lambda v: sim.residual(eps, v, z, 0.0)[0], z, 1e-2)   # linear in v at 0
     from strainbeam_ros.beam.body_motion import body_tangent
     st = sys.kin.evaluate(eps.reshape(-1, 4), order=2)
     bs = prob.body

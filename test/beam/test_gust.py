@@ -16,7 +16,7 @@
 import numpy as np
 from scipy.linalg import expm, solve_discrete_lyapunov
 
-from strainbeam_ros.aero.gust import OneMinusCosine, Turbulence, _filter_ss
+from strainbeam_ros.aero.gust import OneMinusCosine, Turbulence, turbulence_filter
 
 
 def test_one_minus_cosine_shape_and_convection():
@@ -35,7 +35,7 @@ def test_one_minus_cosine_shape_and_convection():
 
 
 def stationary_variance(kind, sigma, T, dt):
-    A, B, C = _filter_ss(kind, sigma, T)
+    A, B, C = turbulence_filter(kind, sigma, T)
     n = A.shape[0]
     Z = np.zeros((n + 1, n + 1))
     Z[:n, :n] = A * dt

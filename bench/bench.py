@@ -61,9 +61,9 @@ if "--root" in sys.argv:
 sys.path.insert(0, _ROOT)
 
 import json  # noqa: E402
-import platform  # noqa: E402
 import subprocess  # noqa: E402
 
+from _machine import machine  # noqa: E402  (bench/_machine.py)
 from strainbeam_ros.beam.kinematics import A_J, a_matrix, exp_strain  # noqa: E402
 from strainbeam_ros.beam.loads import LoadSet, PointLoad, Signal  # noqa: E402
 from strainbeam_ros.beam.model import Member, Model, Section, Station  # noqa: E402
@@ -203,35 +203,6 @@ def bench_exp(n_el, repeat):
     tc, _ = med(closed, repeat)
     ts, _ = med(scipy_ref, repeat)
     return tc / 20, ts / 20
-
-
-def machine() -> dict:
-    """CPU, cores, BLAS, Python, numpy, numba: what the figures depend on."""
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    blas = "?"
-    try:
-        cfg = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
-        blas = f"{cfg.get('name', '?')} {cfg.get('version', '')}".strip()
-    except Exception:  # older numpy: no dict mode
-        pass
-    try:
-        import numba
-        nb = numba.__version__
-    except ImportError:
-        nb = "not installed"
-    threads = {k: os.environ[k] for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")
-               if k in os.environ}
-    return dict(cpu=cpu, cores=os.cpu_count(), blas=blas, threads=threads,
-                python=sys.version.split()[0], numpy=np.__version__, numba=nb,
-                load=os.getloadavg()[0] if hasattr(os, "getloadavg") else None)
 
 
 def bench_parts(model, loads, repeat):

@@ -33,7 +33,6 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 import json  # noqa: E402
-import platform  # noqa: E402
 import statistics  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
@@ -49,35 +48,12 @@ sys.path.insert(0, _ROOT)
 
 import numpy as np  # noqa: E402
 
+from _machine import machine  # noqa: E402  (bench/_machine.py)
 from strainbeam_ros.beam.loads import LoadSet  # noqa: E402
 from strainbeam_ros.beam.transient import Transient  # noqa: E402
 from strainbeam_ros.formats.model_file import load_model  # noqa: E402
 
 MODEL = os.path.join(HERE, "..", "config", "hale_wing_flight.yaml")
-
-
-def machine() -> dict:
-    """CPU, cores, load, BLAS, Python, numpy, numba."""
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as fh:
-            cpu = next(ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    blas = "?"
-    try:
-        cfg = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
-        blas = f"{cfg.get('name', '?')} {cfg.get('version', '')}".strip()
-    except Exception:  # older numpy: no dict mode
-        pass
-    try:
-        import numba
-        nb = numba.__version__
-    except ImportError:
-        nb = "not installed"
-    return dict(cpu=cpu, cores=os.cpu_count(), blas=blas,
-                threads=os.environ.get("OPENBLAS_NUM_THREADS"), python=sys.version.split()[0],
-                numpy=np.__version__, numba=nb, load=os.getloadavg()[0])
 
 
 def gust(t, p, V=25.0):

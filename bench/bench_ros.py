@@ -65,35 +65,14 @@ SUMMARY = re.compile(
 
 
 def machine() -> str:
-    """CPU, cores, load, BLAS, Python, numpy, numba (bench/bench.py's
-    description, without importing the solver here)."""
-    import platform
-
-    import numpy as np
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    blas = "?"
-    try:
-        cfg = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
-        blas = f"{cfg.get('name', '?')} {cfg.get('version', '')}".strip()
-    except Exception:
-        pass
-    try:
-        from importlib.metadata import version
-        nb = version("numba")
-    except Exception:
-        nb = "not installed"
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    return (f"{cpu}, {os.cpu_count()} cores (load average {load:.2f}), BLAS {blas} "
+    """bench/_machine.py's description as one line (the nodes' BLAS threads
+    are wing_node's OPENBLAS_NUM_THREADS, default 1)."""
+    from _machine import machine as describe
+    m = describe()
+    load = float("nan") if m["load"] is None else m["load"]
+    return (f"{m['cpu']}, {m['cores']} cores (load average {load:.2f}), BLAS {m['blas']} "
             f"(wing_node: OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '1')}), "
-            f"python {sys.version.split()[0]}, numpy {np.__version__}, numba {nb}")
+            f"python {m['python']}, numpy {m['numpy']}, numba {m['numba']}")
 
 
 def child_env(extra=None) -> dict:

@@ -37,7 +37,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from . import messages as ros_msgs
 from .load_schedule import (Channel, PlayerError, Schedule, channels,  # noqa: F401
                             loadset_from_args, loadset_from_file, schedule_from_args)
-from .player import play, player_clock, spin_timer, wait_for_clock, wait_for_subscribers
+from .player import play, run_notes, spin_timer, start_playing
 
 
 def build_parser():
@@ -123,12 +123,9 @@ class LoadPlayer(Node):
         """Wait for subscribers (and /clock), play the schedule, send the
         zero wrenches and wait for their acknowledgement.  ``stop()``:
         True once a signal asks to stop."""
-        wait_for_subscribers(self, ex, self.pubs.values(), self.subscribers, self.wait, stop,
-                             " (is wing_node running in this namespace and ROS_DOMAIN_ID?)")
-        clock = player_clock(self, self.use_sim_time)
-        if self.use_sim_time:
-            wait_for_clock(self, ex, clock, self.wait, stop)
-        start = clock.now().nanoseconds
+        clock, start = start_playing(
+            self, ex, self.pubs.values(), stop,
+            " (is wing_node running in this namespace and ROS_DOMAIN_ID?)")
 
         def tick():
             if self.done:
@@ -145,9 +142,7 @@ class LoadPlayer(Node):
             p.wait_for_all_acked(rclpy.duration.Duration(seconds=2.0))
         return (f"{self.sent} messages on "
                 f"{', '.join(self.resolve_topic_name(t) for t in self.pubs)} over "
-                f"{self.t:.2f} s; zero wrenches sent"
-                + (" (interrupted)" if stop() else "")
-                + (" (clock stalled)" if self.stalled else ""))
+                f"{self.t:.2f} s; zero wrenches sent" + run_notes(self, stop))
 
 
 def main(argv=None) -> int:

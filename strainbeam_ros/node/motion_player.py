@@ -45,7 +45,7 @@ from .common import topic_token
 from .flight import FRD_TO_FLU
 from .load_schedule import PlayerError
 from .motion_schedule import MotionTable, check_rate, read_motion_csv
-from .player import play, player_clock, spin_timer, wait_for_clock, wait_for_subscribers
+from .player import play, run_notes, spin_timer, start_playing
 
 
 def build_parser():
@@ -155,11 +155,7 @@ class MotionPlayer(Node):
         self.sent += 1
 
     def run(self, ex, stop) -> str:
-        wait_for_subscribers(self, ex, self.publishers, self.subscribers, self.wait, stop)
-        clock = player_clock(self, self.use_sim_time)
-        if self.use_sim_time:
-            wait_for_clock(self, ex, clock, self.wait, stop)
-        start = clock.now().nanoseconds
+        clock, start = start_playing(self, ex, self.publishers, stop)
 
         def tick():
             if self.done:
@@ -184,8 +180,7 @@ class MotionPlayer(Node):
                 p.wait_for_all_acked(rclpy.duration.Duration(seconds=2.0))
         return (f"{self.sent} samples on "
                 f"{', '.join(p.topic_name for p in self.publishers)} over {self.t:.2f} s"
-                + (" (interrupted)" if stop() else "")
-                + (" (clock stalled)" if self.stalled else ""))
+                + run_notes(self, stop))
 
 
 def main(argv=None) -> int:

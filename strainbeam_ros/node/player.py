@@ -60,6 +60,24 @@ def wait_for_clock(node, ex, clock, wait: float, stop):
         ex.spin_once(timeout_sec=0.05)
 
 
+def start_playing(node, ex, publishers, stop, hint: str = ""):
+    """The players' start: wait for ``node.subscribers`` subscribers on
+    ``publishers`` (at most ``node.wait`` s), take the time base
+    (:func:`player_clock`) and, with ``node.use_sim_time``, wait for
+    /clock.  Returns (clock, start time [ns] on it)."""
+    wait_for_subscribers(node, ex, publishers, node.subscribers, node.wait, stop, hint)
+    clock = player_clock(node, node.use_sim_time)
+    if node.use_sim_time:
+        wait_for_clock(node, ex, clock, node.wait, stop)
+    return clock, clock.now().nanoseconds
+
+
+def run_notes(node, stop) -> str:
+    """The end of a player's summary line: why it stopped early, if it did."""
+    return ((" (interrupted)" if stop() else "")
+            + (" (clock stalled)" if node.stalled else ""))
+
+
 def spin_timer(node, ex, clock, rate: float, tick, stop, use_sim_time: bool):
     """The players' spin loop: ``tick()`` on a timer of ``1/rate`` seconds
     on ``clock`` (and once at once unless ``node.stalled``), spinning

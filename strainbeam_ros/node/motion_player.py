@@ -45,7 +45,7 @@ from .common import topic_token
 from .flight import FRD_TO_FLU
 from .load_schedule import PlayerError
 from .motion_schedule import MotionTable, check_rate, read_motion_csv
-from .player import play, run_notes, spin_timer, start_playing
+from .player import play, run_notes, spin_timer, start_clock, wait_for_subscribers
 
 
 def build_parser():
@@ -155,7 +155,8 @@ class MotionPlayer(Node):
         self.sent += 1
 
     def run(self, ex, stop) -> str:
-        clock, start = start_playing(self, ex, self.publishers, stop)
+        wait_for_subscribers(self, ex, self.publishers, self.subscribers, self.wait, stop)
+        clock, start = start_clock(self, ex, stop)
 
         def tick():
             if self.done:

@@ -12,6 +12,7 @@ run time) with those reasons.
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass
 from typing import Callable, Optional
@@ -33,6 +34,10 @@ EXECUTORS = ("single", "events")
 #: body_axes values: REP-103 FLU (x forward, y left, z up) or FRD (x
 #: forward, y right, z down: PX4, ArduPilot)
 BODY_AXES = ("FLU", "FRD")
+#: lockstep_topic values: '' (off: the timer drives the ticks) or the
+#: body-motion input whose every sample drives one tick (docs/node.md
+#: "Lockstep with a flight stack")
+LOCKSTEP_TOPICS = ("", "body_imu", "body_imu+body_accel")
 
 
 class StartupError(Exception):
@@ -67,6 +72,10 @@ class Param:
 
     def problem(self, value) -> Optional[str]:
         """Why ``value`` is not acceptable, or None."""
+        if isinstance(self.default, float) and not _finite(value):
+            # doubles are declared with dynamic typing (integers accepted):
+            # a string or a boolean must not slip through
+            return f"must be a finite number, got {value!r}"
         if self.lo is not None or self.hi is not None:
             if not _finite(value):
                 return "must be a finite number"
@@ -121,8 +130,22 @@ def _executor(v):
     return None
 
 
+def _lockstep_topic(v):
+    if v not in LOCKSTEP_TOPICS:
+        return (f"must be one of '', {', '.join(t for t in LOCKSTEP_TOPICS if t)} "
+                f"('' = off), got '{v}'")
+    return None
+
+
 def _finite_number(v):
     return None if _finite(v) else "must be a finite number"
+
+
+def _point(v):
+    if (not isinstance(v, (list, tuple)) or len(v) != 3
+            or not all(_finite(x) for x in v)):
+        return f"must be three finite numbers [x, y, z] (m), got {v!r}"
+    return None
 
 
 def _gauges(v):
@@ -145,7 +168,9 @@ INF = math.inf
 TABLE = [
     Param("model_file", "",
           "Model YAML (strainbeam format). Empty: the shipped default wing "
-          "config/hale_wing.yaml from the package's share folder.", False),
+          "config/hale_wing.yaml from the package's share folder; a relative path not in "
+          "the working directory is looked up in the package's config folder "
+          "(model_file:=hale_aircraft.yaml).", False),
     Param("rate_hz", 100.0,
           "Tick rate [Hz]: outputs are published and 1/rate_hz of simulated time "
           "is advanced per tick. 1 .. 2000.", True, lo=1.0, hi=2000.0),
@@ -248,11 +273,45 @@ TABLE = [
     Param("max_specific_force", 500.0,
           "Largest accepted |specific force| on body_imu [m/s^2] (about 50 g).", True,
           lo=0.0, hi=INF, lo_open=True),
+    # lockstep and lag (docs/node.md, "Lockstep with a flight stack", "Diagnostics")
+    Param("lockstep_topic", "",
+          "Lockstep with a flight stack: '' (off: the timer drives the ticks) or body_imu "
+          "(every body_imu sample is the body state of the next tick: the node advances "
+          "exactly 1/rate_hz per sample, publishes that tick's outputs stamped with the "
+          "sample's stamp plus 1/rate_hz and waits for the next; the subscription is "
+          "reliable and keeps every sample; no timer, no wall-clock or /clock dependence); "
+          "body_imu+body_accel: each tick also takes the body_accel of the same stamp "
+          "(the angular acceleration, instead of the differentiated rate).",
+          False, check=_lockstep_topic),
+    Param("lockstep_timeout", 1.0,
+          "Lockstep: seconds (wall clock) without a sample after which diagnostics report "
+          "the flight stack as silent (WARN; the node keeps serving and never blocks); "
+          "0 disables the report.", True, lo=0.0, hi=INF),
+    Param("lag_error_s", 1.0,
+          "Diagnostics go ERROR when the outputs' time is more than this many seconds "
+          "behind the clock that drives the node (wall clock, or /clock under "
+          "use_sim_time); WARN above one tick.", True, lo=0.0, hi=INF, lo_open=True),
     # real-time headroom (docs/node.md, "Timing")
     Param("executor", "single",
           "Executor that spins the node: single (rclpy's SingleThreadedExecutor) or events "
           "(rclpy's experimental EventsExecutor: about 0.1 ms of CPU per wake-up against "
           "0.7 ms here, for rate_hz of several hundred Hz and more).", False, check=_executor),
+    # the aircraft in one node: body wrench, mass properties, added mass
+    # (docs/node.md "Aircraft: body wrench and inertia")
+    Param("wrench_reference", [0.0, 0.0, 0.0],
+          "Point [m, body frame] about which body_wrench (the whole model's wrench on the "
+          "body) and the whole model's added_mass are given; default B's origin.", True,
+          check=_point, dynamic_typing=True),
+    Param("mass_properties_period", 1.0,
+          "Seconds (rate_hz ticks) between inertia and inertia/<member> messages (mass, "
+          "centre of mass, inertia at the current shape), computed only while subscribed; "
+          "0: once, on the first tick with a subscriber and after reset / solve_static.",
+          True, lo=0.0, hi=INF),
+    Param("added_mass_period", 0.0,
+          "Seconds (rate_hz ticks) between added_mass and added_mass/<member> messages "
+          "(one-exchange added mass, a tentative step and 12 solves: that tick overruns), "
+          "computed only while subscribed; 0: once, on the first tick with a subscriber "
+          "and after reset / solve_static.", True, lo=0.0, hi=INF),
 ]
 BY_NAME = {p.name: p for p in TABLE}
 #: (name, default, description, runtime) rows, as before the table existed
@@ -260,6 +319,79 @@ PARAMS = [(p.name, p.default, p.description, p.runtime) for p in TABLE]
 PARAM_NAMES = [p.name for p in TABLE]
 RUNTIME = {p.name for p in TABLE if p.runtime}
 VALIDATORS = {p.name: p.problem for p in TABLE}
+#: parameters whose value is a double (or a double array): an integer is
+#: accepted for them (``-p rate_hz:=100``, ``dt: 1`` in a params file) and
+#: coerced by :func:`coerce`; the node declares them with dynamic typing
+#: (ROS refuses an integer for a parameter declared as a double) and the
+#: table's checks refuse anything that is not a number
+DOUBLES = {p.name for p in TABLE
+           if isinstance(p.default, float)
+           or (isinstance(p.default, list) and p.default
+               and all(isinstance(x, float) for x in p.default))}
+
+
+def coerce(name: str, value):
+    """``value`` of parameter ``name`` with integers turned into doubles
+    where the parameter is a double (or a double array); anything else
+    unchanged (booleans are not numbers: the checks refuse them)."""
+    if name not in DOUBLES:
+        return value
+    if isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if isinstance(value, (list, tuple)):
+        return [float(x) if isinstance(x, int) and not isinstance(x, bool) else x
+                for x in value]
+    return value
+
+
+def did_you_mean(name: str, known) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``known`` (difflib), or
+    ``''``."""
+    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def params_file_mentions(name: str, argv) -> list:
+    """The ``--params-file`` files of the ROS arguments ``argv`` (a node's
+    command line) whose ``ros__parameters`` give ``name``, in order (to
+    say where an unknown parameter came from).  Unreadable files are
+    skipped (rcl has read them already)."""
+    files, args = [], list(argv or [])
+    for i, a in enumerate(args[:-1]):
+        if a == "--params-file":
+            files.append(args[i + 1])
+    out = []
+    for f in files:
+        try:
+            import yaml
+            with open(f) as fh:
+                data = yaml.safe_load(fh)
+        except Exception:
+            continue
+        if not isinstance(data, dict):
+            continue
+        for node in data.values():
+            if (isinstance(node, dict) and isinstance(node.get("ros__parameters"), dict)
+                    and name in node["ros__parameters"]):
+                out.append(f)
+                break
+    return out
+
+
+def unknown_parameters(given, known, argv=None) -> list:
+    """One line per name of ``given`` (the parameter overrides a node got:
+    command line, params files, launch) that is not in ``known`` (its
+    declared parameters) nor a ``qos_overrides.`` entry: where it came from
+    (the params file(s) naming it, else the command line) and the closest
+    known name.  Empty when every name is known."""
+    out = []
+    for name in given:
+        if name in known or name.startswith("qos_overrides."):
+            continue
+        files = params_file_mentions(name, argv)
+        where = f"in params file {', '.join(files)}" if files else "given to the node"
+        out.append(f"unknown parameter '{name}' {where}{did_you_mean(name, known)}")
+    return out
 
 
 def defaults() -> dict:
@@ -279,7 +411,7 @@ def validate(values: dict) -> list:
     errors = []
     for p in TABLE:
         if p.name in values:
-            reason = p.problem(values[p.name])
+            reason = p.problem(coerce(p.name, values[p.name]))
             if reason:
                 errors.append(f"{p.name}: {reason}")
     if values.get("publish_clock") and values.get("use_sim_time"):
@@ -297,6 +429,9 @@ def validate(values: dict) -> list:
     if _finite(rate) and _finite(dt) and rate > 0 and dt > 0 and 1.0 / (rate * dt) > MAX_SUBSTEPS:
         errors.append(f"dt: {dt:g} s makes {math.ceil(1.0 / (rate * dt))} solver steps per "
                       f"tick at rate_hz {rate:g}; at most {MAX_SUBSTEPS} (raise dt or rate_hz)")
+    if values.get("lockstep_topic") and values.get("publish_clock"):
+        errors.append("lockstep_topic: lockstep follows the flight stack's samples; it "
+                      "cannot also publish /clock (publish_clock: false)")
     rtf = values.get("realtime_factor", 1.0)
     if _finite(rtf) and rtf > 1.0 and not values.get("publish_clock"):
         errors.append(f"realtime_factor: {rtf:g} > 1 needs publish_clock: true "

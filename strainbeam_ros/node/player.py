@@ -60,12 +60,11 @@ def wait_for_clock(node, ex, clock, wait: float, stop):
         ex.spin_once(timeout_sec=0.05)
 
 
-def start_playing(node, ex, publishers, stop, hint: str = ""):
-    """The players' start: wait for ``node.subscribers`` subscribers on
-    ``publishers`` (at most ``node.wait`` s), take the time base
-    (:func:`player_clock`) and, with ``node.use_sim_time``, wait for
-    /clock.  Returns (clock, start time [ns] on it)."""
-    wait_for_subscribers(node, ex, publishers, node.subscribers, node.wait, stop, hint)
+def start_clock(node, ex, stop):
+    """The players' time base once their subscribers are there
+    (:func:`player_clock`), after waiting for /clock with
+    ``node.use_sim_time`` (at most ``max(node.wait, 1)`` s).  Returns
+    (clock, start time [ns] on it)."""
     clock = player_clock(node, node.use_sim_time)
     if node.use_sim_time:
         wait_for_clock(node, ex, clock, node.wait, stop)
@@ -142,9 +141,14 @@ def play(prog: str, argv, prepare) -> int:
         node = make_node()
         ex = SingleThreadedExecutor()
         ex.add_node(node)
-        line = node.run(ex, lambda: stop["flag"])
-        if not quiet:
-            print(f"{prog}: {line}", flush=True)
+        try:
+            line = node.run(ex, lambda: stop["flag"])
+        except PlayerError as exc:       # found out against the running node
+            print(f"{prog}: error: {exc}", file=sys.stderr)
+            rc = 2
+        else:
+            if not quiet:
+                print(f"{prog}: {line}", flush=True)
         ex.shutdown()
     except (KeyboardInterrupt, ExternalShutdownException):
         rc = 130

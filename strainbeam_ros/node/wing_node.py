@@ -16,7 +16,10 @@ simulation by exactly ``1 / rate_hz`` in ``ceil(period / dt)`` equal
 substeps of at most ``dt``.  A tick whose work takes longer than its wall
 period is counted (``tick_overruns``); ticks the timer then skips are
 counted (``ticks_skipped``) and never replayed, so simulated time falls
-behind wall time rather than running ahead of it.
+behind wall time rather than running ahead of it (diagnostics report the
+lag).  With ``lockstep_topic: body_imu`` there is no tick timer: each
+sample runs one tick in its callback (docs/node.md "Lockstep with a
+flight stack"; tentative steps on ``tentative/body_imu``).
 """
 
 from __future__ import annotations
@@ -35,8 +38,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue  # noqa: E402
-from geometry_msgs.msg import (AccelStamped, PoseArray, TwistStamped,  # noqa: E402
-                               Vector3Stamped, WrenchStamped)
+from geometry_msgs.msg import (AccelStamped, InertiaStamped, PoseArray,  # noqa: E402
+                               TwistStamped, Vector3Stamped, WrenchStamped)
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange,  # noqa: E402
                                 ParameterDescriptor, SetParametersResult)
 from rclpy.clock import Clock, ClockType  # noqa: E402
@@ -47,8 +50,8 @@ from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E402
                        ReliabilityPolicy, qos_profile_sensor_data)
 from rosgraph_msgs.msg import Clock as ClockMsg  # noqa: E402
-from sensor_msgs.msg import Imu  # noqa: E402
-from std_msgs.msg import Float64, Float64MultiArray  # noqa: E402
+from sensor_msgs.msg import Imu, TimeReference  # noqa: E402
+from std_msgs.msg import Float64, Float64MultiArray, String  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
@@ -56,8 +59,9 @@ from . import messages as ros_msgs  # noqa: E402
 from ..viz.frame import MirrorFrame  # noqa: E402
 from ..viz.geometry import lift_scale, load_arrows, model_extent  # noqa: E402
 from .common import first_line, topic_token  # noqa: E402
-from .params import (NODE_NAME, PARAM_NAMES, RUNTIME, TABLE, StartupError,  # noqa: E402
-                     check_change)
+from .params import (DOUBLES, NODE_NAME, RUNTIME, TABLE, StartupError,  # noqa: E402
+                     check_change, coerce, unknown_parameters)
+from .aircraft import ON_DEMAND  # noqa: E402
 from .sim import WingSim  # noqa: E402
 
 # QoS (documented in docs/node.md)
@@ -71,6 +75,21 @@ QOS_MARKERS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 QOS_CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.RELIABLE)
 QOS_DIAG = QoSProfile(depth=10)
+#: latched: the last message is kept for late subscribers (mass properties,
+#: added mass, gauge names: published seldom or once)
+QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# lockstep (docs/node.md "Lockstep with a flight stack"): every sample is
+# taken (reliable, keep all: the middleware queues what arrives during a
+# tick), every tick's flight outputs are delivered (reliable; a best-effort
+# subscriber matches too)
+QOS_LOCKSTEP_IN = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
+QOS_LOCKSTEP_OUT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                              reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.VOLATILE)
 LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN,
           "ERROR": DiagnosticStatus.ERROR}
 TYPE_NAMES = {"float": "a double (e.g. 100.0, not 100)", "int": "an integer",
@@ -79,8 +98,10 @@ TYPE_NAMES = {"float": "a double (e.g. 100.0, not 100)", "int": "an integer",
 
 def descriptor(prm) -> ParameterDescriptor:
     """The ROS descriptor of a :class:`~strainbeam_ros.node.params.Param` row."""
+    # doubles accept an integer (``-p rate_hz:=100``): declared with dynamic
+    # typing, coerced to float (params.coerce) and type-checked by the table
     d = ParameterDescriptor(description=prm.description, read_only=not prm.runtime,
-                            dynamic_typing=prm.dynamic_typing)
+                            dynamic_typing=prm.dynamic_typing or prm.name in DOUBLES)
     rng = prm.ros_range
     if rng and isinstance(prm.default, float):
         d.floating_point_range = [FloatingPointRange(from_value=float(rng[0]),
@@ -94,8 +115,10 @@ class WingNode(Node):
     """The node (rclpy must be initialised); raises StartupError.  ``core``:
     its :class:`WingSim`; ``p``: the parameter dict it shares with the core."""
 
-    def __init__(self, node_name=NODE_NAME, **kwargs):
+    def __init__(self, node_name=NODE_NAME, argv=None, **kwargs):
         super().__init__(node_name, **kwargs)
+        # the command line (to name the params file of an unknown parameter)
+        self._argv = sys.argv if argv is None else list(argv)
         self._closed = False
         self.mirror = None
         self.core = None
@@ -119,7 +142,8 @@ class WingNode(Node):
                     except ParameterUninitializedException:
                         values[name] = []
                 else:
-                    values[name] = self.declare_parameter(name, default, descriptor(prm)).value
+                    values[name] = coerce(
+                        name, self.declare_parameter(name, default, descriptor(prm)).value)
             except InvalidParameterTypeException as exc:
                 given = self._parameter_overrides.get(name)
                 got = given.value if given is not None else "?"
@@ -131,11 +155,12 @@ class WingNode(Node):
         if values.get("rerun_mode") is False:
             values["rerun_mode"] = "off"
         values["use_sim_time"] = bool(self.get_parameter("use_sim_time").value)
-        known = set(PARAM_NAMES) | {"use_sim_time"}
-        for name in self._parameter_overrides:
-            if name not in known and not name.startswith("qos_overrides."):
-                self.get_logger().warning(
-                    f"unknown parameter '{name}' ignored (known: {', '.join(PARAM_NAMES)})")
+        # rclpy ignores overrides nobody declares: a typo (body_axis: FRD)
+        # would run on the default (FLU, every input flipped). Refuse it.
+        unknown = unknown_parameters(self._parameter_overrides,
+                                     [n for n in self._parameters], self._argv)
+        if unknown:
+            raise StartupError("; ".join(unknown))
         return values
 
     def _setup(self):
@@ -201,15 +226,57 @@ class WingNode(Node):
         # flight stack (docs/node.md "Flight stack"): best-effort subscriptions
         # match both reliable and best-effort publishers (a PX4 bridge is the
         # latter); nodal_loads is a load like the others (reliable)
-        self.subs.append(self.create_subscription(Imu, "body_imu", self._on_body_imu,
-                                                  QOS_STREAM))
-        self.subs.append(self.create_subscription(AccelStamped, "body_accel",
-                                                  self._on_body_accel, QOS_STREAM))
+        lockstep = bool(p["lockstep_topic"])
+        paired = p["lockstep_topic"] == "body_imu+body_accel"
+        if lockstep:
+            self.subs.append(self.create_subscription(Imu, "body_imu", self._on_lockstep_imu,
+                                                      QOS_LOCKSTEP_IN))
+            self.subs.append(self.create_subscription(
+                Imu, "tentative/body_imu", self._on_tentative_imu, QOS_LOCKSTEP_IN))
+        else:
+            self.subs.append(self.create_subscription(Imu, "body_imu", self._on_body_imu,
+                                                      QOS_STREAM))
+        qos_flight = QOS_LOCKSTEP_OUT if lockstep else QOS_STREAM
+        if paired:
+            self.subs.append(self.create_subscription(
+                AccelStamped, "body_accel", self._on_lockstep_accel, QOS_LOCKSTEP_IN))
+            self.subs.append(self.create_subscription(
+                AccelStamped, "tentative/body_accel", self._on_tentative_accel,
+                QOS_LOCKSTEP_IN))
+        else:
+            self.subs.append(self.create_subscription(AccelStamped, "body_accel",
+                                                      self._on_body_accel, QOS_STREAM))
         self.subs.append(self.create_subscription(Float64MultiArray, "nodal_loads",
                                                   self._on_nodal_loads, QOS_LOADS))
         self.pub_root = {m.name: self.create_publisher(
-            WrenchStamped, "root_wrench/" + topic_token(m.name), QOS_STREAM)
+            WrenchStamped, "root_wrench/" + topic_token(m.name), qos_flight)
             for m in model.members if m.parent is None}
+        # the whole model (node/aircraft.py; docs/node.md "Aircraft"): its
+        # wrench on the body every tick; mass properties and added mass
+        # latched, computed only while subscribed; the gauge names once
+        self.pub_body = self.create_publisher(WrenchStamped, "body_wrench", qos_flight)
+        self.pub_inertia = {None: self.create_publisher(InertiaStamped, "inertia",
+                                                        QOS_LATCHED)}
+        self.pub_added = {None: self.create_publisher(Float64MultiArray, "added_mass",
+                                                      QOS_LATCHED)}
+        for name in self.pub_root:
+            self.pub_inertia[name] = self.create_publisher(
+                InertiaStamped, "inertia/" + topic_token(name), QOS_LATCHED)
+            self.pub_added[name] = self.create_publisher(
+                Float64MultiArray, "added_mass/" + topic_token(name), QOS_LATCHED)
+        self.pub_gauge_names = self.create_publisher(String, "gauges/names", QOS_LATCHED)
+        self.pub_gauge_names.publish(String(data="\n".join(core.gauge_names)))
+        # the stamp of the body sample each tick used (docs/node.md "Output stamps")
+        self.pub_input_stamp = self.create_publisher(TimeReference, "body_sample_stamp",
+                                                     qos_flight)
+        self.pub_try_root, self.pub_try_imu = {}, {}
+        if lockstep:
+            self.pub_try_root = {m.name: self.create_publisher(
+                WrenchStamped, "tentative/root_wrench/" + topic_token(m.name),
+                QOS_LOCKSTEP_OUT) for m in model.members if m.parent is None}
+            self.pub_try_imu = {u.name: self.create_publisher(
+                Imu, "tentative/imu/" + topic_token(u.name), QOS_LOCKSTEP_OUT)
+                for u in model.imus}
         self.flap_topics = {}
         if core.aero is not None:
             # air loads (docs/node.md "Air loads"): air data and gust are flight
@@ -224,7 +291,7 @@ class WingNode(Node):
                 QOS_LOADS) for name, topic in self.flap_topics.items()]
         self.lift_scale = None
         self.pub_imu = {u.name: self.create_publisher(Imu, "imu/" + topic_token(u.name),
-                                                      QOS_STREAM) for u in model.imus}
+                                                      qos_flight) for u in model.imus}
         self._poses_msg = None             # refilled tick after tick (messages.pose_array)
         self._pubs_ready = True
         self.srv_reset = self.create_service(Trigger, "~/reset", self._srv_reset)
@@ -236,6 +303,13 @@ class WingNode(Node):
         self.diag_timer = self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
+        if not p["model_file"] and self.get_namespace() != "/":
+            # wing.launch.py namespace:=left_wing used to start the right wing
+            # without a word: a namespace never picks a model
+            self.get_logger().warning(
+                f"namespace {self.get_namespace()} runs the default model {self.model_file} "
+                "(the right wing); set model_file (e.g. hale_wing_flight_left.yaml) or run "
+                "the whole aircraft in one node (aircraft.launch.py)")
         renamed = [f"{n}->{t}" for n, t in {**self.station_topics, **self.member_topics}.items()
                    if not t.endswith("/" + n)]
         if renamed:
@@ -246,6 +320,8 @@ class WingNode(Node):
             f"elements, {model.n_nodes} nodes, stations {', '.join(model.stations) or '-'}, "
             f"gauges {len(core.gauges)}; {p['rate_hz']:g} Hz, dt {p['dt']:g} s"
             + (f", /clock lockstep x{p['realtime_factor']:g}" if p["publish_clock"] else "")
+            + (f", lockstep on {p['lockstep_topic']} (one tick per sample)" if lockstep
+               else "")
             + (f"; rerun {p['rerun_mode']}: {self.mirror.target}" if self.mirror else ""))
 
     def make_core(self, params: dict) -> WingSim:
@@ -272,6 +348,9 @@ class WingNode(Node):
     def _make_timer(self):
         if self.timer is not None:
             self.destroy_timer(self.timer)
+            self.timer = None
+        if self.core.lockstep:       # the samples drive the ticks
+            return
         clock = self.get_clock() if self.p["use_sim_time"] else self.steady
         self.timer = self.create_timer(self.core.timer_period(), self._on_timer, clock=clock)
         self.core.retimed()
@@ -291,9 +370,66 @@ class WingNode(Node):
 
     def _on_body_imu(self, msg):
         w, f, q = ros_msgs.imu_to_numpy(msg)
-        stamp = ros_msgs.stamp_seconds(msg.header.stamp)
+        st = msg.header.stamp
+        stamp = ros_msgs.stamp_seconds(st)
         self._warn_rejected("body_imu", self.core.receive_body_imu(
-            w, f, msg.header.frame_id, orientation=q, stamp=stamp))
+            w, f, msg.header.frame_id, orientation=q, stamp=stamp,
+            stamp_ns=(st.sec * 1_000_000_000 + st.nanosec) or None))
+
+    def _on_lockstep_imu(self, msg):
+        # one tick per sample, run here: the callback computes, it never
+        # waits (the next sample is queued by the middleware meanwhile)
+        if not self.context.ok():
+            return
+        w, f, q = ros_msgs.imu_to_numpy(msg)
+        st = msg.header.stamp
+        self._warn_rejected("body_imu", self.core.lockstep_sample(
+            w, f, msg.header.frame_id, orientation=q,
+            stamp_ns=st.sec * 1_000_000_000 + st.nanosec, publish=self._publish))
+
+    def _on_lockstep_accel(self, msg):
+        if not self.context.ok():
+            return
+        a, st = msg.accel.angular, msg.header.stamp
+        self._warn_rejected("body_accel", self.core.lockstep_accel(
+            [a.x, a.y, a.z], msg.header.frame_id,
+            stamp_ns=st.sec * 1_000_000_000 + st.nanosec, publish=self._publish))
+
+    def _on_tentative_imu(self, msg):
+        if not self.context.ok():
+            return
+        w, f, q = ros_msgs.imu_to_numpy(msg)
+        st = msg.header.stamp
+        self._publish_try("tentative/body_imu", *self.core.tentative_sample(
+            w, f, msg.header.frame_id, orientation=q,
+            stamp_ns=st.sec * 1_000_000_000 + st.nanosec))
+
+    def _on_tentative_accel(self, msg):
+        if not self.context.ok():
+            return
+        a, st = msg.accel.angular, msg.header.stamp
+        self._publish_try("tentative/body_accel", *self.core.tentative_accel(
+            [a.x, a.y, a.z], msg.header.frame_id,
+            stamp_ns=st.sec * 1_000_000_000 + st.nanosec))
+
+    def _publish_try(self, topic, r, stamp_ns, reason):
+        """A try's outputs on tentative/* (nothing: rejected, failed, or
+        waiting for its other part)."""
+        if reason:
+            self._warn_rejected(topic, reason)
+            return
+        if r is None:
+            return
+        stamp = ros_msgs.time_from_ns(stamp_ns)
+        for i, name in enumerate(r.root_members):
+            pub = self.pub_try_root.get(name)
+            if pub is not None:
+                pub.publish(ros_msgs.wrench_stamped(r.root_force[i], r.root_moment[i],
+                                                    self.frame_id, stamp))
+        for i, name in enumerate(r.imus):
+            self.pub_try_imu[name].publish(ros_msgs.imu_message(
+                r.imu_specific_force[i], r.imu_angular_velocity[i], None,
+                f"{self.frame_id}/{name}", stamp))
 
     def _on_body_accel(self, msg):
         a = msg.accel.angular
@@ -326,13 +462,22 @@ class WingNode(Node):
 
     def _wants(self, kind: str) -> bool:
         """The core's ``wants``: the flight outputs (root wrench, IMU
-        readings) and the lift arrows are evaluated only for the rerun
-        mirror or a subscriber (about a solver step each at 1 kHz)."""
-        if self.mirror is not None or not self._pubs_ready:
+        readings, body wrench) and the lift arrows are evaluated only for
+        the rerun mirror or a subscriber (about a solver step each at 1
+        kHz); the mass properties and the added mass only for a subscriber
+        of theirs."""
+        if not self._pubs_ready:
+            return kind not in ON_DEMAND
+        if self.mirror is not None and kind in ("flight", "lift"):
             return True
         if kind == "flight":
             return any(pub.get_subscription_count() > 0
-                       for pub in (*self.pub_root.values(), *self.pub_imu.values()))
+                       for pub in (*self.pub_root.values(), *self.pub_imu.values(),
+                                   self.pub_body))
+        if kind == "inertia":
+            return any(pub.get_subscription_count() > 0 for pub in self.pub_inertia.values())
+        if kind == "added_mass":
+            return any(pub.get_subscription_count() > 0 for pub in self.pub_added.values())
         if kind == "lift":
             return self.pub_markers.get_subscription_count() > 0
         return True
@@ -345,6 +490,13 @@ class WingNode(Node):
         stamp = ros_msgs.time_from_ns(out.stamp_ns)
         if self.pub_clock is not None:
             self.pub_clock.publish(ClockMsg(clock=stamp))
+        if self.pub_input_stamp.get_subscription_count():
+            ref = TimeReference(source="body_imu" if out.input_stamp_ns is not None else "")
+            ref.header.stamp = stamp
+            ref.header.frame_id = self.frame_id
+            if out.input_stamp_ns is not None:
+                ref.time_ref = ros_msgs.time_from_ns(out.input_stamp_ns)
+            self.pub_input_stamp.publish(ref)
         if self.pub_poses.get_subscription_count():
             self._poses_msg = ros_msgs.pose_array(out.H, self.frame_id, stamp,
                                                   reuse=self._poses_msg)
@@ -367,6 +519,19 @@ class WingNode(Node):
                 pub.publish(ros_msgs.imu_message(
                     out.imu_specific_force[i], out.imu_angular_velocity[i], q,
                     f"{self.frame_id}/{name}", stamp))
+        if out.body_force is not None and self.pub_body.get_subscription_count():
+            self.pub_body.publish(ros_msgs.wrench_stamped(out.body_force, out.body_moment,
+                                                          self.frame_id, stamp))
+        if out.mass_properties is not None:
+            mp = out.mass_properties
+            for name, pub in self.pub_inertia.items():
+                props = mp["total"] if name is None else mp["members"][name]
+                pub.publish(ros_msgs.inertia_stamped(props, self.frame_id, stamp))
+        if out.added_mass is not None:
+            am = out.added_mass
+            for name, pub in self.pub_added.items():
+                pub.publish(ros_msgs.added_mass_message(
+                    am["total"] if name is None else am["members"][name]))
         if out.markers_due and self.pub_markers.get_subscription_count():
             o, v, kinds = load_arrows(self.model, out.H, out.point_loads, out.distributed_loads)
             ma = MarkerArray()
@@ -423,11 +588,12 @@ class WingNode(Node):
         return response
 
     def _on_set_parameters(self, params):
-        reason = check_change(self.p, {prm.name: prm.value for prm in params})
+        reason = check_change(self.p, {prm.name: coerce(prm.name, prm.value)
+                                       for prm in params})
         return SetParametersResult(successful=reason is None, reason=reason or "")
 
     def _after_set_parameters(self, params):
-        changes = {prm.name: prm.value for prm in params
+        changes = {prm.name: coerce(prm.name, prm.value) for prm in params
                    if prm.name in RUNTIME or prm.name == "use_sim_time"}
         retime = self.core.set_params(changes)
         for name, value in changes.items():
@@ -547,7 +713,7 @@ def main(argv=None) -> int:
     rc = 0
     try:
         try:
-            node = WingNode()
+            node = WingNode(argv=args)
         except StartupError as exc:
             print(f"wing_node: error: {exc}", file=sys.stderr)
             return 2

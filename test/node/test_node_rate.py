@@ -70,7 +70,8 @@ def test_overrunning_ticks_are_counted_not_queued(probe, start_node, tiny_model)
     (simulated time falls behind wall time, never runs ahead), skipped
     ticks are not replayed in a burst (a burst would arrive within a
     millisecond; each message here is at least a tick of work after the
-    one before), and diagnostics reports the overruns with WARN.  A busier
+    one before), and diagnostics reports the overruns with WARN (ERROR
+    when the lag behind the wall clock passes lag_error_s).  A busier
     machine only makes ticks slower, which none of this minds."""
     # 100 steps of the flying wing take about 70 ms here (7x the period);
     # the default wing's, about 8 ms with the compiled Newton loop, no
@@ -99,7 +100,10 @@ def test_overrunning_ticks_are_counted_not_queued(probe, start_node, tiny_model)
     probe.spin_until(lambda: latest_status(diags, "wing_node") is not None
                      and int(diag_values(latest_status(diags, "wing_node"))["tick_overruns"])
                      > 0, 10, "tick_overruns > 0")
-    assert any(st.level == DiagnosticStatus.WARN for _, a in diags for st in a.status)
+    # WARN for the overruns, or ERROR once the honest lag passes lag_error_s
+    # (the simulation falls 60 ms behind the wall clock per tick here)
+    assert any(st.level in (DiagnosticStatus.WARN, DiagnosticStatus.ERROR)
+               for _, a in diags for st in a.status)
     assert node.stop() == 0
 
 

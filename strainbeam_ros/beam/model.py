@@ -209,6 +209,12 @@ class Model:
     #: aerodynamic description (:class:`~strainbeam_ros.aero.strips.AeroSpec`) or None
     aero: Optional[object] = None
     imus: list = field(default_factory=list)
+    #: the rigid part (:class:`~strainbeam_ros.beam.free_flight.RigidPart`) or None
+    body: Optional[object] = None
+    #: free flight (:class:`~strainbeam_ros.beam.free_flight.FreeFlightSpec`) or None:
+    #: B prescribed; with it ``gravity`` is a WORLD-frame vector
+    #: (docs/theory/free-flight.md Sec. 3)
+    free_flight: Optional[object] = None
 
     # ---- topology, filled by index() ----
     def index(self) -> "Model":

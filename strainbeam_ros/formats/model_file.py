@@ -62,7 +62,7 @@ AXES_TOL = 1e-6
 
 _TOP_KEYS = ("members",)
 _TOP_OPTIONAL = ("description", "gravity", "lumped_masses", "stations", "gauges", "constraints",
-                 "aero", "imus")
+                 "aero", "imus", "body", "free_flight")
 _MEMBER_KEYS = ("name",)
 _MEMBER_OPTIONAL = ("root", "length", "elements", "element_lengths", "section", "sections",
                     "initial_strain")
@@ -103,6 +103,17 @@ def _build_model(data, ck: Checker) -> Model:
     gravity = np.zeros(3)
     if data.get("gravity") is not None:
         gravity = ck.vector(data["gravity"], "gravity", 3)
+    # ---- rigid part and free flight (formats/flight_file.py) ----
+    body = free = None
+    if data.get("body") is not None or data.get("free_flight") is not None:
+        from .flight_file import parse_body, parse_free_flight
+        if data.get("body") is not None:
+            body = parse_body(data["body"], "body", ck)
+        if data.get("free_flight") is not None:
+            free = parse_free_flight(data["free_flight"], "free_flight", ck)
+            if data.get("gravity") is None:
+                from ..beam.free_flight import world_gravity
+                gravity = world_gravity(free.world)
 
     # ---- members ----
     raw_members = ck.sequence(data["members"], "members", "a list of members", min_len=1)
@@ -191,7 +202,7 @@ def _build_model(data, ck: Checker) -> Model:
 
     model = Model(members=member_list, gravity=gravity, lumped_masses=lumped,
                   stations=stations, constraints=constraints, gauges=gauges,
-                  source=ck.source, aero=aero, imus=imus)
+                  source=ck.source, aero=aero, imus=imus, body=body, free_flight=free)
     try:
         model.index()
     except ModelError as exc:

@@ -1,0 +1,356 @@
+"""The flexible aircraft in free flight: B's motion solved with the strains.
+
+docs/theory/free-flight.md is the derivation; the section numbers below
+refer to it.  Without a ``free_flight`` block in the model nothing here
+runs and B's motion is prescribed (beam/body_motion.py).
+
+State (Sec. 1): the strains (q, q', q''), the body velocities
+``beta = [v, w]`` (velocity of B's origin relative to the world and the
+angular velocity, both B components [m/s, rad/s]), their rates
+``beta' = [v', w']``, the attitude quaternion ``zeta`` (wxyz, B -> world)
+and the world position ``p_w`` [m] of B's origin.  The inertial
+acceleration of B's origin is ``a = v' + w x v`` and ``alpha = w'``: the
+strain equations (Eq. 68 with the body-motion terms of beam/body_motion.py)
+take them through a :class:`~.body_motion.BodyState`.
+
+Body equations (Sec. 2): the virtual work of a rigid virtual motion of B
+(translation du, rotation dphi) on every node load conjugate to H, plus
+the rigid part's Newton-Euler equations about B's origin,
+
+    r_B = Gamma(H)^T (M (H'' + H_b) - f) + r_rigid(beta, beta', g_B) - thrust = 0,
+
+``Gamma`` the six rigid motions of the node rows (``e_k`` on the position
+rows; ``e_k x h`` on every row), i.e. minus the sum of the members' root
+wrenches about B's origin.  Gravity is a world vector rotated into B,
+``g_B = R(zeta)^T g_w``, on every mass (Sec. 3).
+
+Time integration (Sec. 4): generalized-alpha for beta as for the inflow
+states (first-order variable with its auxiliary rate b, the same
+alpha_m, alpha_f, gamma), the attitude by the midpoint rotation
+``zeta_{n+1} = zeta_n * exp(h (w_n + w_{n+1}) / 4)`` (renormalised) and
+the position by the trapezoidal rule on ``R v``; both second order.  The
+Newton iteration is monolithic (Sec. 5): unknowns the strain increment
+and the body-velocity increment, the iteration matrix the exact strain
+block of the stepper plus finite-difference columns and rows of the body
+coupling (documented there).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .body_motion import BodyState, body_tangent, gyroscopic, skew
+
+__all__ = ["Thruster", "RigidPart", "FreeFlightSpec", "FlightState", "BodyStep",
+           "quat_to_matrix", "quat_multiply", "quat_exp", "quat_from_euler", "world_gravity",
+           "node_velocities", "rigid_basis", "mass_blocks", "FreeBody"]
+
+WORLDS = ("ENU", "NED")
+
+
+# ----------------------------------------------------------------------
+# quaternions, wxyz, B -> world (docs/theory/free-flight.md Sec. 4)
+
+def quat_to_matrix(z) -> np.ndarray:
+    """R (3, 3) of the unit quaternion z = (w, x, y, z): world = R @ B."""
+    w, x, y, zz = np.asarray(z, float) / np.linalg.norm(z)
+    return np.array([[1 - 2 * (y * y + zz * zz), 2 * (x * y - zz * w), 2 * (x * zz + y * w)],
+                     [2 * (x * y + zz * w), 1 - 2 * (x * x + zz * zz), 2 * (y * zz - x * w)],
+                     [2 * (x * zz - y * w), 2 * (y * zz + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def quat_multiply(a, b) -> np.ndarray:
+    """Hamilton product a * b of wxyz quaternions (4,)."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return np.array([aw * bw - ax * bx - ay * by - az * bz,
+                     aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw])
+
+
+def quat_exp(theta) -> np.ndarray:
+    """Unit quaternion (wxyz) of the rotation vector theta (3,) [rad]."""
+    th = np.asarray(theta, float)
+    a = float(np.linalg.norm(th))
+    if a < 1e-12:
+        return _normalize(np.array([1.0, *(0.5 * th)]))
+    return np.array([np.cos(0.5 * a), *(np.sin(0.5 * a) / a * th)])
+
+
+def _normalize(z):
+    return z / np.linalg.norm(z)
+
+
+def quat_from_euler(roll, pitch, yaw) -> np.ndarray:
+    """wxyz quaternion of the Z-Y-X (yaw, pitch, roll) Euler angles [rad]:
+    R = Rz(yaw) Ry(pitch) Rx(roll), B -> world (aerospace convention)."""
+    cr, sr = np.cos(0.5 * roll), np.sin(0.5 * roll)
+    cp, sp = np.cos(0.5 * pitch), np.sin(0.5 * pitch)
+    cy, sy = np.cos(0.5 * yaw), np.sin(0.5 * yaw)
+    return np.array([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+                     cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy])
+
+
+def world_gravity(world: str, given=None) -> np.ndarray:
+    """The world-frame gravity [m/s^2]: ``given`` (3,) or the default of the
+    world frame ((0, 0, -9.81) ENU, (0, 0, +9.81) NED)."""
+    if given is not None:
+        return np.asarray(given, float)
+    return np.array([0.0, 0.0, -9.81 if world == "ENU" else 9.81])
+
+
+# ----------------------------------------------------------------------
+# model data (formats/flight_file.py parses them)
+
+@dataclass(frozen=True)
+class Thruster:
+    """A thruster of the rigid part: name, position (3,) [m, B] (where the
+    thrust acts), direction (3,) unit vector [B] (thrust T > 0 pushes B
+    along it)."""
+
+    name: str
+    position: np.ndarray
+    direction: np.ndarray
+
+
+@dataclass(frozen=True)
+class RigidPart:
+    """The rigid part of the aircraft (fuselage, payload, systems): mass
+    [kg], cg (3,) [m, B], inertia (3, 3) [kg m^2] about the cg in B axes,
+    thrusters (tuple of :class:`Thruster`).  Zero mass and inertia is a
+    massless hub."""
+
+    mass: float = 0.0
+    cg: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+    thrusters: tuple = ()
+
+    def mass_matrix(self) -> np.ndarray:
+        """(6, 6) spatial inertia about B's origin, B axes, acting on
+        [a, alpha] (Sec. 2): [[m I, -m [c]x], [m [c]x, I_c - m [c]x^2]]."""
+        m, C = self.mass, skew(self.cg)
+        return np.block([[m * np.eye(3), -m * C], [m * C, self.inertia - m * C @ C]])
+
+    def residual(self, beta, betad, g_B, thrust=None) -> np.ndarray:
+        """Newton-Euler of the rigid part about B's origin (6,) [N, N m]:
+        inertial force and moment minus gravity and thrust (Sec. 2)."""
+        v, w = beta[:3], beta[3:]
+        a = betad[:3] + np.cross(w, v)
+        al = betad[3:]
+        m, c, Ic = self.mass, np.asarray(self.cg, float), np.asarray(self.inertia, float)
+        ac = a + np.cross(al, c) + np.cross(w, np.cross(w, c))
+        F = m * (ac - g_B)
+        M = np.cross(c, F) + Ic @ al + np.cross(w, Ic @ w)
+        if thrust is not None:
+            for th, T in zip(self.thrusters, thrust):
+                if T:
+                    fT = T * np.asarray(th.direction, float)
+                    F = F - fT
+                    M = M - np.cross(th.position, fT)
+        return np.concatenate([F, M])
+
+
+@dataclass(frozen=True)
+class FreeFlightSpec:
+    """The ``free_flight`` block: world ('ENU' | 'NED'), initial position
+    (3,) [m, world], quaternion (4,) wxyz B -> world, velocity (3,) [m/s, B]
+    (None: not given, -freestream of an aero model, else zero),
+    angular_velocity (3,) [rad/s, B]."""
+
+    world: str = "ENU"
+    position: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    quaternion: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0]))
+    velocity: np.ndarray = None
+    angular_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+@dataclass(frozen=True)
+class FlightState:
+    """Read-out of B's motion: position (3,) [m, world], quaternion (4,)
+    [wxyz, B -> world], velocity (3,) [m/s, B], angular_velocity (3,)
+    [rad/s, B], acceleration (3,) [m/s^2, B: inertial acceleration of B's
+    origin, v' + w x v], angular_acceleration (3,) [rad/s^2, B]."""
+
+    position: np.ndarray
+    quaternion: np.ndarray
+    velocity: np.ndarray
+    angular_velocity: np.ndarray
+    acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    angular_acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """R (3, 3), world = R @ B."""
+        return quat_to_matrix(self.quaternion)
+
+
+@dataclass(frozen=True)
+class BodyStep:
+    """The body part of the integrator state (StepState.flight): p (3,)
+    [m, world], zeta (4,) wxyz, beta (6,) [v, w] (B), betad (6,) their
+    rates, b (6,) the generalized-alpha auxiliary rate (Sec. 4)."""
+
+    p: np.ndarray
+    zeta: np.ndarray
+    beta: np.ndarray
+    betad: np.ndarray
+    b: np.ndarray
+
+    def flight_state(self) -> FlightState:
+        v, w = self.beta[:3], self.beta[3:]
+        return FlightState(self.p.copy(), self.zeta.copy(), v.copy(), w.copy(),
+                           self.betad[:3] + np.cross(w, v), self.betad[3:].copy())
+
+
+# ----------------------------------------------------------------------
+# node-level terms
+
+def body_state(beta, betad, g_B) -> BodyState:
+    """The BodyState the strain equations see (Sec. 1): w, alpha = w',
+    a = v' + w x v, f0 = a - g_B (B components)."""
+    v, w = beta[:3], beta[3:]
+    a = betad[:3] + np.cross(w, v)
+    return BodyState(w.copy(), betad[3:].copy(), a, a - g_B)
+
+
+def node_velocities(H, Hd, beta) -> np.ndarray:
+    """(N, 4, 3) inertial velocities of the node rows, B components:
+    V = e_0 v + w x H + H' (Sec. 6)."""
+    V = np.cross(beta[3:][None, None, :], H) + Hd
+    V[:, 0] += beta[:3]
+    return V
+
+
+def rigid_basis(H) -> np.ndarray:
+    """Gamma (6, N, 4, 3): the node-row motion of the six rigid motions of
+    B (unit translations along B's axes on the position rows, unit
+    rotations e_k x h on every row), Sec. 2."""
+    N = H.shape[0]
+    G = np.zeros((6, N, 4, 3))
+    for k in range(3):
+        G[k, :, 0, k] = 1.0
+        G[3 + k] = np.cross(np.eye(3)[k][None, None, :], H)
+    return G
+
+
+def rigid_project(H, Y) -> np.ndarray:
+    """Gamma^T Y (6,): resultant force and moment about B's origin of node
+    loads Y (N, 4, 3)."""
+    return np.concatenate([Y[:, 0].sum(axis=0), np.cross(H, Y).sum(axis=(0, 1))])
+
+
+def mass_blocks(sys, st, rigid=None):
+    """(M_FB (n_s, 6), M_BB (6, 6)): the coupling of the strain and body
+    accelerations (Sec. 2, the paper's Sec. 2.6 names): M_FB[:, k] =
+    J^T M Gamma_k, M_BB = Gamma^T M Gamma + the rigid part's spatial
+    inertia (B's origin, B axes); M_BF = M_FB^T."""
+    G = rigid_basis(st.H)
+    MG = np.stack([sys.mass_times(G[k]) for k in range(6)])
+    M_FB = np.stack([st.adjoint(MG[k]) for k in range(6)], axis=1)
+    M_BB = np.einsum("inac,jnac->ij", G, MG)
+    if rigid is not None:
+        M_BB = M_BB + rigid.mass_matrix()
+    return M_FB, 0.5 * (M_BB + M_BB.T)
+
+
+# ----------------------------------------------------------------------
+class FreeBody:
+    """The free-flight half of a Transient: the body residual, the
+    kinematics update and the read-outs (beam/transient.py calls it).
+
+    sys: BeamSystem; rigid: RigidPart (None: massless hub); spec:
+    FreeFlightSpec; g_world (3,) [m/s^2]."""
+
+    def __init__(self, sys, rigid, spec, g_world):
+        self.sys = sys
+        self.rigid = rigid if rigid is not None else RigidPart()
+        self.spec = spec
+        self.g_world = np.asarray(g_world, float)
+        self.thruster_names = tuple(t.name for t in self.rigid.thrusters)
+        self.thrust = np.zeros(len(self.thruster_names))
+        self.m_members = float(sys.Nw[:, 0].sum())
+        self.m_total = self.m_members + self.rigid.mass
+
+    # -- gravity in B (Sec. 3): the system's gravity attributes follow the
+    # attitude of the evaluation (every Eq. 68 term then sees g_B)
+    def g_body(self, zeta) -> np.ndarray:
+        return quat_to_matrix(zeta).T @ self.g_world
+
+    def set_gravity(self, g_B):
+        sys = self.sys
+        g = np.asarray(g_B, float)
+        if not np.array_equal(g, sys.g):
+            sys.g = g.copy()
+            sys.f_gravity = sys.Nw[:, :, None] * g[None, None, :]
+
+    # -- kinematics (Sec. 4)
+    @staticmethod
+    def advance(s: BodyStep, beta1, h):
+        """(zeta_{n+1}, p_{n+1}) from the step's start and the end velocity."""
+        w_mid = 0.5 * (s.beta[3:] + beta1[3:])
+        z1 = _normalize(quat_multiply(s.zeta, quat_exp(h * w_mid)))
+        p1 = s.p + 0.5 * h * (quat_to_matrix(s.zeta) @ s.beta[:3] + quat_to_matrix(z1) @ beta1[:3])
+        return z1, p1
+
+    def rigid_residual(self, beta, betad, g_B):
+        return self.rigid.residual(beta, betad, g_B, self.thrust)
+
+    def body_rows(self, H, f, inert, beta, betad, g_B):
+        """r_B (6,) and its force scale from the last residual's node loads
+        (f applied incl. gravity and air, inert = M (H'' + H_b))."""
+        rr = self.rigid_residual(beta, betad, g_B)
+        rB = rigid_project(H, inert - f) + rr
+        big = max(float(np.abs(rr).max(initial=0.0)),
+                  float(self.rigid.mass * np.abs(g_B).max()),
+                  float(np.abs(self.thrust).max(initial=0.0)))
+        return rB, big
+
+    # -- read-outs (Sec. 6)
+    def momentum(self, st, Hd, s: BodyStep):
+        """(linear (3,) [kg m/s], angular (3,) [kg m^2/s] about the world
+        origin), world frame, of everything."""
+        H = st.H
+        V = node_velocities(H, Hd, s.beta)
+        MV = self.sys.mass_times(V)
+        P = MV[:, 0].sum(axis=0)
+        hB = np.cross(H, MV).sum(axis=(0, 1))
+        rp = self.rigid
+        v, w = s.beta[:3], s.beta[3:]
+        vc = v + np.cross(w, rp.cg)
+        P = P + rp.mass * vc
+        hB = hB + rp.mass * np.cross(rp.cg, vc) + np.asarray(rp.inertia) @ w
+        R = quat_to_matrix(s.zeta)
+        Pw = R @ P
+        return Pw, R @ hB + np.cross(s.p, Pw)
+
+    def energy(self, st, Hd, q, s: BodyStep):
+        """dict kinetic (rigid motion included), strain, gravity (world
+        potential) and total [J]."""
+        sys = self.sys
+        V = node_velocities(st.H, Hd, s.beta)
+        T = 0.5 * float(np.sum(V * sys.mass_times(V)))
+        rp = self.rigid
+        v, w = s.beta[:3], s.beta[3:]
+        vc = v + np.cross(w, rp.cg)
+        T += 0.5 * rp.mass * float(vc @ vc) + 0.5 * float(w @ np.asarray(rp.inertia) @ w)
+        U = sys.strain_energy(q)
+        g_B = self.g_body(s.zeta)
+        S = np.einsum("na,nac->c", sys.Nw, st.H) + rp.mass * np.asarray(rp.cg, float)
+        Vg = -float(g_B @ S) - self.m_total * float(self.g_world @ s.p)
+        return dict(kinetic=T, strain=U, gravity=Vg, total=T + U + Vg)
+
+    # -- the strain-strain block of the iteration matrix at g_B and the
+    # body state of the iterate (as Transient._tangent)
+    def strain_block(self, st2, Hd, loads, t, bs, bp, gp):
+        sys = self.sys
+        _, dR, _ = sys.external_force(st2, loads, t, tangent=True)
+        S = sys.M_FF(st2) * bp + sys.K - dR
+        if sys.has_damping:
+            S += gp * sys.C
+        S += body_tangent(sys, st2, bs, Hd)
+        if bs.rotating:
+            S += gp * gyroscopic(sys, st2, bs)
+        return S

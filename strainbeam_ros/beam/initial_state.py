@@ -29,7 +29,8 @@ class StepState:
     (m,); the last step's accelerations ``qdd_prev`` and size ``h_prev``
     [s] (the predictor's extrapolation; None after a reset); aero models:
     inflow states ``mu`` (n_strips, N) [m/s], their rates ``mud`` [m/s^2]
-    and auxiliary rates ``bmu``."""
+    and auxiliary rates ``bmu``; free-flight models: the body state
+    ``flight`` (:class:`~strainbeam_ros.beam.free_flight.BodyStep`)."""
 
     t: float
     q: np.ndarray
@@ -42,6 +43,7 @@ class StepState:
     mu: np.ndarray = None
     mud: np.ndarray = None
     bmu: np.ndarray = None
+    flight: object = None
 
 
 def mass_null_space(sys, q):

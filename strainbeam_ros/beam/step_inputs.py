@@ -19,6 +19,8 @@ input           home                                           unset (``None``) 
                 (v, v')`` or a uniform (3,) m/s vector)
 ``flaps``       ``Transient.aero.delta`` (held deflections,    zero held deflection
                 (n_flaps,) rad)
+``thrust``      ``Transient.free.thrust`` (N per thruster of   no thrust
+                the model's ``body``; free-flight models)
 ==============  =============================================  ===========================
 
 A load set with a ``body_motion`` (a load file's prescribed motion) sets
@@ -46,7 +48,7 @@ from .loads import LoadSet
 #: "not given" in set_inputs (None is a value: "unset")
 KEEP = object()
 
-_NAMES = ("loads", "body_motion", "air", "gust", "flaps")
+_NAMES = ("loads", "body_motion", "air", "gust", "flaps", "thrust")
 
 
 class UniformGust:
@@ -89,7 +91,8 @@ class StepperInputs:
                      "gust": as_gust_field(gust)})
 
     # ------------------------------------------------------------ the API
-    def set_inputs(self, *, loads=KEEP, body_motion=KEEP, air=KEEP, gust=KEEP, flaps=KEEP):
+    def set_inputs(self, *, loads=KEEP, body_motion=KEEP, air=KEEP, gust=KEEP, flaps=KEEP,
+                   thrust=KEEP):
         """Inputs for the next step (module docstring: homes and what None
         means); arguments not given keep their current value.
 
@@ -104,9 +107,12 @@ class StepperInputs:
         gusts; flaps: held deflections [rad], an (n_flaps,) array in the
         order of ``aero.flap_names`` or a mapping name -> rad (added to
         the load set's schedules).  Air, gust and flaps need a model with
-        ``aero``.  Bad values raise ValueError/TypeError here, not at the
-        step.  Returns self."""
-        given = dict(loads=loads, body_motion=body_motion, air=air, gust=gust, flaps=flaps)
+        ``aero``.  thrust: a mapping thruster name -> thrust [N] along the
+        thruster's direction (model ``body.thrusters``; names not given get
+        0; a free-flight model).  Bad values raise ValueError/TypeError here,
+        not at the step.  Returns self."""
+        given = dict(loads=loads, body_motion=body_motion, air=air, gust=gust, flaps=flaps,
+                     thrust=thrust)
         new = {k: v for k, v in given.items() if v is not KEEP}
         self._check_inputs(new)
         self._pending.update(new)
@@ -135,6 +141,27 @@ class StepperInputs:
             new["gust"] = as_gust_field(new["gust"])
         if new.get("flaps") is not None:
             new["flaps"] = aero.flap_vector(new["flaps"])
+        free = getattr(self, "free", None)
+        if new.get("body_motion") is not None and free is not None:
+            raise ValueError("a free-flight model's body motion is solved, not prescribed: "
+                             "body_motion is not an input")
+        if new.get("thrust") is not None:
+            if free is None:
+                raise ValueError("input 'thrust' needs a model with 'free_flight'")
+            th = new["thrust"]
+            if not hasattr(th, "items"):
+                raise TypeError(f"thrust must be a mapping thruster name -> N, got "
+                                f"{type(th).__name__}")
+            vec = np.zeros(len(free.thruster_names))
+            for name, val in th.items():
+                if name not in free.thruster_names:
+                    raise ValueError(f"unknown thruster '{name}' (thrusters: "
+                                     f"{', '.join(free.thruster_names) or 'none'})")
+                x = float(val)
+                if not np.isfinite(x):
+                    raise ValueError(f"thrust of '{name}' must be finite, got {val!r}")
+                vec[free.thruster_names.index(name)] = x
+            new["thrust"] = vec
 
     def _apply_inputs(self):
         """The pending inputs into their homes (start of a step)."""
@@ -149,6 +176,9 @@ class StepperInputs:
                 self._body_motion = self._loads.body_motion
         if "body_motion" in new:
             self._body_motion = new["body_motion"]
+        if "thrust" in new and getattr(self, "free", None) is not None:
+            th = new["thrust"]
+            self.free.thrust = np.zeros(len(self.free.thruster_names)) if th is None else th
         aero = self.aero
         if aero is None:
             return

@@ -165,7 +165,20 @@ class Transient(StepperInputs):
         self.am, self.af, self.gamma, self.beta = alpha_parameters(rho_inf)
         self.tol = float(tol)
         self.max_iter = int(self.policy.max_iter_transient if max_iter is None else max_iter)
-        self.sys.require_mass("transient analysis")
+        # free flight: B's motion solved with the strains (beam/free_step.py)
+        self.free = None
+        if getattr(model, "free_flight", None) is not None:
+            from .free_flight import FreeBody
+            if self.aero is not None:
+                raise ModelError(model.source, "free_flight",
+                                 "air loads in free flight are not implemented yet")
+            if model.constraints:
+                raise ModelError(model.source, "free_flight",
+                                 "constraints in free flight are not supported")
+            self.free = FreeBody(self.sys, model.body, model.free_flight, model.gravity)
+            self._flight_reset = None
+        if self.free is None or self.free.m_total <= 0.0:
+            self.sys.require_mass("transient analysis")
         self._prob = StaticProblem(self.sys, None)
         self.cons = self._prob.cons
         if self.cons.m and self.rho_inf > RHO_INF_CONSTRAINED_MAX:
@@ -197,6 +210,8 @@ class Transient(StepperInputs):
         Pending inputs (set_inputs) take effect here."""
         self._apply_inputs()
         self._mu_reset = self._init_mu if mu is None else np.array(mu, float)
+        if self.free is not None:
+            self._flight_reset = None
         self._set_state(self._init_eps if eps is None else eps,
                         self._init_epsd if eps_dot is None else eps_dot,
                         np.zeros(self.cons.m), t=0.0)
@@ -215,6 +230,9 @@ class Transient(StepperInputs):
             raise TypeError(f"state must be a StepState, got {type(value).__name__}")
         self._state = value
         self._drop_caches()
+        if self.free is not None:
+            from . import free_step
+            free_step.sync(self)
 
     t = property(lambda self: self.state.t, doc="simulated time [s]")
     q = property(lambda self: self.state.q, doc="strains (n_s,)")
@@ -259,6 +277,10 @@ class Transient(StepperInputs):
         body motion) at the current time, at rest (pending inputs take
         effect first).  Returns the StaticResult."""
         self._apply_inputs()
+        if self.free is not None:
+            raise ModelError(self.model.source, "free_flight",
+                             "a free aircraft has no static equilibrium (it falls): trim it "
+                             "instead, or remove the free_flight block")
         self._mu_reset = None       # the steady inflow of the equilibrium
         loads = self.loads
         if self.body_motion is not loads.body_motion:
@@ -276,6 +298,13 @@ class Transient(StepperInputs):
         aero = self.aero
         t = self.t if t is None else float(t)
         q = np.array(eps, float).ravel()
+        if self.free is not None:
+            from . import free_step
+            fl = self._flight_reset or free_step.initial_body(self)
+            free_step.set_state(self, t, q, np.array(eps_dot, float).ravel(),
+                                np.array(lam, float), fl)
+            self._st = self.sys.kin.evaluate(q.reshape(-1, 4), order=1)
+            return
         mu = mud = None
         if aero is not None:
             st = self.sys.kin.evaluate(q.reshape(-1, 4), order=0)
@@ -324,12 +353,79 @@ class Transient(StepperInputs):
         return self._st
 
     def energy(self):
-        """dict kinetic, strain, gravity [J] and total."""
+        """dict kinetic, strain, gravity [J] and total (free flight: the
+        rigid motion in the kinetic energy, the world gravity potential;
+        docs/theory/free-flight.md Sec. 6)."""
         st = self.sys.kin.evaluate(self.q.reshape(-1, 4), order=1)
+        if self.free is not None:
+            return self.free.energy(st, st.forward(self.v), self.q, self.state.flight)
         T = self.sys.kinetic_energy(st, self.v)
         U = self.sys.strain_energy(self.q)
         V = self.sys.gravity_potential(st)
         return dict(kinetic=T, strain=U, gravity=V, total=T + U + V)
+
+    # ---------------------------------------------------------- free flight
+    def body_state(self, t):
+        """The BodyState at time t [s] (None without body motion); free
+        flight: that of the current body state (or Newton iterate)."""
+        if self.free is not None:
+            return self._ff_body
+        return super().body_state(t)
+
+    @property
+    def flight(self):
+        """B's motion (:class:`~strainbeam_ros.beam.free_flight.FlightState`)
+        of a free model, None otherwise."""
+        if self.free is None:
+            return None
+        return self.state.flight.flight_state()
+
+    def momentum(self):
+        """(linear (3,) [kg m/s], angular (3,) [kg m^2/s] about the world
+        origin), world frame, of body and members (free models;
+        docs/theory/free-flight.md Sec. 6)."""
+        if self.free is None:
+            raise ModelError(self.model.source, "free_flight",
+                             "momentum() needs a model with a free_flight block")
+        st = self.sys.kin.evaluate(self.q.reshape(-1, 4), order=1)
+        return self.free.momentum(st, st.forward(self.v), self.state.flight)
+
+    def set_flight(self, flight=None, **kw):
+        """Set B's motion now (free models): a FlightState-like object
+        (attributes position, quaternion, velocity, angular_velocity) and/or
+        keywords of the same names (units and frames of FlightState); the
+        others keep their current value.  The strains stay, the
+        accelerations become consistent; the next reset() returns to the
+        file's initial state."""
+        if self.free is None:
+            raise ModelError(self.model.source, "free_flight",
+                             "set_flight needs a model with a free_flight block")
+        from .free_flight import BodyStep
+        cur = self.state.flight
+        val = dict(position=cur.p, quaternion=cur.zeta, velocity=cur.beta[:3],
+                   angular_velocity=cur.beta[3:])
+        for k in val:
+            if flight is not None and getattr(flight, k, None) is not None:
+                val[k] = getattr(flight, k)
+        for k, x in kw.items():
+            if k not in val:
+                raise TypeError(f"set_flight: unknown keyword '{k}' (one of {', '.join(val)})")
+            val[k] = x
+        n = {"position": 3, "quaternion": 4, "velocity": 3, "angular_velocity": 3}
+        arr = {}
+        for k, x in val.items():
+            a = np.array(x, float).ravel()
+            if a.shape != (n[k],) or not np.all(np.isfinite(a)):
+                raise ValueError(f"set_flight: {k} must be {n[k]} finite numbers, got {x!r}")
+            arr[k] = a
+        z = arr["quaternion"] / np.linalg.norm(arr["quaternion"])
+        beta = np.concatenate([arr["velocity"], arr["angular_velocity"]])
+        self._flight_reset = BodyStep(arr["position"], z, beta, np.zeros(6), np.zeros(6))
+        try:
+            self._set_state(self.q, self.v, self.lam)
+        finally:
+            self._flight_reset = None
+        return self
 
     # ------------------------------------------------------------- dynamics
     def residual(self, q, v, qdd, t):
@@ -462,6 +558,9 @@ class Transient(StepperInputs):
         """One generalized-alpha step of size h [s] from ``self.state``
         (module docstring; the Newton constants: ``self.policy``, see
         beam/newton.py).  Returns the residual evaluations made."""
+        if self.free is not None:
+            from . import free_step
+            return free_step.step(self, h)
         am, af, gamma, beta = self.am, self.af, self.gamma, self.beta
         ns, m = self.sys.ns, self.cons.m
         aero = self.aero

@@ -303,8 +303,14 @@ class FreeBody:
         (f applied incl. gravity and air, inert = M (H'' + H_b))."""
         rr = self.rigid_residual(beta, betad, g_B)
         rB = rigid_project(H, inert - f) + rr
-        big = max(float(np.abs(rr).max(initial=0.0)),
-                  float(self.rigid.mass * np.abs(g_B).max()),
+        # the force level: the rigid part's separate inertial terms (they
+        # cancel each other in torque-free motion), its weight, the thrust
+        rp = self.rigid
+        w, Ic = beta[3:], np.asarray(rp.inertia, float)
+        a = betad[:3] + np.cross(w, beta[:3])
+        big = max(float(rp.mass * np.abs(a).max()), float(np.abs(Ic @ betad[3:]).max()),
+                  float(np.abs(np.cross(w, Ic @ w)).max()),
+                  float(rp.mass * np.abs(g_B).max()),
                   float(np.abs(self.thrust).max(initial=0.0)))
         return rB, big
 

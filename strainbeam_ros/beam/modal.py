@@ -47,6 +47,14 @@ class ModalResult:
     finite_modes: int = 0
     #: strain directions that move no mass (infinite frequencies, dropped)
     massless_dofs: int = 0
+    #: free models (free_flight block): the rigid-body modes' frequencies
+    #: [Hz] as computed (zero up to round-off without air; six of them),
+    #: reported apart from the elastic ``frequencies_hz``
+    #: (docs/theory/free-flight.md Sec. 7); empty for a clamped model
+    rigid_body_modes: np.ndarray = None
+    #: body-DOF part (count, 6) of each elastic mode: [u (3) m, phi (3) rad]
+    #: of B, with the same scaling as the strain shapes (free models)
+    body_shapes: np.ndarray = None
 
 
 def solve_modes(model, loads=None, count: int = 6, system: BeamSystem = None,
@@ -60,6 +68,8 @@ def solve_modes(model, loads=None, count: int = 6, system: BeamSystem = None,
     loads plus the model's gravity, with their load stiffness.
     ``static``: a StaticResult to linearize about instead of solving."""
     sys = system or BeamSystem(model)
+    if getattr(model, "free_flight", None) is not None:
+        return _free_modes(model, sys, loads, count, static)
     # a model with air loads vibrates about its static aeroelastic equilibrium
     has_load = loads is not None or sys.aero is not None
     if static is None and has_load:
@@ -138,3 +148,66 @@ def solve_modes(model, loads=None, count: int = 6, system: BeamSystem = None,
     return ModalResult(omega / (2 * np.pi), omega, (x * f).T.reshape(count, -1, 4),
                        nodes * f[:, None, None], static, finite_modes=n_fin,
                        massless_dofs=n_inf)
+
+
+#: rigid-body modes of a free model without air (docs/theory/free-flight.md Sec. 7)
+N_RIGID = 6
+
+
+def _free_modes(model, sys, loads, count, static):
+    """Modes of a free model (free_flight block) without air, about its
+    undeformed state (or ``static``'s strains): the free-fall state, where
+    uniform gravity and the rigid acceleration cancel (no load stiffness).
+    The body DOFs x_B = [u, phi] join the strains; the linearization is
+
+        [[M_FF, M_FB], [M_BF, M_BB]] [q; x_B]'' + [[K, 0], [0, 0]] [q; x_B] = 0
+
+    (docs/theory/free-flight.md Sec. 7), solved as one symmetric pencil:
+    its six lowest eigenvalues are the rigid-body modes (zero up to
+    round-off), the rest the elastic ones."""
+    from ..errors import ModelError
+    from .free_flight import mass_blocks
+    if loads is not None and (loads.point or loads.distributed):
+        raise ModelError(model.source, "free_flight",
+                         "modes of a free model are about its free-fall state: applied "
+                         "loads are not supported (air and trim: flight modes)")
+    eps = static.eps.ravel() if static is not None else sys.eps0.copy()
+    st = sys.kin.evaluate(eps.reshape(-1, 4), order=2)
+    ns = sys.ns
+    M_FB, M_BB = mass_blocks(sys, st, model.body)
+    M = np.block([[sys.M_FF(st), M_FB], [M_FB.T, M_BB]])
+    if not np.all(np.linalg.eigvalsh(M_BB) > 1e-12 * max(np.abs(M_BB).max(), 1e-300)):
+        raise ModelError(model.source, "body",
+                         "the free model's rigid-body inertia is singular (no mass or "
+                         "inertia about some axis): it has no modes")
+    K = np.zeros((ns + 6, ns + 6))
+    K[:ns, :ns] = sys.K
+    # the whole pencil: its six lowest are the rigid-body modes (reported
+    # as computed, a check of the coupling: a wrong M_FB/M_BB gives them
+    # stiffness)
+    d = np.sqrt(np.maximum(np.abs(np.diag(M)), 1e-300))
+    w2 = np.sort(sla.eigvalsh(K / np.outer(d, d), M / np.outer(d, d)))
+    rigid = np.sqrt(np.abs(w2[:N_RIGID])) * np.sign(w2[:N_RIGID]) / (2 * np.pi)
+    # the elastic ones from the pencil with the body DOFs condensed out:
+    # exact, as they carry no stiffness (x_B'' = -M_BB^-1 M_BF q'')
+    B = np.linalg.solve(M_BB, M_FB.T)
+    Mc = sys.M_FF(st) - M_FB @ B
+    w2, vec = sla.eigh(sys.K, 0.5 * (Mc + Mc.T))
+    count = int(min(count, ns))
+    om = np.sqrt(np.abs(w2)) * np.sign(w2)
+    omega = om[:count]
+    x = vec[:, :count]
+    xb = -B @ x
+    # node displacement: elastic part plus the rigid motion of B
+    G = st.J[:, 0].reshape(sys.N, 3, ns)
+    nodes = np.einsum("ncs,sk->knc", G, x)
+    nodes = nodes + xb[:3].T[:, None, :] + np.cross(xb[3:].T[:, None, :], st.H[None, :, 0])
+    scale = np.abs(nodes).reshape(count, -1).max(axis=1)
+    scale[scale == 0] = 1.0
+    big = np.abs(nodes.reshape(count, -1)).argmax(axis=1)
+    sign = np.sign(nodes.reshape(count, -1)[np.arange(count), big])
+    sign[sign == 0] = 1.0
+    f = sign / scale
+    return ModalResult(omega / (2 * np.pi), omega, (x * f).T.reshape(count, -1, 4),
+                       nodes * f[:, None, None], static, finite_modes=ns,
+                       massless_dofs=0, rigid_body_modes=rigid, body_shapes=(xb * f).T)

@@ -1,0 +1,214 @@
+"""Free flight (issue 17): the flexible aircraft's rigid-body motion solved
+with the strains (beam/free_flight.py, beam/free_step.py;
+docs/theory/free-flight.md).  Each check names its reference."""
+
+import numpy as np
+import pytest
+
+from strainbeam_ros.beam.free_flight import quat_to_matrix, quat_from_euler
+from strainbeam_ros.beam.modal import solve_modes
+from strainbeam_ros.beam.transient import Transient
+from strainbeam_ros.errors import ModelError
+from strainbeam_ros.formats.model_file import model_from_dict
+
+#: the right (+y) and left (-y) members' root axes (rows w_x, w_y, w_z, B)
+RIGHT = [[0, 1, 0], [-1, 0, 0], [0, 0, 1]]
+LEFT = [[0, -1, 0], [1, 0, 0], [0, 0, 1]]
+
+
+def section(m=0.75, EA=1e4, GJ=50.0, EIy=50.0, EIz=200.0, rot=(1e-3, 5e-4, 5e-4)):
+    return dict(mass_per_length=m, inertia=dict(xx=rot[0], yy=rot[1], zz=rot[2]),
+                stiffness=dict(EA=EA, GJ=GJ, EIy=EIy, EIz=EIz))
+
+
+def free_model(n=4, sec=None, body=None, gravity=None, free=None, L=1.0):
+    sec = sec or section()
+    d = dict(members=[dict(name="right", length=L, elements=n, section=sec, root=dict(axes=RIGHT)),
+                      dict(name="left", length=L, elements=n, section=sec, root=dict(axes=LEFT))],
+             free_flight=free if free is not None else {})
+    if body is not None:
+        d["body"] = body
+    if gravity is not None:
+        d["gravity"] = gravity
+    return model_from_dict(d)
+
+
+# ---------------------------------------------------------------- free fall
+def test_free_fall_without_strain():
+    """A free-falling flexible body: uniform gravity and the uniform
+    acceleration cancel exactly (M e_0 a = N a, docs/theory/free-flight.md
+    Sec. 3), so no strain to round-off, and B's origin falls -g t^2/2
+    (Newton; the trapezoidal position update is exact for a constant
+    acceleration, so the tolerance is round-off).  NED world and a tilted
+    attitude: gravity must be rotated into B."""
+    q0 = quat_from_euler(0.3, -0.2, 0.7)
+    model = free_model(body=dict(mass=2.0, cg=[0.1, 0.0, 0.05],
+                                 inertia=dict(xx=0.1, yy=0.2, zz=0.25)),
+                       free=dict(world="NED", initial=dict(attitude=q0.tolist())))
+    assert np.allclose(model.gravity, [0, 0, 9.81])
+    sim = Transient(model, rho_inf=0.8, tol=1e-10)
+    dt, n = 0.01, 50
+    for _ in range(n):
+        sim.step(dt)
+    t = n * dt
+    fl = sim.flight
+    assert np.allclose(fl.position, [0, 0, 0.5 * 9.81 * t * t], rtol=0, atol=1e-10)
+    assert np.allclose(quat_to_matrix(fl.quaternion) @ fl.acceleration, [0, 0, 9.81], atol=1e-9)
+    assert np.abs(sim.q - model.eps0.ravel()).max() < 1e-11
+    assert np.allclose(fl.angular_velocity, 0.0, atol=1e-10)
+
+
+# ------------------------------------------------- tumbling flexible body
+def tumbling(dt, rho=1.0, T=1.0):
+    model = free_model(body=dict(mass=1.0, cg=[0.1, 0.0, 0.05],
+                                 inertia=dict(xx=0.1, yy=0.2, zz=0.25, xy=0.01)),
+                       gravity=[0, 0, 0],
+                       free=dict(initial=dict(angular_velocity=[0.3, 0.2, 2.0],
+                                              velocity=[0.5, 0.0, 0.1])))
+    eps = model.eps0.copy()
+    eps[:, 2] = 0.05            # released flap bending: elastic and rigid motion exchange
+    sim = Transient(model, rho_inf=rho, tol=1e-11, eps=eps)
+    P0, H0 = sim.momentum()
+    E0 = sim.energy()["total"]
+    for _ in range(int(round(T / dt))):
+        sim.step(dt)
+    P, H = sim.momentum()
+    return sim, P0, H0, E0, P, H, sim.energy()["total"]
+
+
+def test_tumbling_body_conserves_momentum_and_energy():
+    """Nothing acts on a tumbling flexible body in space (spin about a
+    non-principal axis plus a released bending deformation): linear and
+    angular momentum (world, about the world origin) and, at rho_inf = 1,
+    the energy are constants of the motion (Newton-Euler).  The scheme
+    conserves them to its time-integration error: O(dt^2) of the angular
+    momentum is checked by halving dt (error ratio > 3, second order would
+    give 4); the finest errors are bounded (1e-4 momentum, 1e-3 energy)."""
+    errs = []
+    for dt in (0.01, 0.005):
+        sim, P0, H0, E0, P, H, E = tumbling(dt)
+        errs.append((np.abs(P - P0).max() / np.abs(P0).max(),
+                     np.abs(H - H0).max() / np.abs(H0).max(), abs(E - E0) / abs(E0)))
+        # rigid motion is really there: the body turned by ~2 rad
+        assert abs(sim.flight.quaternion[0]) < 0.8
+    (p1, h1, e1), (p2, h2, e2) = errs
+    assert h2 < 1e-4 and p2 < 1e-4 and e2 < 1e-3
+    assert h1 / h2 > 3.0
+    # energy: bounded at both steps (its O(dt^2) convergence is not shown
+    # on this model: the unresolved axial modes, omega dt ~ 5-10, exchange
+    # energy through the nonlinear coupling; see the helper report)
+    assert e1 < 1e-3
+
+
+# ---------------------------------------------------- rigid Euler equations
+def test_torque_free_precession_of_axisymmetric_body():
+    """A body whose mass is all in the rigid part (the member massless):
+    Euler's torque-free equations, axisymmetric I1 = I2 != I3: w3 is
+    constant and (w1, w2) turns at Omega = (I3 - I1)/I1 w3 (closed form,
+    e.g. Goldstein, Classical Mechanics Sec. 5.6).  Tolerance: the
+    trapezoidal rule's phase error (Omega dt)^2/12 per unit phase."""
+    I1, I3, w0 = 0.2, 0.35, np.array([0.4, 0.0, 3.0])
+    sec = section(m=0.0, rot=(0.0, 0.0, 0.0), EA=1e6, GJ=1e4, EIy=1e4, EIz=1e4)
+    model = free_model(n=2, sec=sec, gravity=[0, 0, 0],
+                       body=dict(mass=5.0, inertia=dict(xx=I1, yy=I1, zz=I3)),
+                       free=dict(initial=dict(angular_velocity=w0.tolist())))
+    sim = Transient(model, rho_inf=1.0, tol=1e-12)
+    dt, n = 0.005, 400
+    for _ in range(n):
+        sim.step(dt)
+    Om = (I3 - I1) / I1 * w0[2]
+    t = n * dt
+    ref = np.array([w0[0] * np.cos(Om * t), w0[0] * np.sin(Om * t), w0[2]])
+    w = sim.flight.angular_velocity
+    assert abs(w[2] - w0[2]) < 1e-9
+    phase_err = (Om * dt) ** 2 / 12 * Om * t
+    assert np.abs(w - ref).max() < 3 * w0[0] * phase_err + 1e-9
+
+
+# ------------------------------------------------------------------- modes
+BLEVINS = np.array([4.73004074, 7.85320462, 10.9956078])
+
+
+def test_free_free_beam_frequencies_and_rigid_modes():
+    """Two cantilever members from a massless hub along +y and -y: a
+    free-free uniform Euler-Bernoulli beam of length 2L, beta_n 2L = 4.7300,
+    7.8532, 10.9956 (Blevins, Formulas for Natural Frequency and Mode
+    Shape, Table 8-1), and six rigid-body modes at zero frequency.  The
+    element converges O(ds^2): the error falls ~4x per halving (> 3
+    asserted) and is below 5e-3 (relative; the third mode, error ~ (beta_n ds)^2) at
+    20 elements per member.
+    Rotary inertia 1e-6 kg m (Rayleigh correction ~1e-5, below that)."""
+    EI, m, L = 2.0, 0.5, 1.0
+    sec = section(m=m, EA=1e5, GJ=10.0, EIy=EI, EIz=100 * EI, rot=(2e-6, 1e-6, 1e-6))
+    ref = BLEVINS ** 2 * np.sqrt(EI / (m * (2 * L) ** 4)) / (2 * np.pi)
+    errs = []
+    for n in (5, 10, 20):
+        res = solve_modes(free_model(n=n, sec=sec, L=L), count=3)
+        assert res.rigid_body_modes.size == 6
+        # zero up to the round-off of a pencil spanning ~1e9 in omega^2
+        assert np.abs(res.rigid_body_modes).max() < 1e-2 * res.frequencies_hz[0]
+        errs.append(np.abs(res.frequencies_hz[:3] / ref - 1))
+    errs = np.array(errs)
+    assert np.all(errs[-1] < 5e-3)
+    assert np.all(errs[:-1] / errs[1:] > 3.0)
+
+
+# ------------------------------------------------------------------ inputs
+def test_thrust_accelerates_the_aircraft():
+    """A thrust T at the hub of a free aircraft in space: the total linear
+    momentum grows as T t (Newton's second law for the whole system; the
+    flexible wings lag and vibrate in-plane, the centre of mass does not
+    care), no rotation by symmetry.  Tolerance: the time-integration
+    error of the momentum (1e-4 relative, as the tumbling test bounds)."""
+    model = free_model(gravity=[0, 0, 0],
+                       body=dict(mass=1.5, thrusters=[dict(name="main", position=[0, 0, 0],
+                                                           direction=[1, 0, 0])]))
+    sim = Transient(model, rho_inf=0.9, tol=1e-10)
+    sim.set_inputs(thrust={"main": 3.0})
+    sim.reset()             # thrust on from t = 0 (pending inputs apply at reset)
+    n, dt = 50, 0.01
+    for _ in range(n):
+        sim.step(dt)
+    P, H = sim.momentum()
+    assert abs(P[0] / (3.0 * n * dt) - 1) < 1e-4
+    assert np.abs(P[1:]).max() < 1e-9 and np.abs(H).max() < 1e-8
+    assert np.allclose(sim.flight.angular_velocity, 0.0, atol=1e-10)
+    with pytest.raises(ValueError, match="unknown thruster 'aft'"):
+        sim.set_inputs(thrust={"aft": 1.0})
+
+
+def test_rollback_and_set_flight():
+    """StepState carries the body state: assigning a saved state restores
+    the flight state; set_flight sets it."""
+    model = free_model(gravity=[0, 0, -9.81], body=dict(mass=1.0))
+    sim = Transient(model)
+    saved = sim.state
+    sim.step(0.01)
+    assert sim.flight.position[2] < 0
+    sim.state = saved
+    assert np.allclose(sim.flight.position, 0.0)
+    sim.set_flight(velocity=[10.0, 0, 0], position=[0, 0, 100.0])
+    assert np.allclose(sim.flight.velocity, [10, 0, 0])
+    assert np.allclose(sim.flight.acceleration, [0, 0, -9.81], atol=1e-9)
+
+
+# -------------------------------------------------------------- file errors
+@pytest.mark.parametrize("patch, key", [
+    (dict(body=dict(mass=-1.0)), "body.mass"),
+    (dict(body=dict(inertia=dict(xx=1.0, yy=1.0))), "body.inertia.zz"),
+    (dict(body=dict(inertia=dict(xx=1.0, yy=1.0, zz=3.0))), "body.inertia"),
+    (dict(body=dict(thrusters=[dict(name="a", position=[0, 0, 0], direction=[2, 0, 0])])),
+     "body.thrusters[0].direction"),
+    (dict(body=dict(spin=1)), "body.spin"),
+    (dict(free_flight=dict(world="XYZ")), "free_flight.world"),
+    (dict(free_flight=dict(initial=dict(attitude=[1, 1, 0, 0]))), "free_flight.initial.attitude"),
+    (dict(free_flight=dict(initial=dict(attitude=dict(rol=0.1)))),
+     "free_flight.initial.attitude.rol"),
+    (dict(free_flight=dict(initial=dict(velocity=[1, 2]))), "free_flight.initial.velocity"),
+])
+def test_model_file_errors(patch, key):
+    d = dict(members=[dict(name="a", length=1.0, elements=2, section=section())])
+    d.update(patch)
+    with pytest.raises(ModelError) as exc:
+        model_from_dict(d, "m.yaml")
+    assert exc.value.key == key, str(exc.value)

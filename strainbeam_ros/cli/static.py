@@ -158,6 +158,11 @@ def cmd_modes(args, out) -> int:
                              "strain": strain[i], "nodes": nodes[i]}
                             for i in range(len(f))],
         }
+        rigid = getattr(res, "rigid_body_modes", None)
+        if rigid is not None:
+            # free model (free_flight block): the rigid-body modes apart
+            doc["about"] = "free-fall state"
+            doc["rigid_body_modes"] = {"count": int(len(rigid)), "frequencies_hz": rigid}
         if static is not None:
             doc["static"] = {"converged": bool(static.converged),
                              "iterations": int(static.iterations),
@@ -171,6 +176,11 @@ def cmd_modes(args, out) -> int:
                  + " with the air loads at the freestream")
     lines = [model_summary(model, args.model, loads, args.loads),
              f"{len(f)} modes {about}"]
+    rigid = getattr(res, "rigid_body_modes", None)
+    if rigid is not None:
+        lines[-1] = f"{len(f)} elastic modes of the free model about its free-fall state"
+        lines.append(f"{len(rigid)} rigid-body modes at zero frequency (computed: at most "
+                     f"{np.abs(rigid).max():.3g} Hz), not listed")
     if res.massless_dofs:
         lines.append(f"the model has {res.finite_modes} finite-frequency modes; "
                      f"{res.massless_dofs} strain directions move no mass (massless "

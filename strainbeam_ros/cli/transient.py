@@ -80,6 +80,12 @@ def _run_transient(args, model, loads, fh, out) -> int:
         header += [f"root.{name}.{c}" for c in ("fx", "fy", "fz", "mx", "my", "mz")]
     for u in model.imus:
         header += [f"{u.name}.{c}" for c in ("fx", "fy", "fz", "wx", "wy", "wz")]
+    # free flight: B's motion and the momentum (beam/free_flight.py)
+    free = getattr(sim, "free", None) is not None
+    if free:
+        header += [f"body.{c}" for c in ("x", "y", "z", "qw", "qx", "qy", "qz",
+                                         "vx", "vy", "vz", "wx", "wy", "wz")]
+        header += [f"momentum.{c}" for c in ("px", "py", "pz", "hx", "hy", "hz")]
     header += ["iterations"]
     from ..beam.outputs import gauge_matrix, gauge_values
     gauges = gauge_matrix(model) if model.gauges else None
@@ -101,6 +107,10 @@ def _run_transient(args, model, loads, fh, out) -> int:
             vals += list(rd.root_force[i]) + list(rd.root_moment[i])
         for i in range(len(model.imus)):
             vals += list(rd.imu_specific_force[i]) + list(rd.imu_angular_velocity[i])
+        if free:
+            fl = sim.flight
+            P, Hm = sim.momentum()
+            vals += [*fl.position, *fl.quaternion, *fl.velocity, *fl.angular_velocity, *P, *Hm]
         return [f"{v:.10g}" for v in vals] + [str(iterations)]
 
     to_file = fh is not out

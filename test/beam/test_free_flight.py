@@ -60,7 +60,11 @@ def test_free_fall_without_strain():
 
 # ------------------------------------------------- tumbling flexible body
 def tumbling(dt, rho=1.0, T=1.0):
-    model = free_model(body=dict(mass=1.0, cg=[0.1, 0.0, 0.05],
+    """Max-over-time relative errors (P, H, E) of a tumbling flexible body in
+    space (a soft two-element-per-member wing on a body with cg offset and
+    a product of inertia)."""
+    model = free_model(n=2, sec=section(EA=300.0, GJ=20.0, EIy=20.0, EIz=40.0),
+                       body=dict(mass=1.0, cg=[0.1, 0.0, 0.05],
                                  inertia=dict(xx=0.1, yy=0.2, zz=0.25, xy=0.01)),
                        gravity=[0, 0, 0],
                        free=dict(initial=dict(angular_velocity=[0.3, 0.2, 2.0],
@@ -70,10 +74,14 @@ def tumbling(dt, rho=1.0, T=1.0):
     sim = Transient(model, rho_inf=rho, tol=1e-11, eps=eps)
     P0, H0 = sim.momentum()
     E0 = sim.energy()["total"]
+    err = np.zeros(3)
     for _ in range(int(round(T / dt))):
         sim.step(dt)
-    P, H = sim.momentum()
-    return sim, P0, H0, E0, P, H, sim.energy()["total"]
+        P, H = sim.momentum()
+        E = sim.energy()["total"]
+        err = np.maximum(err, [np.abs(P - P0).max() / np.abs(P0).max(),
+                               np.abs(H - H0).max() / np.abs(H0).max(), abs(E - E0) / E0])
+    return sim, err
 
 
 def test_tumbling_body_conserves_momentum_and_energy():
@@ -81,23 +89,18 @@ def test_tumbling_body_conserves_momentum_and_energy():
     non-principal axis plus a released bending deformation): linear and
     angular momentum (world, about the world origin) and, at rho_inf = 1,
     the energy are constants of the motion (Newton-Euler).  The scheme
-    conserves them to its time-integration error: O(dt^2) of the angular
-    momentum is checked by halving dt (error ratio > 3, second order would
-    give 4); the finest errors are bounded (1e-4 momentum, 1e-3 energy)."""
+    conserves them to its time-integration error, second order: halving dt
+    divides the largest error over 1 s by 3-4.7 (measured; > 2.5 asserted,
+    first order would give 2) and the errors at dt = 5 ms are below 1e-4."""
     errs = []
     for dt in (0.01, 0.005):
-        sim, P0, H0, E0, P, H, E = tumbling(dt)
-        errs.append((np.abs(P - P0).max() / np.abs(P0).max(),
-                     np.abs(H - H0).max() / np.abs(H0).max(), abs(E - E0) / abs(E0)))
+        sim, err = tumbling(dt)
+        errs.append(err)
         # rigid motion is really there: the body turned by ~2 rad
         assert abs(sim.flight.quaternion[0]) < 0.8
-    (p1, h1, e1), (p2, h2, e2) = errs
-    assert h2 < 1e-4 and p2 < 1e-4 and e2 < 1e-3
-    assert h1 / h2 > 3.0
-    # energy: bounded at both steps (its O(dt^2) convergence is not shown
-    # on this model: the unresolved axial modes, omega dt ~ 5-10, exchange
-    # energy through the nonlinear coupling; see the helper report)
-    assert e1 < 1e-3
+    e1, e2 = errs
+    assert np.all(e2 < 1e-4)
+    assert np.all(e1 / e2 > 2.5), e1 / e2
 
 
 # ---------------------------------------------------- rigid Euler equations

@@ -215,3 +215,28 @@ def test_model_file_errors(patch, key):
     with pytest.raises(ModelError) as exc:
         model_from_dict(d, "m.yaml")
     assert exc.value.key == key, str(exc.value)
+
+
+def test_attitude_integration_is_second_order():
+    """The attitude update (midpoint rotation, docs/theory/free-flight.md
+    Sec. 4): exact for a constant angular velocity (a spin about a
+    principal axis: zeta = exp(w t), closed form), and second order for a
+    tumbling rigid body (asymmetric, torque-free): the attitude error
+    against a dt/8 solution falls by > 3 per halving (4 for second order)."""
+    sec = section(m=0.0, rot=(0.0, 0.0, 0.0), EA=1e6, GJ=1e4, EIy=1e4, EIz=1e4)
+
+    def run(w0, dt, T=1.0):
+        model = free_model(n=1, sec=sec, gravity=[0, 0, 0],
+                           body=dict(mass=5.0, inertia=dict(xx=0.2, yy=0.3, zz=0.4)),
+                           free=dict(initial=dict(angular_velocity=list(w0))))
+        sim = Transient(model, rho_inf=1.0, tol=1e-12)
+        for _ in range(int(round(T / dt))):
+            sim.step(dt)
+        return sim.flight.quaternion
+
+    z = run([0.0, 0.0, 2.0], 0.05)
+    assert np.allclose(z, [np.cos(1.0), 0, 0, np.sin(1.0)], atol=1e-12)
+    w0 = [1.0, 0.1, 2.0]                 # near the intermediate axis: it tumbles
+    ref = run(w0, 0.01 / 8)
+    e = [np.linalg.norm(run(w0, dt) - ref) for dt in (0.02, 0.01)]
+    assert e[0] / e[1] > 3.0, e

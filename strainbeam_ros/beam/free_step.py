@@ -10,16 +10,17 @@ attitude and position follow from beta by ``FreeBody.advance``).  The
 residual is Eq. 68 at the body state of the iterate (gravity rotated into
 B by the iterate's attitude) stacked with the six body equations r_B.
 
-Iteration matrix (Sec. 5): the strain block is the exact tangent of the
+Iteration matrix (Sec. 5): the strain block is the tangent of the
 structural step (``FreeBody.strain_block``: beta' M_FF + gamma' C + K -
 dR_ext/d eps + the centrifugal/Euler stiffness + gamma' times the
-gyroscopic matrix); the six body columns (every row) and the body rows'
-strain columns are forward differences of the whole residual with the
-consistent increments above (step 1e-7 relative, floor 1e-7 absolute),
-so they hold every coupling (M_FB, M_BF, C_FB, the attitude's effect on
-g_B, the thrust) without a hand-derived term that could drift from the
-residual.  Modified Newton (the policy of beam/newton.py) keeps the
-factors over steps of the same size; acceptance on the residual only.
+gyroscopic matrix); the body coupling (M_FB, M_BF, M_BB, C_FB, the
+attitude's effect on g_B) from node-level derivatives
+(``_matrix_analytic``), or with ``TANGENT = "fd"`` by forward differences
+of the whole residual along the consistent increments (the reference the
+tests compare with).  Modified Newton (the policy of beam/newton.py) keeps
+the factors over steps of the same size while the residual contracts by
+``refresh_rate`` and refreshes them otherwise (within a step too);
+acceptance on the residual only.
 """
 
 from __future__ import annotations
@@ -29,7 +30,8 @@ import scipy.linalg as sla
 
 from ..errors import SolverError
 from . import _eom_kernels as _eom
-from .free_flight import BodyStep, body_state, mass_blocks
+from .body_motion import skew
+from .free_flight import BodyStep, body_state, mass_blocks, rigid_project
 from .initial_state import StepState
 from .linalg import factor, solve
 
@@ -98,8 +100,89 @@ def set_state(sim, t, q, v, lam, flight: BodyStep):
     sync(sim)
 
 
-def _tangent(sim, s, q, v, qdd, beta, betad, zeta, R0, t1, h, bp, gp, cb):
-    """The iteration matrix (module docstring) at the iterate, factored."""
+#: the iteration matrix's body coupling: "analytic" (the node-level
+#: derivatives of Sec. 5) or "fd" (forward differences of the residual:
+#: n_s + 6 evaluations, the reference the tests compare with)
+TANGENT = "analytic"
+
+_LEVI = np.zeros((3, 3, 3))
+_LEVI[0, 1, 2] = _LEVI[1, 2, 0] = _LEVI[2, 0, 1] = 1.0
+_LEVI[0, 2, 1] = _LEVI[2, 1, 0] = _LEVI[1, 0, 2] = -1.0
+
+
+def iteration_matrix(sim, s, q, v, qdd, beta, betad, zeta, R0, t1, h, bp, gp, cb,
+                     method=None):
+    """The iteration matrix (n_s + 6, n_s + 6) at the iterate (module
+    docstring; docs/theory/free-flight.md Sec. 5); R0 the residual there
+    (the last evaluation, whose node loads the analytic blocks read)."""
+    method = TANGENT if method is None else method
+    if method == "fd":
+        return _matrix_fd(sim, s, q, v, qdd, beta, betad, zeta, R0, t1, h, bp, gp, cb)
+    return _matrix_analytic(sim, s, q, v, qdd, beta, betad, zeta, t1, h, bp, gp, cb)
+
+
+def _matrix_analytic(sim, s, q, v, qdd, beta, betad, zeta, t1, h, bp, gp, cb):
+    """Sec. 5: the strain block of the structural step; the body columns
+    from the node-level derivatives of H_b, a and g_B(zeta(w)) (J^T and
+    Gamma^T of M dA - df); the body rows' strain columns from the
+    consistent increment dA = J (beta' + P^T + 2 gamma' Omega^T) plus the
+    moment arm J x Y; the rigid part by central differences of its six
+    closed-form equations.  Left out, as in the structural step: the
+    strain derivative of J and J' at fixed node loads in the body rows."""
+    fb, sys = sim.free, sim.sys
+    ns, N = sys.ns, sys.N
+    bufs = sim._last_bufs
+    Y = bufs[12] - bufs[11]              # inert - f at the iterate
+    body = sim._ff_body
+    st2 = sys.kin.evaluate(q.reshape(-1, 4), order=2, direction=v.reshape(-1, 4))
+    H = st2.H
+    Hd = st2.forward(v)
+    T = np.zeros((ns + 6, ns + 6))
+    T[:ns, :ns] = fb.strain_block(st2, Hd, sim.loads, t1, body, bp, gp)
+    g = fb.g_body(zeta)
+    vB, w = beta[:3], beta[3:]
+    Om = skew(w)
+    I3 = np.eye(3)
+    for k in range(6):
+        e = I3[k % 3]
+        if k < 3:
+            D = np.zeros((N, 4, 3))
+            D[:, 0] = e / cb + np.cross(w, e)
+            dg = np.zeros(3)
+        else:
+            E = skew(e)
+            dP = E / cb + E @ Om + Om @ E
+            D = H @ dP.T + 2.0 * Hd @ E.T
+            D[:, 0] += np.cross(e, vB)
+            # zeta_{n+1} turns by h/2 de: g_B -> g_B + h/2 g_B x de (Sec. 4)
+            dg = 0.5 * h * np.cross(g, e)
+        dY = sys.mass_times(D) - sys.Nw[:, :, None] * dg[None, None, :]
+        T[:ns, ns + k] = st2.adjoint(dY)
+        T[ns:, ns + k] = rigid_project(H, dY)
+    # body rows, strain columns
+    J = st2.J.reshape(N, 4, 3, ns)
+    X = bp * I3 + body.P + 2.0 * gp * Om
+    dA = np.einsum("nacs,bc->nabs", J, X, optimize=True)
+    MdA = (sys.M4 @ dA.reshape(4 * N, 3 * ns)).reshape(N, 4, 3, ns)
+    T[ns:ns + 3, :ns] = MdA[:, 0].sum(axis=0)
+    T[ns + 3:, :ns] = (np.einsum("ijk,naj,naks->is", _LEVI, H, MdA, optimize=True)
+                       + np.einsum("ijk,najs,nak->is", _LEVI, J, Y, optimize=True))
+    # the rigid part: central differences of its closed-form rows
+    for k in range(6):
+        dk = FD_STEP * max(1.0, abs(beta[k]))
+        rr = []
+        for sgn in (1.0, -1.0):
+            b2, bd2 = beta.copy(), betad.copy()
+            b2[k] += sgn * dk
+            bd2[k] += sgn * dk / cb
+            z2, _ = fb.advance(s, b2, h)
+            rr.append(fb.rigid_residual(b2, bd2, fb.g_body(z2)))
+        T[ns:, ns + k] += (rr[0] - rr[1]) / (2 * dk)
+    return T
+
+
+def _matrix_fd(sim, s, q, v, qdd, beta, betad, zeta, R0, t1, h, bp, gp, cb):
+    """The body coupling by forward differences of the whole residual."""
     fb, sys = sim.free, sim.sys
     ns = sys.ns
     body = sim._ff_body
@@ -124,7 +207,7 @@ def _tangent(sim, s, q, v, qdd, beta, betad, zeta, R0, t1, h, bp, gp, cb):
     # back to the iterate (gravity and body state of the strain equations)
     fb.set_gravity(fb.g_body(zeta))
     sim._ff_body = body
-    return factor(T)
+    return T
 
 
 def step(sim, h):
@@ -164,8 +247,8 @@ def step(sim, h):
         # refreshed whenever the contraction is slow, within a step too
         # (the body coupling is strongly nonlinear in w: quasi-Newton rates)
         if sim._lu is None or rate > P.refresh_rate:
-            sim._refactor(_tangent(sim, fs, q, v, qdd, beta, betad, zeta, R, t1, h, bp, gp,
-                                   cb), h)
+            sim._refactor(factor(iteration_matrix(sim, fs, q, v, qdd, beta, betad, zeta, R,
+                                                  t1, h, bp, gp, cb)), h)
         rel_prev = rel
         d = solve(sim._lu, R)
         np.negative(d, out=d)

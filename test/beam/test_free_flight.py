@@ -240,3 +240,42 @@ def test_attitude_integration_is_second_order():
     ref = run(w0, 0.01 / 8)
     e = [np.linalg.norm(run(w0, dt) - ref) for dt in (0.02, 0.01)]
     assert e[0] / e[1] > 3.0, e
+
+
+def test_analytic_iteration_matrix_against_differences():
+    """The body coupling blocks of the iteration matrix (Sec. 5) against
+    forward differences of the residual (beam/free_step.py, 'fd'): the body
+    columns (M_FB / c_b, C_FB, the attitude's effect on g_B) and the body
+    block to the differences' accuracy (1e-5 of the block); the body rows'
+    strain columns to 2e-2 of the block, the part the structural step also
+    leaves out (d J/d eps at fixed node accelerations: measured 1e-2 at
+    this tumbling, strongly accelerated iterate)."""
+    from strainbeam_ros.beam import free_step as fsm
+    model = free_model(n=3, gravity=[0, 0, -9.81],
+                       body=dict(mass=1.0, cg=[0.1, 0.0, 0.05],
+                                 inertia=dict(xx=0.1, yy=0.2, zz=0.25, xy=0.01)),
+                       free=dict(initial=dict(angular_velocity=[0.3, 0.2, 2.0],
+                                              velocity=[0.5, 0.0, 0.1],
+                                              attitude=dict(roll=0.3, pitch=0.2))))
+    eps = model.eps0.copy()
+    eps[:, 2] = 0.05
+    sim = Transient(model, rho_inf=0.9, eps=eps)
+    for _ in range(3):
+        sim.step(0.01)
+    s, h = sim.state, 0.01
+    fs = s.flight
+    am, af, gamma, bn = sim.am, sim.af, sim.gamma, sim.beta
+    cb = h * gamma * (1 - af) / (1 - am)
+    bp, gp = (1 - am) / (bn * h * h * (1 - af)), gamma / (bn * h)
+    q, v, qdd = s.q + 1e-3, s.v + 0.01, s.qdd
+    beta, betad = fs.beta + 0.01, fs.betad + 0.1
+    z, _ = sim.free.advance(fs, beta, h)
+    mats = {}
+    for meth in ("analytic", "fd"):
+        _, R0, _ = fsm.residual(sim, q, v, qdd, beta, betad, z, s.t + h)
+        mats[meth] = fsm.iteration_matrix(sim, fs, q, v, qdd, beta, betad, z, R0, s.t + h, h,
+                                          bp, gp, cb, meth)
+    A, F = mats["analytic"], mats["fd"]
+    ns = sim.sys.ns
+    for sl, tol in ((np.s_[:ns, ns:], 1e-5), (np.s_[ns:, ns:], 1e-5), (np.s_[ns:, :ns], 2e-2)):
+        assert np.abs(A[sl] - F[sl]).max() < tol * np.abs(F[sl]).max()

@@ -90,6 +90,13 @@ def set_state(sim, t, q, v, lam, flight: BodyStep):
     _, R0, _ = residual(sim, q, v, np.zeros(ns), flight.beta, zero, flight.zeta, t)
     st = sim.sys.kin.evaluate(q.reshape(-1, 4), order=1)
     M_FB, M_BB = mass_blocks(sim.sys, st, fb.rigid)
+    ev = np.linalg.eigvalsh(M_BB)
+    if not ev[0] > 1e-12 * max(ev[-1], 1e-300):
+        from ..errors import ModelError
+        raise ModelError(sim.model.source, "body",
+                         "the free aircraft's rigid-body inertia is singular (no mass, or no "
+                         "moment of inertia about some axis through its centre of mass): give "
+                         "the body or the sections mass and inertia")
     Mf = np.block([[sim.sys.M_FF(st), M_FB], [M_FB.T, M_BB]])
     d = np.sqrt(np.maximum(np.abs(np.diag(Mf)), 1e-300))
     x = sla.lstsq(Mf / np.outer(d, d), -R0 / d, cond=1e-12)[0] / d

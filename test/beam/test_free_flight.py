@@ -279,3 +279,14 @@ def test_analytic_iteration_matrix_against_differences():
     ns = sim.sys.ns
     for sl, tol in ((np.s_[:ns, ns:], 1e-5), (np.s_[ns:, ns:], 1e-5), (np.s_[ns:, :ns], 2e-2)):
         assert np.abs(A[sl] - F[sl]).max() < tol * np.abs(F[sl]).max()
+
+
+def test_singular_rigid_body_inertia_is_refused():
+    """A free aircraft that is a point mass on massless members has no
+    inertia about any axis through its cg: no rotational dynamics, refused
+    with the key named."""
+    sec = section(m=0.0, rot=(0.0, 0.0, 0.0))
+    model = free_model(n=1, sec=sec, body=dict(mass=2.0))
+    with pytest.raises(ModelError) as exc:
+        Transient(model)
+    assert exc.value.key == "body"

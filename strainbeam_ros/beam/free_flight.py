@@ -191,13 +191,16 @@ class FlightState:
 class BodyStep:
     """The body part of the integrator state (StepState.flight): p (3,)
     [m, world], zeta (4,) wxyz, beta (6,) [v, w] (B), betad (6,) their
-    rates, b (6,) the generalized-alpha auxiliary rate (Sec. 4)."""
+    rates, b (6,) the generalized-alpha auxiliary rate (Sec. 4), betad_prev
+    the previous step's rates."""
 
     p: np.ndarray
     zeta: np.ndarray
     beta: np.ndarray
     betad: np.ndarray
     b: np.ndarray
+    #: the previous step's rates (the predictor's extrapolation; None after a reset)
+    betad_prev: np.ndarray = None
 
     def flight_state(self) -> FlightState:
         v, w = self.beta[:3], self.beta[3:]

@@ -232,8 +232,13 @@ def step(sim, h):
     q, v, qdd = np.empty(ns), np.empty(ns), np.empty(ns)
     _eom.predict_kernel(s.q, s.v, s.a, s.qdd, s.qdd_prev if extrapolate else s.qdd,
                         extrapolate, h, am, af, gamma, beta_n, q, v, qdd)
-    # body: rates held, first-order generalized-alpha (Sec. 4)
-    betad = fs.betad.copy()
+    # body: rates extrapolated like the strain accelerations (the two are
+    # coupled through M_FB: a mixed predictor starts far from the solution),
+    # first-order generalized-alpha (Sec. 4)
+    if extrapolate and fs.betad_prev is not None:
+        betad = 2.0 * fs.betad - fs.betad_prev
+    else:
+        betad = fs.betad.copy()
     b1 = (af * fs.betad - am * fs.b + (1 - af) * betad) / (1 - am)
     beta = fs.beta + h * ((1 - gamma) * fs.b + gamma * b1)
     cb = h * gamma * (1 - af) / (1 - am)
@@ -270,5 +275,5 @@ def step(sim, h):
     bufs = sim._last_bufs
     sim._accept(h, rel, st, q, v, qdd, s.lam, bufs)
     b = (af * fs.betad - am * fs.b + (1 - af) * betad) / (1 - am)
-    sim._state.flight = BodyStep(p, zeta, beta, betad, b)
+    sim._state.flight = BodyStep(p, zeta, beta, betad, b, fs.betad)
     return it

@@ -290,3 +290,24 @@ def test_singular_rigid_body_inertia_is_refused():
     with pytest.raises(ModelError) as exc:
         Transient(model)
     assert exc.value.key == "body"
+
+
+def test_free_free_axial_and_torsion_frequencies():
+    """The same free-free beam of length 2L in extension and twist: the
+    wave equation's omega_n = n pi / (2L) sqrt(EA/m), sqrt(GJ/I_xx)
+    (Blevins, Table 8-16 and 8-19 kinds: free-free rod and shaft), the
+    first of each, picked by the strain energy of the mode shape;
+    O(ds^2): error ratio > 3.5 per halving and < 5e-4 at 20 elements."""
+    m, L, EA, GJ, Ixx = 0.5, 1.0, 4560.0, 8.1e-3, 2e-6
+    sec = section(m=m, EA=EA, GJ=GJ, EIy=2.0, EIz=200.0, rot=(Ixx, 1e-6, 1e-6))
+    ref = {0: np.pi / (2 * L) * np.sqrt(EA / m), 1: np.pi / (2 * L) * np.sqrt(GJ / Ixx)}
+    k = np.array([EA, GJ, 2.0, 200.0])
+    errs = []
+    for n in (5, 10, 20):
+        res = solve_modes(free_model(n=n, sec=sec, L=L), count=10)
+        E = (res.strain_shapes ** 2 * k).sum(axis=1)
+        dom = E.argmax(axis=1)
+        errs.append([abs(res.omega[dom == j][0] / ref[j] - 1) for j in (0, 1)])
+    errs = np.array(errs)
+    assert np.all(errs[-1] < 5e-4)
+    assert np.all(errs[:-1] / errs[1:] > 3.5)

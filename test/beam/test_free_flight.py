@@ -295,7 +295,8 @@ def test_singular_rigid_body_inertia_is_refused():
 def test_free_free_axial_and_torsion_frequencies():
     """The same free-free beam of length 2L in extension and twist: the
     wave equation's omega_n = n pi / (2L) sqrt(EA/m), sqrt(GJ/I_xx)
-    (Blevins, Table 8-16 and 8-19 kinds: free-free rod and shaft), the
+    (the free-free rod and shaft, e.g. Blevins, Formulas for Natural
+    Frequency and Mode Shape, Ch. 8), the
     first of each, picked by the strain energy of the mode shape;
     O(ds^2): error ratio > 3.5 per halving and < 5e-4 at 20 elements."""
     m, L, EA, GJ, Ixx = 0.5, 1.0, 4560.0, 8.1e-3, 2e-6

@@ -312,3 +312,31 @@ def test_free_free_axial_and_torsion_frequencies():
     errs = np.array(errs)
     assert np.all(errs[-1] < 5e-4)
     assert np.all(errs[:-1] / errs[1:] > 3.5)
+
+
+def test_energy_with_world_gravity():
+    """A tumbling flexible body falling under a world gravity (tilted start,
+    gravity with a horizontal part): kinetic + strain + world gravity
+    potential (docs/theory/free-flight.md Sec. 6) is conserved at rho_inf
+    = 1 while ~120 J pass from potential to kinetic in 1 s; second order
+    (measured ratio 3.8 per halving, > 3 asserted; error < 1e-3 J at 5 ms)."""
+    model = free_model(n=2, sec=section(EA=300.0, GJ=20.0, EIy=20.0, EIz=40.0),
+                       body=dict(mass=1.0, cg=[0.1, 0.0, 0.05],
+                                 inertia=dict(xx=0.1, yy=0.2, zz=0.25, xy=0.01)),
+                       gravity=[0, 1.0, -9.81],
+                       free=dict(initial=dict(angular_velocity=[0.3, 0.2, 2.0],
+                                              velocity=[0.5, 0.0, 0.1],
+                                              attitude=dict(roll=0.4))))
+    errs = []
+    for dt in (0.01, 0.005):
+        eps = model.eps0.copy()
+        eps[:, 2] = 0.05
+        sim = Transient(model, rho_inf=1.0, eps=eps, tol=1e-11)
+        E0 = sim.energy()["total"]
+        err = 0.0
+        for _ in range(int(round(1.0 / dt))):
+            sim.step(dt)
+            err = max(err, abs(sim.energy()["total"] - E0))
+        assert sim.energy()["kinetic"] > 100.0
+        errs.append(err)
+    assert errs[1] < 1e-3 and errs[0] / errs[1] > 3.0

@@ -29,10 +29,9 @@ states (first-order variable with its auxiliary rate b, the same
 alpha_m, alpha_f, gamma), the attitude by the midpoint rotation
 ``zeta_{n+1} = zeta_n * exp(h (w_n + w_{n+1}) / 4)`` (renormalised) and
 the position by the trapezoidal rule on ``R v``; both second order.  The
-Newton iteration is monolithic (Sec. 5): unknowns the strain increment
-and the body-velocity increment, the iteration matrix the exact strain
-block of the stepper plus finite-difference columns and rows of the body
-coupling (documented there).
+Newton iteration is monolithic (Sec. 5; beam/free_step.py): unknowns the
+strain increment and the body-velocity increment, the iteration matrix the
+strain block of the structural step plus the body coupling blocks.
 """
 
 from __future__ import annotations

@@ -37,7 +37,8 @@ ALLOWED = {
     "formats": {"errors", "beam", "aero"},
     "viz": {"errors", "beam"},
     "node": {"errors", "beam", "aero", "formats", "viz", "resources"},
-    "cli": {"errors", "beam", "aero", "formats", "resources", "__version__"},
+    "cli": {"errors", "beam", "aero", "formats", "resources", "campaign", "__version__"},
+    "campaign": {"errors", "beam", "aero", "formats"},
 }
 #: third-party packages a layer must never import, at any depth
 FORBIDDEN = {
@@ -46,6 +47,7 @@ FORBIDDEN = {
     "formats": {"rclpy", "rerun"},
     "viz": {"rclpy"},
     "cli": {"rclpy", "rerun"},
+    "campaign": {"rclpy", "rerun"},
 }
 
 
@@ -99,7 +101,7 @@ def test_every_module_is_in_a_layer():
     top = sorted(p.name for p in PKG.glob("*.py"))
     assert top == ["__init__.py", "__main__.py", "errors.py", "resources.py"]
     assert sorted(p.name for p in PKG.iterdir() if p.is_dir() and p.name != "__pycache__") == \
-        ["aero", "beam", "cli", "formats", "node", "viz"]
+        ["aero", "beam", "campaign", "cli", "formats", "node", "viz"]
 
 
 def _loaded_after_import(modules):

@@ -60,6 +60,23 @@ def wait_for_clock(node, ex, clock, wait: float, stop):
         ex.spin_once(timeout_sec=0.05)
 
 
+def start_clock(node, ex, stop):
+    """The players' time base once their subscribers are there
+    (:func:`player_clock`), after waiting for /clock with
+    ``node.use_sim_time`` (at most ``max(node.wait, 1)`` s).  Returns
+    (clock, start time [ns] on it)."""
+    clock = player_clock(node, node.use_sim_time)
+    if node.use_sim_time:
+        wait_for_clock(node, ex, clock, node.wait, stop)
+    return clock, clock.now().nanoseconds
+
+
+def run_notes(node, stop) -> str:
+    """The end of a player's summary line: why it stopped early, if it did."""
+    return ((" (interrupted)" if stop() else "")
+            + (" (clock stalled)" if node.stalled else ""))
+
+
 def spin_timer(node, ex, clock, rate: float, tick, stop, use_sim_time: bool):
     """The players' spin loop: ``tick()`` on a timer of ``1/rate`` seconds
     on ``clock`` (and once at once unless ``node.stalled``), spinning
@@ -124,9 +141,14 @@ def play(prog: str, argv, prepare) -> int:
         node = make_node()
         ex = SingleThreadedExecutor()
         ex.add_node(node)
-        line = node.run(ex, lambda: stop["flag"])
-        if not quiet:
-            print(f"{prog}: {line}", flush=True)
+        try:
+            line = node.run(ex, lambda: stop["flag"])
+        except PlayerError as exc:       # found out against the running node
+            print(f"{prog}: error: {exc}", file=sys.stderr)
+            rc = 2
+        else:
+            if not quiet:
+                print(f"{prog}: {line}", flush=True)
         ex.shutdown()
     except (KeyboardInterrupt, ExternalShutdownException):
         rc = 130

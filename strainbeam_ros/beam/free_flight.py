@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import quaternion as _q
 from .body_motion import BodyState, body_tangent, gyroscopic, skew
 
 __all__ = ["Thruster", "RigidPart", "FreeFlightSpec", "FlightState", "BodyStep",
@@ -50,33 +51,26 @@ WORLDS = ("ENU", "NED")
 
 
 # ----------------------------------------------------------------------
-# quaternions, wxyz, B -> world (docs/theory/free-flight.md Sec. 4)
+# quaternions, wxyz, B -> world (docs/theory/free-flight.md Sec. 4): the
+# contract's scalar-first order, views of beam/quaternion.py (x, y, z, w)
+
+_XYZW = [1, 2, 3, 0]
+_WXYZ = [3, 0, 1, 2]
+
 
 def quat_to_matrix(z) -> np.ndarray:
     """R (3, 3) of the unit quaternion z = (w, x, y, z): world = R @ B."""
-    w, x, y, zz = np.asarray(z, float) / np.linalg.norm(z)
-    return np.array([[1 - 2 * (y * y + zz * zz), 2 * (x * y - zz * w), 2 * (x * zz + y * w)],
-                     [2 * (x * y + zz * w), 1 - 2 * (x * x + zz * zz), 2 * (y * zz - x * w)],
-                     [2 * (x * zz - y * w), 2 * (y * zz + x * w), 1 - 2 * (x * x + y * y)]])
+    return _q.quat_to_matrix(np.asarray(z, float)[_XYZW])
 
 
 def quat_multiply(a, b) -> np.ndarray:
     """Hamilton product a * b of wxyz quaternions (4,)."""
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return np.array([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw])
+    return _q.quat_multiply(np.asarray(a, float)[_XYZW], np.asarray(b, float)[_XYZW])[_WXYZ]
 
 
 def quat_exp(theta) -> np.ndarray:
     """Unit quaternion (wxyz) of the rotation vector theta (3,) [rad]."""
-    th = np.asarray(theta, float)
-    a = float(np.linalg.norm(th))
-    if a < 1e-12:
-        return _normalize(np.array([1.0, *(0.5 * th)]))
-    return np.array([np.cos(0.5 * a), *(np.sin(0.5 * a) / a * th)])
+    return _q.quat_from_rotvec(theta)[_WXYZ]
 
 
 def _normalize(z):
@@ -86,11 +80,7 @@ def _normalize(z):
 def quat_from_euler(roll, pitch, yaw) -> np.ndarray:
     """wxyz quaternion of the Z-Y-X (yaw, pitch, roll) Euler angles [rad]:
     R = Rz(yaw) Ry(pitch) Rx(roll), B -> world (aerospace convention)."""
-    cr, sr = np.cos(0.5 * roll), np.sin(0.5 * roll)
-    cp, sp = np.cos(0.5 * pitch), np.sin(0.5 * pitch)
-    cy, sy = np.cos(0.5 * yaw), np.sin(0.5 * yaw)
-    return np.array([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-                     cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy])
+    return _q.quat_from_euler(roll, pitch, yaw)[_WXYZ]
 
 
 def world_gravity(world: str, given=None) -> np.ndarray:

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["quaternions_from_axes", "quat_multiply", "quat_to_matrix"]
+__all__ = ["quaternions_from_axes", "quat_multiply", "quat_to_matrix", "quat_from_rotvec",
+           "quat_from_euler"]
 
 
 def quaternions_from_axes(axes: np.ndarray) -> np.ndarray:
@@ -80,3 +81,24 @@ def quat_to_matrix(q) -> np.ndarray:
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def quat_from_rotvec(theta) -> np.ndarray:
+    """Unit quaternion (x, y, z, w) of the rotation vector theta (3,) [rad]
+    (axis times angle)."""
+    th = np.asarray(theta, float)
+    a = float(np.linalg.norm(th))
+    if a < 1e-12:
+        q = np.array([*(0.5 * th), 1.0])
+        return q / np.linalg.norm(q)
+    return np.array([*(np.sin(0.5 * a) / a * th), np.cos(0.5 * a)])
+
+
+def quat_from_euler(roll, pitch, yaw) -> np.ndarray:
+    """Unit quaternion (x, y, z, w) of the Z-Y-X Euler angles [rad],
+    R = Rz(yaw) Ry(pitch) Rx(roll) (the aerospace convention)."""
+    cr, sr = np.cos(0.5 * roll), np.sin(0.5 * roll)
+    cp, sp = np.cos(0.5 * pitch), np.sin(0.5 * pitch)
+    cy, sy = np.cos(0.5 * yaw), np.sin(0.5 * yaw)
+    return np.array([sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+                     cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy])

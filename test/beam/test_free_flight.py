@@ -340,3 +340,20 @@ def test_energy_with_world_gravity():
         assert sim.energy()["kinetic"] > 100.0
         errs.append(err)
     assert errs[1] < 1e-3 and errs[0] / errs[1] > 3.0
+
+
+def test_attitude_helpers_against_scipy():
+    """wxyz helpers (views of beam/quaternion.py) against
+    scipy.spatial.transform.Rotation: Z-Y-X Euler angles, rotation vector,
+    Hamilton product (round-off)."""
+    from scipy.spatial.transform import Rotation
+    from strainbeam_ros.beam.free_flight import quat_exp, quat_multiply
+    z = quat_from_euler(0.3, -0.2, 0.7)
+    assert np.allclose(quat_to_matrix(z),
+                       Rotation.from_euler("ZYX", [0.7, -0.2, 0.3]).as_matrix(), atol=1e-14)
+    th = np.array([0.3, -0.5, 0.9])
+    assert np.allclose(quat_to_matrix(quat_exp(th)), Rotation.from_rotvec(th).as_matrix(),
+                       atol=1e-14)
+    a, b = quat_exp([0.1, 0.2, 0.3]), quat_exp([-0.4, 0.1, 0.2])
+    assert np.allclose(quat_to_matrix(quat_multiply(a, b)),
+                       quat_to_matrix(a) @ quat_to_matrix(b), atol=1e-14)

@@ -35,9 +35,9 @@ def test_transient_body_columns(tmp_path, capsys):
     momentum.pz = -m_total g t (Newton, exact for the scheme's constant
     acceleration; 1e-8 is the CSV's 10 significant digits)."""
     model = write(tmp_path, "free.yaml", MODEL)
-    loads = write(tmp_path, "none.yaml", dict(point_loads=[]))
     out = tmp_path / "out.csv"
-    code = main(["transient", str(model), "--loads", str(loads), "--duration", "0.1",
+    # no --loads: gravity and the free flight are in the model file
+    code = main(["transient", str(model), "--duration", "0.1",
                  "--dt", "0.01", "--csv", str(out), "--quiet"])
     capsys.readouterr()
     assert code == 0

@@ -357,3 +357,34 @@ def test_attitude_helpers_against_scipy():
     a, b = quat_exp([0.1, 0.2, 0.3]), quat_exp([-0.4, 0.1, 0.2])
     assert np.allclose(quat_to_matrix(quat_multiply(a, b)),
                        quat_to_matrix(a) @ quat_to_matrix(b), atol=1e-14)
+
+
+def test_body_mass_block_against_mass_properties():
+    """M_BB of the body equations (Gamma^T M Gamma + the rigid part, Sec. 2)
+    against the independently derived rigid-body mass properties of
+    beam/mass_properties.py (spatial inertia about B's origin) plus the
+    rigid part's, at a deformed shape; and the rod's closed form for the
+    total mass and the pitch inertia (2 m L^3 / 3 + section inertia)."""
+    from strainbeam_ros.beam.free_flight import mass_blocks
+    from strainbeam_ros.beam.mass_properties import MassProperties, mass_properties
+    from strainbeam_ros.beam.system import BeamSystem
+    body = dict(mass=2.0, cg=[0.1, -0.05, 0.2], inertia=dict(xx=0.3, yy=0.4, zz=0.5, xz=0.02))
+    model = free_model(n=4, body=body)
+    sys_ = BeamSystem(model)
+    eps = model.eps0.copy()
+    eps[:, 2] = 0.1
+    eps[:, 1] = -0.05
+    st = sys_.kin.evaluate(eps, order=1)
+    M_FB, M_BB = mass_blocks(sys_, st, model.body)
+    tot = mass_properties(model, st.H, sys_)["total"]
+    rp = model.body
+    ref = tot.spatial_inertia() + MassProperties(rp.mass, rp.cg, rp.inertia).spatial_inertia()
+    assert np.allclose(M_BB, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    # undeformed: closed form of two uniform rods along +-y
+    st0 = sys_.kin.evaluate(model.eps0, order=1)
+    _, M0 = mass_blocks(sys_, st0, None)
+    m, L = 0.75, 1.0
+    assert np.isclose(M0[0, 0], 2 * m * L, rtol=1e-14)
+    # about B's x axis: int y^2 dm plus the sections' int rho_z^2 dm (local z = B z)
+    assert np.isclose(M0[3, 3], 2 * m * L ** 3 / 3 + 2 * L * 0.5 * (1e-3 + 5e-4 - 5e-4),
+                      rtol=1e-12)

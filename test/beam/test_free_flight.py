@@ -388,3 +388,33 @@ def test_body_mass_block_against_mass_properties():
     # about B's x axis: int y^2 dm plus the sections' int rho_z^2 dm (local z = B z)
     assert np.isclose(M0[3, 3], 2 * m * L ** 3 / 3 + 2 * L * 0.5 * (1e-3 + 5e-4 - 5e-4),
                       rtol=1e-12)
+
+
+def test_tree_with_child_member_and_lumped_mass_conserves_momentum():
+    """Wings, a fin hanging off a wing node (a child member, rotated root)
+    and a lumped mass with a cg offset in one free model, tumbling in space:
+    the body rows must collect every member of the tree (Newton-Euler:
+    P and h_O constant; to the integration error of the tumbling test,
+    1e-4 at dt = 5 ms)."""
+    sec = section(EA=300.0, GJ=20.0, EIy=20.0, EIz=40.0)
+    d = dict(members=[dict(name="right", length=1.0, elements=2, section=sec,
+                           root=dict(axes=RIGHT)),
+                      dict(name="left", length=1.0, elements=2, section=sec,
+                           root=dict(axes=LEFT)),
+                      dict(name="fin", length=0.5, elements=2, section=sec,
+                           root=dict(parent="right", s=0.5,
+                                     axes=[[0, 0, 1], [0, 1, 0], [-1, 0, 0]]))],
+             lumped_masses=[dict(member="left", s=1.0, mass=0.3, cg=[0.0, 0.05, 0.0])],
+             body=dict(mass=1.0, inertia=dict(xx=0.1, yy=0.2, zz=0.25)),
+             gravity=[0, 0, 0],
+             free_flight=dict(initial=dict(angular_velocity=[0.3, 0.2, 2.0],
+                                           velocity=[0.5, 0.0, 0.1])))
+    model = model_from_dict(d)
+    sim = Transient(model, rho_inf=1.0, tol=1e-11)
+    P0, H0 = sim.momentum()
+    for _ in range(200):
+        sim.step(0.005)
+    P, H = sim.momentum()
+    assert np.abs(P - P0).max() < 1e-4 * np.abs(P0).max()
+    assert np.abs(H - H0).max() < 1e-4 * np.abs(H0).max()
+    assert np.abs(sim.q).max() > 1e-4       # the tree deforms (centrifugal loads)

@@ -1,0 +1,279 @@
+"""The free-flight step of a :class:`~strainbeam_ros.beam.transient.Transient`:
+strains and body motion in one Newton iteration (docs/theory/free-flight.md
+Secs. 4-5).
+
+Unknowns of a step: the strain increment dq (q, q', q'' move together:
+dq, gamma' dq, beta' dq, as in the structural step) and the body-velocity
+increment d(beta) (beta' moves by d(beta) / c_b, c_b = h gamma (1 -
+alpha_f) / (1 - alpha_m), the first-order generalized-alpha of Sec. 4; the
+attitude and position follow from beta by ``FreeBody.advance``).  The
+residual is Eq. 68 at the body state of the iterate (gravity rotated into
+B by the iterate's attitude) stacked with the six body equations r_B.
+
+Iteration matrix (Sec. 5): the strain block is the tangent of the
+structural step (``FreeBody.strain_block``: beta' M_FF + gamma' C + K -
+dR_ext/d eps + the centrifugal/Euler stiffness + gamma' times the
+gyroscopic matrix); the body coupling (M_FB, M_BF, M_BB, C_FB, the
+attitude's effect on g_B) from node-level derivatives
+(``_matrix_analytic``), or with ``TANGENT = "fd"`` by forward differences
+of the whole residual along the consistent increments (the reference the
+tests compare with).  Modified Newton (the policy of beam/newton.py) keeps
+the factors over steps of the same size while the residual contracts by
+``refresh_rate`` and refreshes them otherwise (within a step too);
+acceptance on the residual only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..errors import SolverError
+from . import _eom_kernels as _eom
+from .body_motion import skew
+from .free_flight import BodyStep, body_state, mass_blocks, rigid_project
+from .initial_state import StepState
+from .linalg import factor, solve
+
+#: relative (and absolute floor) forward-difference step of the body
+#: coupling columns and rows (docs/theory/free-flight.md Sec. 5): about the
+#: square root of the round-off, so truncation and cancellation errors
+#: are both near 1e-7 relative
+FD_STEP = 1e-7
+
+
+def sync(sim):
+    """Gravity in B and the BodyState of the strain equations at the
+    attitude and body motion of ``sim.state`` (after a step, a reset or an
+    assigned state)."""
+    fb, s = sim.free, sim.state.flight
+    g = fb.g_body(s.zeta)
+    fb.set_gravity(g)
+    sim._ff_body = body_state(s.beta, s.betad, g)
+
+
+def initial_body(sim) -> BodyStep:
+    """The file's initial body state (free_flight.initial)."""
+    spec = sim.model.free_flight
+    v = spec.velocity
+    if v is None:
+        aero = sim.sys.aero
+        air = getattr(aero, "air", None) if aero is not None else None
+        v = -np.asarray(air.velocity, float) if air is not None else np.zeros(3)
+    beta = np.concatenate([np.asarray(v, float), np.asarray(spec.angular_velocity, float)])
+    return BodyStep(np.array(spec.position, float), np.array(spec.quaternion, float), beta,
+                    np.zeros(6), np.zeros(6))
+
+
+def residual(sim, q, v, qdd, beta, betad, zeta, t):
+    """(st, R (n_s + 6,), scale): Eq. 68 and the body equations at the
+    iterate (docs/theory/free-flight.md Sec. 2); scale [N] the force level
+    of :func:`~strainbeam_ros.beam.newton.step_residual`."""
+    fb = sim.free
+    g = fb.g_body(zeta)
+    fb.set_gravity(g)
+    sim._ff_body = body_state(beta, betad, g)
+    st, rF, scale = sim._residual(q, v, qdd, t)
+    bufs = sim._last_bufs
+    rB, big = fb.body_rows(st.H, bufs[11], bufs[12], beta, betad, g)
+    return st, np.concatenate([rF, rB]), max(scale, big)
+
+
+def set_state(sim, t, q, v, lam, flight: BodyStep):
+    """StepState at t with consistent accelerations: the residual is affine
+    in (q'', beta'), with the mass matrix [[M_FF, M_FB], [M_FB^T, M_BB]]
+    (Sec. 2), solved in the least-squares sense where it is singular
+    (massless strains get no acceleration)."""
+    fb = sim.free
+    ns = sim.sys.ns
+    zero = np.zeros(6)
+    _, R0, _ = residual(sim, q, v, np.zeros(ns), flight.beta, zero, flight.zeta, t)
+    st = sim.sys.kin.evaluate(q.reshape(-1, 4), order=1)
+    M_FB, M_BB = mass_blocks(sim.sys, st, fb.rigid)
+    ev = np.linalg.eigvalsh(M_BB)
+    if not ev[0] > 1e-12 * max(ev[-1], 1e-300):
+        from ..errors import ModelError
+        raise ModelError(sim.model.source, "body",
+                         "the free aircraft's rigid-body inertia is singular (no mass, or no "
+                         "moment of inertia about some axis through its centre of mass): give "
+                         "the body or the sections mass and inertia")
+    Mf = np.block([[sim.sys.M_FF(st), M_FB], [M_FB.T, M_BB]])
+    d = np.sqrt(np.maximum(np.abs(np.diag(Mf)), 1e-300))
+    x = sla.lstsq(Mf / np.outer(d, d), -R0 / d, cond=1e-12)[0] / d
+    qdd, betad = x[:ns], x[ns:]
+    fl = BodyStep(flight.p, flight.zeta, flight.beta, betad, betad.copy())
+    sim._state = StepState(t, q, v, qdd, qdd.copy(), lam, flight=fl)
+    sim._drop_caches()
+    sync(sim)
+
+
+#: the iteration matrix's body coupling: "analytic" (the node-level
+#: derivatives of Sec. 5) or "fd" (forward differences of the residual:
+#: n_s + 6 evaluations, the reference the tests compare with)
+TANGENT = "analytic"
+
+_LEVI = np.zeros((3, 3, 3))
+_LEVI[0, 1, 2] = _LEVI[1, 2, 0] = _LEVI[2, 0, 1] = 1.0
+_LEVI[0, 2, 1] = _LEVI[2, 1, 0] = _LEVI[1, 0, 2] = -1.0
+
+
+def iteration_matrix(sim, s, q, v, qdd, beta, betad, zeta, R0, t1, h, bp, gp, cb,
+                     method=None):
+    """The iteration matrix (n_s + 6, n_s + 6) at the iterate (module
+    docstring; docs/theory/free-flight.md Sec. 5); R0 the residual there
+    (the last evaluation, whose node loads the analytic blocks read)."""
+    method = TANGENT if method is None else method
+    if method == "fd":
+        return _matrix_fd(sim, s, q, v, qdd, beta, betad, zeta, R0, t1, h, bp, gp, cb)
+    return _matrix_analytic(sim, s, q, v, qdd, beta, betad, zeta, t1, h, bp, gp, cb)
+
+
+def _matrix_analytic(sim, s, q, v, qdd, beta, betad, zeta, t1, h, bp, gp, cb):
+    """Sec. 5: the strain block of the structural step; the body columns
+    from the node-level derivatives of H_b, a and g_B(zeta(w)) (J^T and
+    Gamma^T of M dA - df); the body rows' strain columns from the
+    consistent increment dA = J (beta' + P^T + 2 gamma' Omega^T) plus the
+    moment arm J x Y; the rigid part by central differences of its six
+    closed-form equations.  Left out, as in the structural step: the
+    strain derivative of J and J' at fixed node loads in the body rows."""
+    fb, sys = sim.free, sim.sys
+    ns, N = sys.ns, sys.N
+    bufs = sim._last_bufs
+    Y = bufs[12] - bufs[11]              # inert - f at the iterate
+    body = sim._ff_body
+    st2 = sys.kin.evaluate(q.reshape(-1, 4), order=2, direction=v.reshape(-1, 4))
+    H = st2.H
+    Hd = st2.forward(v)
+    T = np.zeros((ns + 6, ns + 6))
+    T[:ns, :ns] = fb.strain_block(st2, Hd, sim.loads, t1, body, bp, gp)
+    g = fb.g_body(zeta)
+    vB, w = beta[:3], beta[3:]
+    Om = skew(w)
+    I3 = np.eye(3)
+    for k in range(6):
+        e = I3[k % 3]
+        if k < 3:
+            D = np.zeros((N, 4, 3))
+            D[:, 0] = e / cb + np.cross(w, e)
+            dg = np.zeros(3)
+        else:
+            E = skew(e)
+            dP = E / cb + E @ Om + Om @ E
+            D = H @ dP.T + 2.0 * Hd @ E.T
+            D[:, 0] += np.cross(e, vB)
+            # zeta_{n+1} turns by h/2 de: g_B -> g_B + h/2 g_B x de (Sec. 4)
+            dg = 0.5 * h * np.cross(g, e)
+        dY = sys.mass_times(D) - sys.Nw[:, :, None] * dg[None, None, :]
+        T[:ns, ns + k] = st2.adjoint(dY)
+        T[ns:, ns + k] = rigid_project(H, dY)
+    # body rows, strain columns
+    J = st2.J.reshape(N, 4, 3, ns)
+    X = bp * I3 + body.P + 2.0 * gp * Om
+    dA = np.einsum("nacs,bc->nabs", J, X, optimize=True)
+    MdA = (sys.M4 @ dA.reshape(4 * N, 3 * ns)).reshape(N, 4, 3, ns)
+    T[ns:ns + 3, :ns] = MdA[:, 0].sum(axis=0)
+    T[ns + 3:, :ns] = (np.einsum("ijk,naj,naks->is", _LEVI, H, MdA, optimize=True)
+                       + np.einsum("ijk,najs,nak->is", _LEVI, J, Y, optimize=True))
+    # the rigid part: central differences of its closed-form rows
+    for k in range(6):
+        dk = FD_STEP * max(1.0, abs(beta[k]))
+        rr = []
+        for sgn in (1.0, -1.0):
+            b2, bd2 = beta.copy(), betad.copy()
+            b2[k] += sgn * dk
+            bd2[k] += sgn * dk / cb
+            z2, _ = fb.advance(s, b2, h)
+            rr.append(fb.rigid_residual(b2, bd2, fb.g_body(z2)))
+        T[ns:, ns + k] += (rr[0] - rr[1]) / (2 * dk)
+    return T
+
+
+def _matrix_fd(sim, s, q, v, qdd, beta, betad, zeta, R0, t1, h, bp, gp, cb):
+    """The body coupling by forward differences of the whole residual."""
+    fb, sys = sim.free, sim.sys
+    ns = sys.ns
+    body = sim._ff_body
+    st2 = sys.kin.evaluate(q.reshape(-1, 4), order=2, direction=v.reshape(-1, 4))
+    Hd = st2.forward(v)
+    T = np.zeros((ns + 6, ns + 6))
+    T[:ns, :ns] = fb.strain_block(st2, Hd, sim.loads, t1, body, bp, gp)
+    for k in range(6):
+        dk = FD_STEP * max(1.0, abs(beta[k]))
+        b2, bd2 = beta.copy(), betad.copy()
+        b2[k] += dk
+        bd2[k] += dk / cb
+        z2, _ = fb.advance(s, b2, h)
+        T[:, ns + k] = (residual(sim, q, v, qdd, b2, bd2, z2, t1)[1] - R0) / dk
+    for j in range(ns):
+        dj = FD_STEP * max(1.0, abs(q[j]))
+        q2, v2, a2 = q.copy(), v.copy(), qdd.copy()
+        q2[j] += dj
+        v2[j] += gp * dj
+        a2[j] += bp * dj
+        T[ns:, j] = (residual(sim, q2, v2, a2, beta, betad, zeta, t1)[1][ns:] - R0[ns:]) / dj
+    # back to the iterate (gravity and body state of the strain equations)
+    fb.set_gravity(fb.g_body(zeta))
+    sim._ff_body = body
+    return T
+
+
+def step(sim, h):
+    """One generalized-alpha step of size h [s] of a free model (module
+    docstring).  Returns the residual evaluations made."""
+    from .transient import _same_step
+    am, af, gamma, beta_n = sim.am, sim.af, sim.gamma, sim.beta
+    fb = sim.free
+    ns = sim.sys.ns
+    P = sim.policy
+    s = sim.state
+    fs = s.flight
+    t1 = s.t + h
+    extrapolate = s.qdd_prev is not None and _same_step(s.h_prev, h)
+    q, v, qdd = np.empty(ns), np.empty(ns), np.empty(ns)
+    _eom.predict_kernel(s.q, s.v, s.a, s.qdd, s.qdd_prev if extrapolate else s.qdd,
+                        extrapolate, h, am, af, gamma, beta_n, q, v, qdd)
+    # body: rates extrapolated like the strain accelerations (the two are
+    # coupled through M_FB: a mixed predictor starts far from the solution),
+    # first-order generalized-alpha (Sec. 4)
+    if extrapolate and fs.betad_prev is not None:
+        betad = 2.0 * fs.betad - fs.betad_prev
+    else:
+        betad = fs.betad.copy()
+    b1 = (af * fs.betad - am * fs.b + (1 - af) * betad) / (1 - am)
+    beta = fs.beta + h * ((1 - gamma) * fs.b + gamma * b1)
+    cb = h * gamma * (1 - af) / (1 - am)
+    bp = (1 - am) / (beta_n * h * h * (1 - af))
+    gp = gamma / (beta_n * h)
+    if sim._lu is not None and not _same_step(sim._lu_h, h):
+        sim._lu = None
+    rel_prev = np.inf
+    for it in range(1, sim.max_iter + 1):
+        zeta, p = fb.advance(fs, beta, h)
+        st, R, scale = residual(sim, q, v, qdd, beta, betad, zeta, t1)
+        if not np.all(np.isfinite(R)):
+            raise SolverError("non-finite residual", iterations=it)
+        rel = float(np.abs(R).max() / scale)
+        if rel < sim.tol:
+            break
+        rate = rel / rel_prev
+        # refreshed whenever the contraction is slow, within a step too
+        # (the body coupling is strongly nonlinear in w: quasi-Newton rates)
+        if sim._lu is None or rate > P.refresh_rate:
+            sim._refactor(factor(iteration_matrix(sim, fs, q, v, qdd, beta, betad, zeta, R,
+                                                  t1, h, bp, gp, cb)), h)
+        rel_prev = rel
+        d = solve(sim._lu, R)
+        np.negative(d, out=d)
+        dq = d[:ns]
+        q = q + dq
+        v = v + gp * dq
+        qdd = qdd + bp * dq
+        beta = beta + d[ns:]
+        betad = betad + d[ns:] / cb
+    else:
+        sim._not_converged(rel)
+    bufs = sim._last_bufs
+    sim._accept(h, rel, st, q, v, qdd, s.lam, bufs)
+    b = (af * fs.betad - am * fs.b + (1 - af) * betad) / (1 - am)
+    sim._state.flight = BodyStep(p, zeta, beta, betad, b, fs.betad)
+    return it

@@ -14,6 +14,7 @@ seed comes from the case id (crc32), never from the worker or the clock.
 from __future__ import annotations
 
 import copy
+import difflib
 import json
 import math
 import re
@@ -84,7 +85,10 @@ def _set(doc, segs, value, file):
                 raise KeyError(f"{file} has no mapping at {where} (found "
                                f"{type(node).__name__}) for key '{s}'")
             if s not in node and not last:
-                raise KeyError(f"{file}: {where} has no key '{s}'")
+                close = difflib.get_close_matches(s, [k for k in node if isinstance(k, str)],
+                                                  n=1, cutoff=0.6)
+                hint = f" (did you mean '{close[0]}'?)" if close else ""
+                raise KeyError(f"{file}: {where} has no key '{s}'{hint}")
         if last:
             node[s] = copy.deepcopy(value)
         else:

@@ -268,7 +268,7 @@ def test_override_path_that_does_not_exist(tmp_path, capsys):
 
     def m2(d):
         d["matrix"]["EIy"]["path"] = "model.members[0].sektion.stiffness.EIy"
-    _bad(tmp_path, capsys, m2, "matrix.EIy.path", "has no key 'sektion'")
+    _bad(tmp_path, capsys, m2, "matrix.EIy.path", "has no key 'sektion' (did you mean 'section'?)")
 
     def m3(d):
         d["matrix"]["EIy"]["path"] = "wing.members[0]"

@@ -54,8 +54,9 @@ def model_from_params(params: dict):
     and the gauges: the model's plus the ``gauges`` parameter's.  Raises :class:`StartupError`."""
     errs = validate(params)
     if errs:
-        raise StartupError("invalid parameter " + errs[0]
-                           + (f" (and {len(errs) - 1} more)" if len(errs) > 1 else ""))
+        # every bad value at once (one line): a params file with several
+        # typos is fixed in one round, not one per start
+        raise StartupError("; ".join("invalid parameter " + e for e in errs))
     model_file = params["model_file"]
     from ..resources import default_model, resolve_config
     try:

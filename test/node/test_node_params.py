@@ -59,6 +59,10 @@ def _run(args, timeout=60):
     (["-p", "model_file:=/nonexistent/wing.yaml"], "model_file"),
     (["-p", "rerun_mode:=television"], "rerun_mode"),
     (["-p", "publish_clock:=true", "-p", "use_sim_time:=true"], "use_sim_time"),
+    # every bad value named on the one line, not the first and a count
+    (["-p", "body_axes:=FRDD", "-p", "lockstep_topic:=body_imus"],
+     "invalid parameter body_axes: must be one of FLU, FRD, got 'FRDD'; invalid parameter "
+     "lockstep_topic"),
 ])
 def test_bad_start_parameter_exits_with_one_line(ros_args, fragment):
     r = _run(["--ros-args", *ros_args])

@@ -216,3 +216,32 @@ def test_body_rate_about_a_steady_rotation():
         assert err < 1e-6, (k, err, rich, dc[:, j])
     # the yaw rate's centrifugal tension lifts the sagged tip (d z / d w > 0)
     assert dc[OUTS.index("station:tip:z"), 0] > 1e-3, dc[:, 0]
+
+
+def test_feedthrough_is_the_one_exchange_added_mass_as_dt_goes_to_zero():
+    """-D from body_accel / body_alpha to the root wrench is the mass the
+    body feels at once (the strains take up part of the rigid mass without
+    delay).  Reference, an independent code path: the one-exchange added
+    mass of beam/coupling.py (the generalized-alpha step's own Newton
+    equations linearized, docs/cosimulation.md), which tends to it as the
+    exchange dt -> 0.  HALE wing at its sagged 1 g equilibrium.  The step's
+    difference from the continuous instantaneous response is first order in
+    dt (measured: exactly 10x per decade from dt = 1e-9 s; the stiff
+    extension needs dt far below its period), so the Richardson combination
+    (10 A(dt/10) - A(dt)) / 9 at dt = 1e-10 s leaves the second-order term
+    and the added mass's central differences: measured 3e-7 of max |D|;
+    tolerance 1e-5.  Without the C_a B part of D (the rigid d'Alembert
+    load alone) it would be the rigid 12 kg, 20x off."""
+    from strainbeam_ros.beam.coupling import added_mass
+    m = load_model(CONFIG / "hale_wing.yaml")
+    ins = [f"body_{k}:{a}" for k in ("accel", "alpha") for a in "xyz"]
+    outs = [f"root_{k}:wing:{a}" for k in ("force", "moment") for a in "xyz"]
+    ss = state_space(m, None, ins, outs)
+    sim = Transient(m)
+    sim.solve_static()
+    A1, A2 = (added_mass(sim, dt)["wing"] for dt in (1e-10, 1e-11))
+    D = -ss.D
+    scale = np.abs(D).max()
+    assert np.abs(A1 - D).max() / np.abs(A2 - D).max() > 5.0         # converging, first order
+    assert np.abs((10 * A2 - A1) / 9 - D).max() <= 1e-5 * scale
+    assert D[1, 1] < MASS / 20                                        # not the rigid mass

@@ -264,9 +264,10 @@ def build_case(camp, case, docs=None):
 
 def validate_cases(camp, cases, keep_going=False):
     """Apply and build every case before anything runs.  A key path that
-    does not exist is always an error (raised); a value the model or load
-    file rejects is raised too, unless ``keep_going``: then {case id:
-    message} of the invalid cases is returned (recorded as failed)."""
+    does not exist, or that the file format does not know, is always an
+    error (raised); a value the model or load file rejects is raised too
+    unless ``keep_going``: then {case id: message} of the invalid cases is
+    returned (recorded as failed)."""
     bad = {}
     cache = {}
     for c in cases:
@@ -277,7 +278,9 @@ def validate_cases(camp, cases, keep_going=False):
         try:
             model, _ = build_case(camp, c, (mdoc, ldoc))
         except ModelError as exc:
-            if not keep_going:
+            # an unknown key is a mistake of the campaign file (a path the
+            # override spelt wrong), never a case's value: always an error
+            if not keep_going or str(exc.reason).startswith("unknown key"):
                 raise
             cache[key] = bad[c.id] = str(exc)
             continue

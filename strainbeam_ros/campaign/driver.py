@@ -83,7 +83,7 @@ def _warm(camp=None, case=None):
     return os.getpid()
 
 
-def run_campaign(camp, out, scheduler=None, workers=None, resume=False, keep_going=False,
+def run_campaign(camp, out, scheduler=None, workers=None, resume=False, keep_going=True,
                  dashboard="127.0.0.1:8787", engine="dask", on_start=None, on_result=None,
                  results_every_s=5.0, client=None) -> CampaignSummary:
     """Run the campaign ``camp`` (spec.Campaign) into folder ``out``.
@@ -94,7 +94,10 @@ def run_campaign(camp, out, scheduler=None, workers=None, resume=False, keep_goi
     ``engine='serial'``: no Dask, the cases one after the other in this
     process (the reference the Dask runs must equal).
     on_start(info: dict) once the cluster is up (dashboard, workers,
-    todo); on_result(record, done, failed, todo) after each case."""
+    todo); on_result(record, done, failed, todo) after each case.
+    keep_going (default): a case whose value the model or load file
+    rejects is recorded as failed with its error and the others run;
+    False: that is an error before any case runs (``--strict``)."""
     t0 = time.monotonic()
     cases = expand_cases(camp)
     invalid = validate_cases(camp, cases, keep_going=keep_going)

@@ -15,7 +15,7 @@ Subcommands::
     strainbeam linearize MODEL [--loads LOADS] [--speed V] [--inputs ...] [--outputs ...]
                          --out ss.npz|ss.mat
     strainbeam campaign  CAMPAIGN --out DIR [--scheduler ADDR | --workers N | --serial]
-                         [--resume] [--keep-going]      (docs/campaigns.md)
+                         [--resume] [--strict]          (docs/campaigns.md)
     strainbeam envelope  DIR [--station S] [--pairs My:Mx,...]
 
 All positions and axes are in the model's body frame B [m]; strains are per

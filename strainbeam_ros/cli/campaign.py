@@ -29,9 +29,10 @@ def add_parsers(sub) -> dict:
                    help="no Dask: run the cases one after the other in this process")
     c.add_argument("--resume", action="store_true",
                    help="finish the campaign in DIR: skip the cases it already recorded")
-    c.add_argument("--keep-going", action="store_true",
-                   help="record cases whose values the model or load file rejects as "
-                        "failed and run the others (default: stop before running any)")
+    c.add_argument("--strict", action="store_true",
+                   help="stop before running any case when the model or load file rejects "
+                        "a case's value (default: such a case is recorded as failed, with "
+                        "its error, and the others run)")
     c.add_argument("--dashboard", metavar="HOST:PORT", default="127.0.0.1:8787",
                    help="LocalCluster dashboard address (default 127.0.0.1:8787; "
                         "'none': no dashboard)")
@@ -106,7 +107,7 @@ def cmd_campaign(args, out) -> int:
 
     try:
         s = run_campaign(camp, args.out, scheduler=args.scheduler, workers=args.workers,
-                         resume=args.resume, keep_going=args.keep_going, dashboard=dash,
+                         resume=args.resume, keep_going=not args.strict, dashboard=dash,
                          engine="serial" if args.serial else "dask", on_start=on_start,
                          on_result=on_result)
     finally:

@@ -213,7 +213,8 @@ def test_driver_killed_and_resumed(tmp_path, capsys):
 def test_failed_case_is_recorded_and_the_campaign_goes_on(tmp_path, client):
     """A case whose model has no mass fails in the transient (at run time),
     a case whose value the model file rejects fails validation
-    (--keep-going): both recorded with their error, the rest run."""
+    (the default; --strict refuses them before any case runs): both
+    recorded with their error, the rest run."""
     extra = {"cases": [
         {"id": "massless", "values": {"F_z": 1.0},
          "set": {"model.members[0].section.mass_per_length": 0.0,
@@ -223,9 +224,9 @@ def test_failed_case_is_recorded_and_the_campaign_goes_on(tmp_path, client):
     camp = load_campaign(cfile)
     with pytest.raises(ModelError, match=r"wing.yaml \(case 'negative_EA'\): "
                                          r"members\[0\]\.section\.stiffness\.EA"):
-        run_campaign(camp, tmp_path / "strict", client=client)
+        run_campaign(camp, tmp_path / "strict", client=client, keep_going=False)
     assert not (tmp_path / "strict").exists()           # nothing ran
-    s = run_campaign(camp, tmp_path / "out", client=client, keep_going=True)
+    s = run_campaign(camp, tmp_path / "out", client=client)
     assert (s.ok, s.failed) == (2, 2)
     res = table(tmp_path / "out")
     st = dict(zip(res["case"], zip(res["status"], res["error"])))

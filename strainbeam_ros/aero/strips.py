@@ -108,13 +108,18 @@ MODELS = ("unsteady", "quasi_steady")
 @dataclass(frozen=True)
 class Flap:
     """A control surface on the strips whose arc length s [m] lies in
-    ``s_range``: cl += cl_delta delta, cm_c/4 += cm_delta delta (per rad;
-    delta > 0 trailing edge down, toward -a_z)."""
+    ``s_range``: cl += sign cl_delta delta, cm_c/4 += sign cm_delta delta
+    (per rad; delta > 0 trailing edge down, toward -a_z).  One name may
+    appear on several surfaces: the one input ``delta`` of that name moves
+    them all (a symmetric elevator on two tail halves), ``sign`` = -1 on a
+    surface deflects it the other way (an aileron pair;
+    docs/theory/aerodynamics.md Sec. 6)."""
 
     name: str
     s_range: tuple
     cl_delta: float
     cm_delta: float = 0.0
+    sign: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -373,16 +378,19 @@ class AeroModel:
         # through the tree): +1 when w_z points up in B
         H0 = Kinematics(model).evaluate(model.eps0, order=0).H
         self.sign = np.where(H0[self.nodes, 3, 2] >= 0.0, 1.0, -1.0)
-        # flaps: per strip derivative tables (n, n_flaps)
-        self.flap_names = [fl.name for fl in flaps]
-        nf = len(flaps)
+        # flaps: per strip derivative tables (n, n_flaps), one column per
+        # flap NAME (first appearance order): a name on several surfaces is
+        # one input moving them all, each with its own sign (Flap.sign)
+        self.flap_names = list(dict.fromkeys(fl.name for fl in flaps))
+        nf = len(self.flap_names)
         self.cl_delta = np.zeros((self.n, nf))
         self.cm_delta = np.zeros((self.n, nf))
         offs = np.cumsum([0] + [len(x) for x in nodes])
-        for j, (fl, (k, inside)) in enumerate(zip(flaps, flap_rows)):
+        for fl, (k, inside) in zip(flaps, flap_rows):
+            j = self.flap_names.index(fl.name)
             rows = offs[k] + np.flatnonzero(inside)
-            self.cl_delta[rows, j] = fl.cl_delta
-            self.cm_delta[rows, j] = fl.cm_delta
+            self.cl_delta[rows, j] += fl.sign * fl.cl_delta
+            self.cm_delta[rows, j] += fl.sign * fl.cm_delta
         self.delta = np.zeros(nf)
         self.body = BodyVelocity()
         self.state_strips = np.flatnonzero(~self.quasi)

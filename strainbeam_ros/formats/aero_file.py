@@ -16,7 +16,12 @@ documented in docs/file-formats.md)::
           cd0: 0.0                 # default 0
           model: unsteady          # unsteady (Peters inflow) | quasi_steady
           inflow_states: 8         # Peters states per strip (unsteady), 1..10
-          flaps: [{name: aileron, s_range: [12.0, 16.0], cl_delta: 1.0, cm_delta: -0.2}]
+          flaps: [{name: aileron, s_range: [12.0, 16.0], cl_delta: 1.0, cm_delta: -0.2,
+                   sign: 1}]            # +1 | -1 (default +1)
+
+A flap name may appear on several surfaces (once per surface): the one
+input of that name moves them all, ``sign: -1`` deflecting a surface the
+other way (ailerons on a left and a right wing).
 
 The chord and reference axis are the members' section keys ``chord`` /
 ``reference_axis`` (read by the viewer too): a surface value is stored into
@@ -37,7 +42,7 @@ _SURF_KEYS = ("member",)
 _SURF_OPTIONAL = ("chord", "chords", "reference_axis", "lift_slope", "cl0", "cm0", "cd0",
                   "model", "flaps", "inflow_states")
 _FLAP_KEYS = ("name", "s_range", "cl_delta")
-_FLAP_OPTIONAL = ("cm_delta",)
+_FLAP_OPTIONAL = ("cm_delta", "sign")
 #: relative tolerance of a section chord agreeing with the surface's
 AGREE_RTOL = 1e-9
 #: most Peters states accepted (docs/theory/aerodynamics.md Sec. 3: N > 10 gets worse)
@@ -59,7 +64,6 @@ def parse_aero(raw, path, ck, members: dict, section_keys: list):
     names = list(members)
     out = []
     seen_members: dict = {}
-    seen_flaps: dict = {}
     members = dict(members)
     for k, rs in enumerate(surfs):
         sp = f"{path}.surfaces[{k}]"
@@ -124,6 +128,7 @@ def parse_aero(raw, path, ck, members: dict, section_keys: list):
                                f"at most {MAX_INFLOW_STATES} (Peters' truncation gets less "
                                f"accurate beyond), got {nin}")
         flaps = []
+        seen_flaps: dict = {}           # per surface: a name once on each surface
         if rs.get("flaps") is not None:
             for q, rf in enumerate(ck.sequence(rs["flaps"], sp + ".flaps")):
                 fp = f"{sp}.flaps[{q}]"
@@ -136,9 +141,13 @@ def parse_aero(raw, path, ck, members: dict, section_keys: list):
                 if sr[1] > mem.length * (1 + 1e-9):
                     raise ck.error(fp + ".s_range", f"s1 = {sr[1]:g} m is beyond the tip of "
                                                     f"'{name}' (length {mem.length:g} m)")
+                sign = ck.number(rf.get("sign", 1), fp + ".sign")
+                if sign not in (1.0, -1.0):
+                    raise ck.error(fp + ".sign", f"expected +1 or -1, got {sign:g}")
                 flaps.append(Flap(fname, (float(sr[0]), float(sr[1])),
                                   ck.number(rf["cl_delta"], fp + ".cl_delta"),
-                                  ck.number(rf.get("cm_delta", 0.0), fp + ".cm_delta")))
+                                  ck.number(rf.get("cm_delta", 0.0), fp + ".cm_delta"),
+                                  float(sign)))
         out.append(Surface(name, cla,
                            ck.number(rs.get("cl0", 0.0), sp + ".cl0"),
                            ck.number(rs.get("cm0", 0.0), sp + ".cm0"),

@@ -30,7 +30,7 @@ angle [rad], ``alpha`` the nose-up angle of B's x axis above the velocity.
 
 from __future__ import annotations
 
-import dataclasses
+import json
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,6 +40,7 @@ from ..beam.free_flight import FlightState, quat_from_euler, quat_to_matrix
 from ..beam.loads import LoadSet
 from ..beam.static import solve_static
 from ..beam.system import BeamSystem
+from ..errors import SolverError
 from .strips import AirData
 
 #: relative finite-difference step of the outer Jacobian (of the scale of each unknown)
@@ -52,7 +53,7 @@ TRIM_TOL = 1e-9
 class TrimResult:
     """A trimmed flight condition (module docstring for the frames).
 
-    speed [m/s], climb_angle, bank, pitch, alpha [rad]; controls {name:
+    speed [m/s], climb_angle, bank, pitch, alpha, sideslip [rad]; controls {name:
     rad}; thrust {name: N}; eps (n_e, 4) strains; H (N, 4, 3) the deformed
     shape [m, B]; root_wrench {member: {force, moment}} [N, N m, B, about
     the member root]; residual {force (3,) [N], moment (3,) [N m], relative,
@@ -66,6 +67,7 @@ class TrimResult:
     bank: float
     pitch: float
     alpha: float
+    sideslip: float
     controls: dict
     thrust: dict
     eps: np.ndarray
@@ -85,7 +87,8 @@ class TrimResult:
         f = self.flight
         return {
             "speed": self.speed, "climb_angle": self.climb_angle, "bank": self.bank,
-            "pitch": self.pitch, "alpha": self.alpha, "controls": dict(self.controls),
+            "pitch": self.pitch, "alpha": self.alpha, "sideslip": self.sideslip,
+            "controls": dict(self.controls),
             "thrust": dict(self.thrust), "turn_rate": self.turn_rate,
             "load_factor": self.load_factor, "converged": self.converged,
             "iterations": self.iterations, "world": self.world,
@@ -97,18 +100,17 @@ class TrimResult:
                             for m, w in self.root_wrench.items()},
             "residual": {k: (np.asarray(v).tolist() if np.ndim(v) else float(v))
                          for k, v in self.residual.items()},
-            "tip_positions": {}, **self.extra,
+            **self.extra,
         }
 
     def save(self, path):
         """Write the state file (docs/file-formats.md "Trim state file"):
-        YAML, ``strainbeam_trim_state: 1`` plus :meth:`to_dict` and the
-        strains ``eps`` (n_e x 4)."""
-        import yaml
-        d = self.to_dict()
-        d = {"strainbeam_trim_state": 1, **d, "eps": self.eps.tolist()}
+        JSON (so also YAML), ``strainbeam_trim_state: 1`` plus
+        :meth:`to_dict` and the strains ``eps`` (n_e x 4).  Returns path."""
+        d = {"strainbeam_trim_state": 1, **self.to_dict(), "eps": self.eps.tolist()}
         with open(path, "w") as fh:
-            yaml.safe_dump(d, fh, sort_keys=False)
+            json.dump(d, fh, indent=1)
+            fh.write("\n")
         return path
 
     def apply(self, sim):
@@ -142,9 +144,11 @@ class TrimState:
 def load_state(path) -> TrimState:
     """Read a trim state file written by :meth:`TrimResult.save`.  ValueError
     naming the file and key when it is not one."""
-    import yaml
     with open(path) as fh:
-        d = yaml.safe_load(fh)
+        try:
+            d = json.load(fh)
+        except ValueError as exc:
+            raise ValueError(f"{path}: not a strainbeam trim state file ({exc})") from None
     if not isinstance(d, dict) or d.get("strainbeam_trim_state") != 1:
         raise ValueError(f"{path}: not a strainbeam trim state file (key "
                          f"'strainbeam_trim_state: 1' missing)")
@@ -184,9 +188,10 @@ def _world(model):
     return "ENU" if ff is None else ff.world
 
 
-def flight_condition(model, speed, alpha, climb_angle=0.0, bank=0.0):
+def flight_condition(model, speed, alpha, climb_angle=0.0, bank=0.0, sideslip=0.0):
     """Kinematics of steady flight at airspeed ``speed`` [m/s], angle of
-    attack ``alpha``, climb angle and bank [rad] (Sec. 1): returns (R (3, 3)
+    attack ``alpha``, climb angle, bank and sideslip (air from the right >
+    0) [rad] (Sec. 1): returns (R (3, 3)
     B -> world, pitch [rad, nose up], v_B (3,) [m/s], w_B (3,) [rad/s],
     a_B (3,) [m/s^2, inertial acceleration of B's origin], g_B (3,),
     turn rate [rad/s])."""
@@ -198,7 +203,8 @@ def flight_condition(model, speed, alpha, climb_angle=0.0, bank=0.0):
     world = _world(model)
     u = 1.0 if world == "ENU" else -1.0      # B's z: up (FLU) or down (FRD)
     V = float(speed)
-    v_B = V * np.array([np.cos(alpha), 0.0, -u * np.sin(alpha)])
+    cb, sb = np.cos(sideslip), np.sin(sideslip)
+    v_B = V * np.array([np.cos(alpha) * cb, -u * sb, -u * np.sin(alpha) * cb])
 
     def rot(theta):
         return quat_to_matrix(quat_from_euler(bank, -u * theta, 0.0))
@@ -226,7 +232,8 @@ def flight_condition(model, speed, alpha, climb_angle=0.0, bank=0.0):
 # residual of the balances
 
 class _Trim:
-    def __init__(self, model, speed, climb_angle, bank, controls, thrusters, wind):
+    def __init__(self, model, speed, climb_angle, bank, controls, thrusters, wind,
+                 lateral=False):
         self.model = model
         self.sys = BeamSystem(model)
         if self.sys.aero is None:
@@ -248,6 +255,9 @@ class _Trim:
                 raise ValueError(f"unknown thruster '{t}' (the model's: "
                                  f"{', '.join(allth) or 'none'})")
         self.thrusters = list(thrusters)
+        #: sideslip is an unknown of a turn (the fin's and the wing's yaw-rate
+        #: loads need it; Sec. 1) or when asked for
+        self.lateral = bool(bank) or bool(lateral)
         self.wind_w = np.zeros(3) if wind is None else np.asarray(wind, float)
         self.rho = self.aero.air.density
         self.eps = self.sys.eps0.copy()
@@ -257,14 +267,16 @@ class _Trim:
         self.weight = self.m_total * float(np.linalg.norm(model.gravity))
 
     def split(self, x):
+        """(alpha, sideslip, controls, thrust) of the unknowns x."""
+        k = 2 if self.lateral else 1
         nc = len(self.controls)
-        return float(x[0]), dict(zip(self.controls, x[1:1 + nc])), \
-            dict(zip(self.thrusters, x[1 + nc:]))
+        return (float(x[0]), float(x[1]) if self.lateral else 0.0,
+                dict(zip(self.controls, x[k:k + nc])), dict(zip(self.thrusters, x[k + nc:])))
 
     def evaluate(self, x, keep=True):
-        alpha, ctrl, thr = self.split(x)
+        alpha, beta, ctrl, thr = self.split(x)
         R, theta, v_B, w_B, a_B, g_B, Om = flight_condition(self.model, self.V, alpha,
-                                                            self.gamma, self.phi)
+                                                            self.gamma, self.phi, beta)
         sys = self.sys
         sys.g = g_B.copy()
         sys.f_gravity = sys.Nw[:, :, None] * g_B[None, None, :]
@@ -299,29 +311,30 @@ class _Trim:
                 M += np.cross(np.asarray(th.position, float), fT)
         r = np.concatenate([F / self.weight, M / (self.weight * self.span)])
         return r, dict(res=res, R=R, theta=theta, v_B=v_B, w_B=w_B, a_B=a_B, g_B=g_B,
-                       Omega=Om, F=F, M=M, alpha=alpha, ctrl=ctrl, thr=thr)
+                       Omega=Om, F=F, M=M, alpha=alpha, beta=beta, ctrl=ctrl, thr=thr)
 
 
 def trim(model, speed, climb_angle=0.0, bank=0.0, controls=(), thrusters=None,
-         wind=None, alpha0=0.02, tol=TRIM_TOL, max_iter=30) -> TrimResult:
+         wind=None, sideslip=None, alpha0=0.02, tol=TRIM_TOL, max_iter=30) -> TrimResult:
     """Trim ``model`` (module docstring): airspeed ``speed`` [m/s],
     ``climb_angle``, ``bank`` [rad]; ``controls`` flap names to solve for
     (others held at 0); ``thrusters`` thruster names to solve for (default
     all of ``model.body``'s); ``wind`` (3,) [m/s, world] steady wind (the
-    airspeed is relative to the air).  Raises ValueError for unknown names,
+    airspeed is relative to the air); ``sideslip``: solve for it (default:
+    in a turn, bank != 0; else zero).  Raises ValueError for unknown names,
     SolverError when the structure does not converge; an outer failure is
     returned with ``converged`` False and the residual."""
     body = getattr(model, "body", None)
     if thrusters is None:
         thrusters = [t.name for t in body.thrusters] if body is not None else []
-    P = _Trim(model, speed, climb_angle, bank, tuple(controls), tuple(thrusters), wind)
-    n = 1 + len(P.controls) + len(P.thrusters)
+    P = _Trim(model, speed, climb_angle, bank, tuple(controls), tuple(thrusters), wind,
+              bool(sideslip))
+    na = (2 if P.lateral else 1) + len(P.controls)     # angles [rad]
+    n = na + len(P.thrusters)
     x = np.zeros(n)
     x[0] = alpha0
-    # thrust guess: the weight times a typical drag-to-lift ratio
-    x[1 + len(P.controls):] = 0.0
     scale = np.ones(n)
-    scale[1 + len(P.controls):] = max(P.weight, 1.0)
+    scale[na:] = max(P.weight, 1.0)
     r, info = P.evaluate(x)
     it = 0
     converged = bool(np.linalg.norm(r) < tol)
@@ -337,17 +350,25 @@ def trim(model, speed, climb_angle=0.0, bank=0.0, controls=(), thrusters=None,
             J[:, k] = (P.evaluate(xp, keep=False)[0] - P.evaluate(xm, keep=False)[0]) / (2 * h)
         dx = -np.linalg.lstsq(J, r, rcond=None)[0]
         # damped: no step of alpha or a control beyond 0.1 rad
-        big = np.max(np.abs(dx[:1 + len(P.controls)])) if n else 0.0
+        big = np.max(np.abs(dx[:na])) if n else 0.0
         if big > 0.1:
             dx *= 0.1 / big
         r_old = np.linalg.norm(r)
         lam = 1.0
         while True:
             xn = x + lam * dx
-            rn, infon = P.evaluate(xn)
-            if np.linalg.norm(rn) < r_old or lam < 1e-3:
+            try:
+                rn, infon = P.evaluate(xn)
+                ok = np.linalg.norm(rn) < r_old
+            except SolverError:          # the structure gave way at this trial: shorter
+                ok = False
+            if ok:
                 break
             lam *= 0.5
+            if lam < 1e-3:
+                raise SolverError(f"trim: no step reduces the balances (relative residual "
+                                  f"{r_old:.3g} after {it} iterations)", iterations=it,
+                                  residual=float(r_old))
         x, r, info = xn, rn, infon
         # a least-squares trim stops when the step no longer changes anything
         converged = bool(np.linalg.norm(r) < tol or np.max(np.abs(lam * dx) / scale) < 1e-12)
@@ -358,7 +379,7 @@ def trim(model, speed, climb_angle=0.0, bank=0.0, controls=(), thrusters=None,
     gn = float(np.linalg.norm(model.gravity))
     return TrimResult(
         speed=float(speed), climb_angle=float(climb_angle), bank=float(bank),
-        pitch=info["theta"], alpha=info["alpha"],
+        pitch=info["theta"], alpha=info["alpha"], sideslip=info["beta"],
         controls={k: float(v) for k, v in info["ctrl"].items()},
         thrust={k: float(v) for k, v in info["thr"].items()},
         eps=res.eps.copy(), H=res.H.copy(), root_wrench=res.outputs.root_wrench(),

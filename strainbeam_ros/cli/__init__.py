@@ -13,6 +13,8 @@ Subcommands::
     strainbeam flutter   MODEL [--loads LOADS] --speeds V0:V1:dV [--json]
     strainbeam linearize MODEL [--loads LOADS] [--speed V] [--inputs ...] [--outputs ...]
                          --out ss.npz|ss.mat
+    strainbeam trim      MODEL --speed V [--climb-angle G] [--bank B] [--controls A,B]
+                         [--thrusters T,...] [--json] [--out STATE]
 
 All positions and axes are in the model's body frame B [m]; strains are per
 element ``[eps_x, k_x, k_y, k_z]`` [-, 1/m, 1/m, 1/m].  A load file's ``body_motion``
@@ -37,7 +39,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import ModelError, SolverError
-from . import aero, static, transient
+from . import aero, flight, static, transient
 from ._common import (EXIT_INPUT, EXIT_INTERNAL, EXIT_SOLVER, PROG, Parser, Progress,
                       UsageError)
 
@@ -54,7 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "docs/file-formats.md.")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
-    for group in (static, transient, aero):
+    for group in (static, transient, aero, flight):
         _COMMANDS.update(group.add_parsers(sub))
     return p
 

@@ -1,0 +1,103 @@
+"""``strainbeam trim``: steady level, climbing or turning flight of the
+flexible aircraft (strainbeam_ros/aero/trim.py; docs/theory/flight-dynamics.md)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._common import UsageError, dump_json, positive_float, stations_json, table
+
+
+def _names(text):
+    names = [t.strip() for t in (text or "").split(",") if t.strip()]
+    if len(set(names)) != len(names):
+        raise UsageError(f"a name is listed twice in {text!r}")
+    return names
+
+
+def _angle(text):
+    import argparse
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an angle [rad], got {text!r}")
+    if not (math.isfinite(x) and abs(x) < 0.5 * math.pi):
+        raise argparse.ArgumentTypeError(f"expected |angle| < pi/2 rad, got {text!r}")
+    return x
+
+
+def add_trim_arguments(p, required_speed=True):
+    """The trim flags (shared with ``modes --trim``)."""
+    p.add_argument("--speed", metavar="V", type=positive_float, required=required_speed,
+                   default=None, help="airspeed [m/s]")
+    p.add_argument("--climb-angle", metavar="G", type=_angle, default=0.0,
+                   help="flight-path angle above the horizon [rad] (default 0)")
+    p.add_argument("--bank", metavar="B", type=_angle, default=0.0,
+                   help="bank angle [rad], right wing down > 0: a coordinated turn (default 0)")
+    p.add_argument("--controls", metavar="NAME,...", default="",
+                   help="flap inputs to trim with (comma-separated; default none)")
+    p.add_argument("--thrusters", metavar="NAME,...", default=None,
+                   help="thrusters to trim with (default: every thruster of the body)")
+
+
+def add_parsers(sub) -> dict:
+    """Register ``trim``; returns {name: command function}."""
+    t = sub.add_parser("trim", help="trim the free aircraft (model with aero)",
+                       description="Pitch attitude, angle of attack, controls and thrust for "
+                                   "steady level, climbing or coordinated turning flight of "
+                                   "the deformed aircraft, with its shape, root wrenches and "
+                                   "the balances left (residual).")
+    t.add_argument("model", metavar="MODEL", help="model file (YAML) with an 'aero' block")
+    add_trim_arguments(t)
+    t.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    t.add_argument("--out", metavar="FILE", default=None,
+                   help="write the trim state file (YAML; docs/file-formats.md)")
+    return {"trim": cmd_trim}
+
+
+def run_trim(args):
+    """(model, TrimResult) of the parsed trim flags."""
+    from ..formats.model_file import load_model
+    from ..aero.trim import trim
+    model = load_model(args.model)
+    if model.aero is None:
+        raise UsageError(f"{args.model}: trim needs a model with an 'aero' block")
+    th = None if args.thrusters is None else _names(args.thrusters)
+    try:
+        res = trim(model, args.speed, climb_angle=args.climb_angle, bank=args.bank,
+                   controls=_names(args.controls), thrusters=th)
+    except ValueError as exc:
+        raise UsageError(f"{args.model}: {exc}")
+    return model, res
+
+
+def trim_json(model, res) -> dict:
+    d = res.to_dict()
+    d["tip_positions"] = stations_json(model, res.H)
+    return d
+
+
+def cmd_trim(args, out) -> int:
+    model, res = run_trim(args)
+    if args.out:
+        res.save(args.out)
+    if args.json:
+        out.write(dump_json(trim_json(model, res)) + "\n")
+    else:
+        rows = [("pitch [rad]", f"{res.pitch:.6g}"), ("alpha [rad]", f"{res.alpha:.6g}")]
+        rows += [(f"control {k} [rad]", f"{v:.6g}") for k, v in res.controls.items()]
+        rows += [(f"thrust {k} [N]", f"{v:.6g}") for k, v in res.thrust.items()]
+        rows += [("turn rate [rad/s]", f"{res.turn_rate:.6g}"),
+                 ("residual force [N]", " ".join(f"{x:.3g}" for x in res.residual["force"])),
+                 ("residual moment [N m]",
+                  " ".join(f"{x:.3g}" for x in res.residual["moment"])),
+                 ("converged", str(res.converged))]
+        out.write(table(("quantity", "value"), rows) + "\n")
+        if args.out:
+            out.write(f"state file: {args.out}\n")
+    return 0 if res.converged else 3
+
+
+__all__ = ["add_parsers", "add_trim_arguments", "run_trim", "cmd_trim", "np"]

@@ -1,0 +1,71 @@
+"""``strainbeam trim`` (strainbeam_ros/cli/flight.py): the documented JSON
+keys, the state file, and one-line refusals.  The trim's physics is tested
+in test/beam/test_trim.py (an independent rigid aircraft, a second-path
+force balance); here the CLI must report the same numbers as the API."""
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from strainbeam_ros.aero.trim import load_state, trim
+from strainbeam_ros.cli import main
+from strainbeam_ros.formats.model_file import load_model
+
+ROOT = Path(__file__).resolve().parent.parent
+FREE = ROOT / "config" / "hale_aircraft_free.yaml"
+
+
+def run(*args):
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    env.pop("STRAINBEAM_TRACEBACK", None)
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    return subprocess.run([sys.executable, "-m", "strainbeam_ros", *map(str, args)],
+                          capture_output=True, text=True, cwd=ROOT, env=env, timeout=300)
+
+
+def test_trim_json_and_state_file(tmp_path, capsys):
+    out = tmp_path / "trim.yaml"
+    code = main(["trim", str(FREE), "--speed", "25", "--climb-angle", "0.02",
+                 "--controls", "elevator", "--json", "--out", str(out)])
+    text, err = capsys.readouterr()
+    assert code == 0, err
+    d = json.loads(text)
+    for k in ("pitch", "alpha", "sideslip", "controls", "thrust", "root_wrench", "residual",
+              "flight", "tip_positions", "converged"):
+        assert k in d, k
+    assert set(d["controls"]) == {"elevator"} and set(d["thrust"]) == {"prop"}
+    assert set(d["root_wrench"]) == {"wing_right", "wing_left", "tail_right", "tail_left",
+                                     "fin"}
+    ref = trim(load_model(FREE), 25.0, climb_angle=0.02, controls=["elevator"])
+    assert d["alpha"] == pytest.approx(ref.alpha, rel=1e-11)
+    assert d["thrust"]["prop"] == pytest.approx(ref.thrust["prop"], rel=1e-11)
+    assert d["pitch"] == pytest.approx(d["alpha"] + 0.02, abs=1e-11)
+    assert d["tip_positions"]["right_tip"]["position"][2] > 1.0
+    s = load_state(out)
+    assert s.controls["elevator"] == pytest.approx(d["controls"]["elevator"], rel=1e-11)
+    assert math.isclose(s.speed, 25.0)
+
+
+@pytest.mark.parametrize("args,frag", [
+    (["--speed", "25", "--controls", "flap"], "unknown control 'flap'"),
+    (["--speed", "25", "--thrusters", "jet"], "unknown thruster 'jet'"),
+    (["--speed", "-3"], "--speed"),
+    (["--speed", "25", "--bank", "2.0"], "--bank"),
+])
+def test_trim_refusals_are_one_line(args, frag):
+    p = run("trim", FREE, *args)
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("strainbeam: error: "), p.stderr
+    assert frag in lines[0] and "Traceback" not in p.stderr
+
+
+def test_trim_needs_aero():
+    p = run("trim", ROOT / "config" / "paper_table1.yaml", "--speed", "25")
+    assert p.returncode == 2 and "needs a model with an 'aero' block" in p.stderr, p.stderr

@@ -120,22 +120,22 @@ aero:
     - member: wing_right
       lift_slope: 6.283185307179586   # 1/rad
       cd0: 0.01                       # chosen: profile drag (the thrust then has work to do)
-      model: unsteady
+      model: quasi_steady             # free flight: no inflow states yet
       flaps: [{name: aileron, s_range: [12.0, 16.0], cl_delta: 1.0, cm_delta: -0.2}]
     - member: wing_left
       lift_slope: 6.283185307179586
       cd0: 0.01                       # chosen: profile drag (the thrust then has work to do)
-      model: unsteady
+      model: quasi_steady             # free flight: no inflow states yet
       flaps: [{name: aileron, s_range: [12.0, 16.0], cl_delta: 1.0, cm_delta: -0.2, sign: -1}]
     - member: tail_right
       lift_slope: 6.283185307179586
-      model: unsteady
+      model: quasi_steady             # free flight: no inflow states yet
       flaps: [{name: elevator, s_range: [0.5, 2.5], cl_delta: 1.0, cm_delta: -0.2}]
     - member: tail_left
       lift_slope: 6.283185307179586
-      model: unsteady
+      model: quasi_steady             # free flight: no inflow states yet
       flaps: [{name: elevator, s_range: [0.5, 2.5], cl_delta: 1.0, cm_delta: -0.2}]
     - member: fin
       lift_slope: 6.283185307179586
-      model: unsteady
+      model: quasi_steady             # free flight: no inflow states yet
       flaps: [{name: rudder, s_range: [0.5, 2.5], cl_delta: 1.0, cm_delta: -0.2}]

@@ -125,6 +125,46 @@ class Turbulence(_Convected):
         return w[:, None] * self.n, np.zeros((len(w), 3))
 
 
+class WorldOneMinusCosine:
+    """A 1-cosine gust frozen in the air, fixed in the world frame
+    (docs/theory/flight-dynamics.md Sec. 4): the slab ``0 <= s <= length``
+    of ``s = (p - origin) . axis`` [m] (p in the air frame, the world frame
+    moved with the steady wind; ``axis`` unit) carries the velocity
+    ``(amplitude / 2) [1 - cos(2 pi s / length)] direction`` [m/s, world].
+    The aircraft's own motion convects it past the strips: a wing meets it
+    before the tail behind it.  ``frame = "world"`` tells the stepper
+    (beam/step_inputs.py) to call it with world positions."""
+
+    frame = "world"
+
+    def __init__(self, length, amplitude, origin=(0.0, 0.0, 0.0), axis=(1.0, 0.0, 0.0),
+                 direction=(0.0, 0.0, 1.0)):
+        self.length = float(length)
+        if not self.length > 0:
+            raise ValueError(f"gust length must be > 0 [m], got {length!r}")
+        self.amplitude = float(amplitude)
+        self.origin = np.asarray(origin, float)
+        self.axis = _unit(axis)
+        self.n = _unit(direction)
+
+    def __call__(self, t, p, u=None):
+        """(v_gust, vdot_gust) (n, 3) [m/s, m/s^2, world] at air-frame
+        points p (n, 3) [m] moving at u (n, 3) [m/s] relative to the air
+        (the rate a point feels, d/dt v(p(t)) = v'(s) u . axis; zero
+        without u)."""
+        s = (np.asarray(p, float) - self.origin) @ self.axis
+        inside = (s >= 0.0) & (s <= self.length)
+        ph = 2.0 * np.pi * s / self.length
+        w = np.where(inside, 0.5 * self.amplitude * (1.0 - np.cos(ph)), 0.0)
+        if u is None:
+            wd = np.zeros_like(w)
+        else:
+            ds = np.asarray(u, float) @ self.axis
+            wd = np.where(inside, 0.5 * self.amplitude * np.sin(ph) * 2.0 * np.pi
+                          / self.length * ds, 0.0)
+        return w[:, None] * self.n, wd[:, None] * self.n
+
+
 @dataclass
 class FlapInput:
     """Deflection [rad] of the flap ``name`` scaled by ``signal``."""

@@ -231,9 +231,31 @@ class BodyVelocity:
     angular_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
     angular_acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    #: free flight (docs/theory/flight-dynamics.md Sec. 3): the air's own
+    #: velocity at B's origin [m/s, B] (the wind rotated into B) in place of
+    #: the freestream; ``velocity`` is then B's whole velocity relative to
+    #: the world.  None: the freestream (prescribed motion).
+    freestream: Optional[np.ndarray] = None
 
 
 REST = BodyVelocity()
+
+
+def flight_air(velocity, angular_velocity, acceleration, angular_acceleration, wind_B):
+    """The :class:`BodyVelocity` the strips see in free flight
+    (docs/theory/flight-dynamics.md Sec. 3): B's velocity v and angular
+    velocity w relative to the world [m/s, rad/s, B], their rates as seen in
+    B (v', w') and the steady wind rotated into B (wind_B = R^T W [m/s]).
+    The strips' air-relative origin acceleration must be v' + w x v (the
+    air does not accelerate); the kernels form ``A_0 = v_B' - w x
+    (V_inf - v_B)`` with ``V_inf = wind_B``, so the rate passed is
+    ``v' + w x wind_B`` (the rate in B of the wind's B components is
+    ``-w x wind_B``)."""
+    v = np.asarray(velocity, float)
+    w = np.asarray(angular_velocity, float)
+    W = np.asarray(wind_B, float)
+    return BodyVelocity(v, w, np.asarray(acceleration, float) + np.cross(w, W),
+                        np.asarray(angular_acceleration, float), W)
 
 
 # --------------------------------------------------------------------------
@@ -516,6 +538,9 @@ class AeroModel:
                             + bs.w, np.asarray(b.acceleration, float),
                             np.asarray(b.angular_acceleration, float) + bs.alpha)
 
+    #: the strips' body motion in free flight (module function flight_air)
+    flight_air = staticmethod(flight_air)
+
     def body_air_motion(self, body_motion, t: float, g) -> BodyVelocity:
         """:meth:`air_motion` of a
         :class:`~strainbeam_ros.beam.body_motion.BodyMotion` (or None) at
@@ -552,7 +577,8 @@ class AeroModel:
         the air with the freestream constant in B (module docstring)."""
         body = body or self.body
         air = np.empty((4, 3))
-        air[0] = self._V - np.asarray(body.velocity, float)
+        V = self._V if getattr(body, "freestream", None) is None else body.freestream
+        air[0] = V - np.asarray(body.velocity, float)
         air[1] = body.angular_velocity
         air[2] = body.angular_acceleration
         air[3] = body.acceleration

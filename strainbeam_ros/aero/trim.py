@@ -173,10 +173,9 @@ def _apply(tr, sim):
         kw["thrust"] = dict(tr.thrust)
     if kw:
         sim.set_inputs(**kw)
-    set_flight = getattr(sim, "set_flight", None)
-    if set_flight is not None and getattr(sim.sys.model, "free_flight", None) is not None:
-        set_flight(tr.flight)
-    sim.reset(eps=eps)
+    sim.reset(eps=eps)                  # applies the inputs; the file's body state
+    if getattr(sim, "free", None) is not None:
+        sim.set_flight(tr.flight)       # then the trimmed one (consistent rates)
     return sim
 
 

@@ -50,6 +50,7 @@ def sync(sim):
     g = fb.g_body(s.zeta)
     fb.set_gravity(g)
     sim._ff_body = body_state(s.beta, s.betad, g)
+    sim._ff_beta = (s.beta, s.betad, s.zeta)       # the air loads' body state (F2)
 
 
 def initial_body(sim) -> BodyStep:
@@ -73,7 +74,10 @@ def residual(sim, q, v, qdd, beta, betad, zeta, t):
     g = fb.g_body(zeta)
     fb.set_gravity(g)
     sim._ff_body = body_state(beta, betad, g)
-    st, rF, scale = sim._residual(q, v, qdd, t)
+    sim._ff_beta = (beta, betad, zeta)             # the air loads' body state (F2)
+    # quasi-steady strips only in free flight (F2): no inflow states
+    mu = None if sim.aero is None else np.zeros((sim.aero.n, sim.aero.N))
+    st, rF, scale = sim._residual(q, v, qdd, t, mu)
     bufs = sim._last_bufs
     rB, big = fb.body_rows(st.H, bufs[11], bufs[12], beta, betad, g)
     return st, np.concatenate([rF, rB]), max(scale, big)
@@ -214,6 +218,7 @@ def _matrix_fd(sim, s, q, v, qdd, beta, betad, zeta, R0, t1, h, bp, gp, cb):
     # back to the iterate (gravity and body state of the strain equations)
     fb.set_gravity(fb.g_body(zeta))
     sim._ff_body = body
+    sim._ff_beta = (beta, betad, zeta)
     return T
 
 

@@ -21,7 +21,18 @@ input           home                                           unset (``None``) 
                 (n_flaps,) rad)
 ``thrust``      ``Transient.free.thrust`` (N per thruster of   no thrust
                 the model's ``body``; free-flight models)
+``wind``        ``Transient.wind`` ((3,) m/s, world: steady    no wind
+                wind; prescribed motion: B's axes)
 ==============  =============================================  ===========================
+
+In free flight (docs/theory/flight-dynamics.md Sec. 3) the strips see the
+wind (rotated into B by the attitude) minus B's own velocity from the body
+state, the freestream of the file only setting the initial velocity; a
+gust field with ``frame = "world"`` (aero/gust.py
+:class:`~strainbeam_ros.aero.gust.WorldOneMinusCosine`) is evaluated at the
+strips' world positions (prescribed motion: the air frame, B at t = 0
+moving at minus the freestream) and rotated into B; a uniform gust vector
+is a world vector in free flight.
 
 A load set with a ``body_motion`` (a load file's prescribed motion) sets
 the body motion too: the last one given is the one the step uses (there is
@@ -48,7 +59,7 @@ from .loads import LoadSet
 #: "not given" in set_inputs (None is a value: "unset")
 KEEP = object()
 
-_NAMES = ("loads", "body_motion", "air", "gust", "flaps", "thrust")
+_NAMES = ("loads", "body_motion", "air", "gust", "flaps", "thrust", "wind")
 
 
 class UniformGust:
@@ -85,6 +96,7 @@ class StepperInputs:
         self._loads = LoadSet()
         self._body_motion = None
         self._gust_field = None
+        self._wind = np.zeros(3)
         #: the air of "air=None" (the file's, scaled to the constructor's speed)
         self._air0 = self.aero.air if self.aero is not None else None
         self._apply({"loads": LoadSet() if loads is None else loads,
@@ -92,7 +104,7 @@ class StepperInputs:
 
     # ------------------------------------------------------------ the API
     def set_inputs(self, *, loads=KEEP, body_motion=KEEP, air=KEEP, gust=KEEP, flaps=KEEP,
-                   thrust=KEEP):
+                   thrust=KEEP, wind=KEEP):
         """Inputs for the next step (module docstring: homes and what None
         means); arguments not given keep their current value.
 
@@ -109,10 +121,12 @@ class StepperInputs:
         the load set's schedules).  Air, gust and flaps need a model with
         ``aero``.  thrust: a mapping thruster name -> thrust [N] along the
         thruster's direction (model ``body.thrusters``; names not given get
-        0; a free-flight model).  Bad values raise ValueError/TypeError here,
-        not at the step.  Returns self."""
+        0; a free-flight model).  wind: (3,) [m/s] steady wind, world frame
+        (prescribed motion: B axes, added to the freestream; a model with
+        ``aero``).  Bad values raise ValueError/TypeError here, not at the
+        step.  Returns self."""
         given = dict(loads=loads, body_motion=body_motion, air=air, gust=gust, flaps=flaps,
-                     thrust=thrust)
+                     thrust=thrust, wind=wind)
         new = {k: v for k, v in given.items() if v is not KEEP}
         self._check_inputs(new)
         self._pending.update(new)
@@ -126,7 +140,7 @@ class StepperInputs:
 
     def _check_inputs(self, new):
         aero = self.aero
-        for name in ("air", "gust", "flaps"):
+        for name in ("air", "gust", "flaps", "wind"):
             if new.get(name) is not None and aero is None:
                 raise ValueError(f"input '{name}' needs a model with 'aero'")
         if new.get("loads") is not None and not isinstance(new["loads"], LoadSet):
@@ -141,6 +155,11 @@ class StepperInputs:
             new["gust"] = as_gust_field(new["gust"])
         if new.get("flaps") is not None:
             new["flaps"] = aero.flap_vector(new["flaps"])
+        if new.get("wind") is not None:
+            w = np.array(new["wind"], float).reshape(-1)
+            if w.shape != (3,) or not np.all(np.isfinite(w)):
+                raise ValueError(f"wind must be 3 finite numbers [m/s], got {new['wind']!r}")
+            new["wind"] = w
         free = getattr(self, "free", None)
         if new.get("body_motion") is not None and free is not None:
             raise ValueError("a free-flight model's body motion is solved, not prescribed: "
@@ -189,6 +208,8 @@ class StepperInputs:
         if "flaps" in new:
             aero.delta = (np.zeros(len(aero.flap_names)) if new["flaps"] is None
                           else new["flaps"])
+        if "wind" in new:
+            self._wind = np.zeros(3) if new["wind"] is None else new["wind"]
 
     # ------------------------------------------------------------ the homes
     @property
@@ -244,22 +265,72 @@ class StepperInputs:
         bs = bm.state(t, self.sys.g)
         return None if bs.is_zero else bs
 
+    @property
+    def wind(self) -> np.ndarray:
+        """The steady wind the step uses (3,) [m/s, world] (a copy)."""
+        return self._wind.copy()
+
     # ------------------------------------------------------------ air loads
+    def _free_body(self):
+        """(beta, betad, zeta) of the free-flight body state the strips see
+        (the Newton iterate's), or None in prescribed motion."""
+        if getattr(self, "free", None) is None:
+            return None
+        b = getattr(self, "_ff_beta", None)
+        if b is None:
+            s = self.state.flight
+            b = (s.beta, s.betad, s.zeta)
+        return b
+
     def _air(self, t):
-        """The air-relative body motion the strips see at t
-        (:meth:`AeroModel.air_motion` of the structural body motion)."""
-        return self.aero.air_motion(self.body_state(t))
+        """The air-relative body motion the strips see at t: in prescribed
+        motion :meth:`AeroModel.air_motion` of the structural body motion
+        (a wind adds to the freestream); in free flight the body state's
+        velocities and the wind in B (docs/theory/flight-dynamics.md Sec. 3)."""
+        fb = self._free_body()
+        if fb is not None:
+            from .free_flight import quat_to_matrix
+            beta, betad, zeta = fb
+            W = quat_to_matrix(zeta).T @ self._wind
+            return self.aero.flight_air(beta[:3], beta[3:], betad[:3], betad[3:], W)
+        body = self.aero.air_motion(self.body_state(t))
+        if np.any(self._wind):
+            import dataclasses
+            body = dataclasses.replace(body, freestream=self.aero.V_inf + self._wind)
+        return body
 
     def _gust(self, t, H):
-        """Gust velocity and rate (n, 3) at the strips: the gust input if
-        given, else the gusts of the current loads (convected at the current
-        freestream), else none."""
+        """Gust velocity and rate (n, 3) at the strips [m/s, m/s^2, B]: the
+        gust input if given, else the gusts of the current loads (convected
+        at the current freestream), else none.  World-frame fields
+        (``frame == "world"``) at the strips' world positions (module
+        docstring)."""
         field = self._gust_field
         if field is None:
             field = self.aero.gust_field(self._loads)
             if field is None:
                 return None, None
-        return field(t, H[self.aero.nodes, 0])
+        p = H[self.aero.nodes, 0]
+        fb = self._free_body()
+        world = getattr(field, "frame", "body") == "world"
+        if not world and not (fb is not None and isinstance(field, UniformGust)):
+            return field(t, p)
+        if fb is None:
+            # prescribed: the air frame, B at t = 0 moving at -V_inf
+            V = self.aero.V_inf + self._wind
+            return field(t, p - V * t, np.broadcast_to(-V, p.shape))
+        from .free_flight import quat_to_matrix
+        beta, _, zeta = fb
+        R = quat_to_matrix(zeta)
+        if isinstance(field, UniformGust):
+            vg, vgd = field(t, p)
+        else:
+            s = self.state
+            # B's origin at t: the step's start plus R v (t - t_n) (second order)
+            p0 = s.flight.p + (t - s.t) * (R @ beta[:3])
+            u = (np.cross(beta[3:], p) + beta[:3]) @ R.T - self._wind
+            vg, vgd = field(t, p0 + p @ R.T - self._wind * t, u)    # air frame
+        return vg @ R, vgd @ R
 
     def _flaps(self, t):
         """Flap deflections [rad] at t: held plus scheduled."""

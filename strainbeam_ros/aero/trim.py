@@ -282,7 +282,9 @@ class _Trim:
         loads = None
         if np.any(w_B) or np.any(a_B):
             loads = LoadSet(body_motion=BodyMotion(w_B, (0.0, 0.0, 0.0), a_B))
-        air = AirData(R.T @ self.wind_w - v_B, self.rho)
+        # v_B is the air-relative velocity (the airspeed's): a steady wind
+        # only moves the air (Galilean), B's world velocity is v_B + R^T W
+        air = AirData(-v_B, self.rho)
         res = solve_static(self.model, loads, system=sys, eps_start=self.eps, air=air,
                            flaps=ctrl)
         if keep:
@@ -319,7 +321,8 @@ def trim(model, speed, climb_angle=0.0, bank=0.0, controls=(), thrusters=None,
     ``climb_angle``, ``bank`` [rad]; ``controls`` flap names to solve for
     (others held at 0); ``thrusters`` thruster names to solve for (default
     all of ``model.body``'s); ``wind`` (3,) [m/s, world] steady wind (the
-    airspeed is relative to the air); ``sideslip``: solve for it (default:
+    airspeed, climb angle and turn are relative to the air; the flight
+    state's velocity is relative to the world, airspeed plus wind); ``sideslip``: solve for it (default:
     in a turn, bank != 0; else zero).  Raises ValueError for unknown names,
     SolverError when the structure does not converge; an outer failure is
     returned with ``converged`` False and the residual."""
@@ -374,7 +377,8 @@ def trim(model, speed, climb_angle=0.0, bank=0.0, controls=(), thrusters=None,
     res = info["res"]
     u = 1.0 if _world(model) == "ENU" else -1.0
     quat = quat_from_euler(bank, -u * info["theta"], 0.0)
-    flight = FlightState(np.zeros(3), quat, info["v_B"], info["w_B"], info["a_B"], np.zeros(3))
+    v_world = info["v_B"] + info["R"].T @ P.wind_w
+    flight = FlightState(np.zeros(3), quat, v_world, info["w_B"], info["a_B"], np.zeros(3))
     gn = float(np.linalg.norm(model.gravity))
     return TrimResult(
         speed=float(speed), climb_angle=float(climb_angle), bank=float(bank),

@@ -287,6 +287,10 @@ class Transient(StepperInputs):
         loads = self.loads
         if self.body_motion is not loads.body_motion:
             loads = dataclasses.replace(loads, body_motion=self.body_motion)
+        if self.aero is not None and np.any(self._wind) and "air" not in kw:
+            # a steady wind adds to the freestream (step_inputs.py, prescribed motion)
+            kw["air"] = dataclasses.replace(self.aero.air, velocity=tuple(
+                np.asarray(self.aero.air.velocity) + self._wind))
         res = solve_static(self.model, loads, t=self.t, eps_start=self.q.reshape(-1, 4),
                            system=self.sys, **kw)
         self._set_state(res.eps, np.zeros(self.sys.ns), res.lam)

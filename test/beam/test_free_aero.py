@@ -120,3 +120,134 @@ def test_shared_flap_is_one_linear_input():
     np.testing.assert_allclose(bh["B_delta"][:, nh.index("aileron")],
                                col["aileron_right"] - col["aileron_left"], rtol=0,
                                atol=1e-12 * np.abs(bs["B_delta"]).max())
+
+
+# ---------------------------------------------------------------- free flight
+
+FREE = CONFIG / "hale_aircraft_free.yaml"
+
+
+def trimmed_sim(wind=None):
+    from strainbeam_ros.aero.trim import trim
+    from strainbeam_ros.beam.transient import Transient
+    m = load_model(FREE)
+    r = trim(m, 25.0, controls=["elevator"], wind=wind)
+    sim = Transient(m)
+    if wind is not None:
+        sim.set_inputs(wind=wind)
+    return m, r, r.apply(sim)
+
+
+def test_trimmed_aircraft_flies_straight_and_level():
+    """The trim (a static solution balanced through the root wrenches) is
+    an equilibrium of the free-flight dynamics (the monolithic step with
+    the strips seeing the body state): the consistent accelerations at the
+    start vanish (1e-8 m/s^2; the trim's balances close to 1e-12 of the
+    weight) and after 1 s at dt 5 ms the body velocity and attitude are
+    unchanged (1e-8) while B moved 25 m along the flight path."""
+    m, r, sim = trimmed_sim()
+    f0 = sim.flight
+    assert np.abs(f0.acceleration).max() < 1e-8 and np.abs(f0.angular_acceleration).max() < 1e-8
+    for _ in range(200):
+        sim.step(0.005)
+    f = sim.flight
+    np.testing.assert_allclose(f.velocity, f0.velocity, atol=1e-8)
+    np.testing.assert_allclose(f.angular_velocity, 0.0, atol=1e-8)
+    np.testing.assert_allclose(f.quaternion, f0.quaternion, atol=1e-8)
+    np.testing.assert_allclose(f.position, [25.0, 0.0, 0.0], atol=1e-7)
+
+
+def test_steady_wind_is_galilean():
+    """A steady wind W moves the air: the aircraft trimmed in it has the
+    same attitude, controls and shape, its world velocity shifted by W
+    (the strips see wind minus body velocity, docs/theory/flight-dynamics.md
+    Sec. 3), and the free step keeps it in equilibrium; in prescribed
+    motion the wind adds to the freestream (the static solution of
+    freestream V + W equals that of V with wind W)."""
+    W = np.array([3.0, -2.0, 0.5])
+    m, r0, _ = trimmed_sim()
+    m, r, sim = trimmed_sim(W)
+    assert r.pitch == pytest.approx(r0.pitch, abs=1e-12)
+    assert r.controls["elevator"] == pytest.approx(r0.controls["elevator"], abs=1e-12)
+    R = r.flight.rotation
+    np.testing.assert_allclose(r.flight.velocity, r0.flight.velocity + R.T @ W, atol=1e-12)
+    f0 = sim.flight
+    assert np.abs(f0.acceleration).max() < 1e-8 and np.abs(f0.angular_acceleration).max() < 1e-8
+    for _ in range(20):
+        sim.step(0.005)
+    np.testing.assert_allclose(sim.flight.velocity, f0.velocity, atol=1e-8)
+    # prescribed motion
+    from strainbeam_ros.aero.strips import AirData
+    from strainbeam_ros.beam.transient import Transient
+    pm = load_model(CONFIG / "hale_aircraft.yaml")
+    Wp = np.array([0.0, 0.0, 1.0])
+    s1 = Transient(pm)
+    s1.set_inputs(wind=Wp)
+    a = s1.solve_static()
+    s2 = Transient(pm)
+    s2.set_inputs(air=AirData(np.asarray(pm.aero.freestream) + Wp, pm.aero.air_density))
+    b = s2.solve_static()
+    np.testing.assert_allclose(a.eps, b.eps, rtol=0, atol=1e-12 * np.abs(b.eps).max())
+    with pytest.raises(ValueError, match="wind must be 3 finite numbers"):
+        s1.set_inputs(wind=[1.0, np.nan, 0.0])
+
+
+def test_world_gust_is_convected_past_the_aircraft():
+    """A 1-cosine gust fixed in the world (frozen in the air): in
+    prescribed motion it equals the load-file gust convected at the
+    freestream (aero/gust.py OneMinusCosine with start x0 / V, the closed
+    form x = V (t - t_i) of docs/theory/gusts.md) to round-off, velocity and
+    rate; in free flight the wing (x = 0) meets it 10 m / 25 m/s = 0.4 s
+    before the tail (x = -10 m)."""
+    from strainbeam_ros.aero.gust import OneMinusCosine, WorldOneMinusCosine
+    from strainbeam_ros.beam.transient import Transient
+    pm = load_model(CONFIG / "hale_aircraft.yaml")
+    x0, L, w0 = 5.0, 8.0, 1.5
+    a = Transient(pm).set_inputs(gust=WorldOneMinusCosine(L, w0, origin=(x0, 0, 0)))
+    from strainbeam_ros.beam.loads import LoadSet
+    b = Transient(pm).set_inputs(loads=LoadSet(gusts=[OneMinusCosine(L, w0, start=x0 / 25.0)]))
+    a.step(1e-4)
+    b.step(1e-4)
+    H = a.H
+    for t in np.linspace(0.0, 1.2, 49):
+        (va, ra), (vb, rb) = a._gust(t, H), b._gust(t, H)
+        np.testing.assert_allclose(va, vb, rtol=0, atol=1e-13)
+        np.testing.assert_allclose(ra, rb, rtol=0, atol=1e-12)
+    m, r, sim = trimmed_sim()
+    sim.set_inputs(gust=WorldOneMinusCosine(10.0, 1.0, origin=(5.0, 0, 0)))
+    sim.step(0.005)
+    aero = sim.aero
+    wing = np.isin(aero.nodes, m.member_nodes("wing_right"))
+    tail = np.isin(aero.nodes, m.member_nodes("tail_right"))
+    # wing root at s = 25 t - 5: the gust peak (s = 5) at t = 0.4 s; the tail then at s = -5
+    vg, _ = sim._gust(0.4, sim.H)
+    R = sim.flight.rotation
+    vw = vg @ R.T                                  # back to the world
+    assert abs(vw[wing][0, 2] - 1.0) < 1e-3        # root strip at the peak (attitude ~0.012)
+    assert np.all(vw[tail] == 0.0)
+    vg, _ = sim._gust(0.8, sim.H)
+    assert abs((vg @ R.T)[tail][0, 2] - 1.0) < 1e-2 and np.all((vg @ R.T)[wing] == 0.0)
+
+
+def test_symmetric_aircraft_stays_symmetric_in_a_symmetric_gust():
+    """The mirror-symmetric aircraft (x-z plane) flying into a vertical
+    1-cosine gust: the lateral motion (side velocity, roll and yaw rates,
+    the quaternion's x and z parts) stays zero to round-off (1e-12 of the
+    longitudinal response) and the tips stay mirror images, while the gust
+    moves the aircraft (heave and pitch rates of order 0.1)."""
+    from strainbeam_ros.aero.gust import WorldOneMinusCosine
+    m, r, sim = trimmed_sim()
+    sim.set_inputs(gust=WorldOneMinusCosine(10.0, 1.0, origin=(5.0, 0, 0)))
+    lat, lon = 0.0, 0.0
+    for _ in range(160):
+        sim.step(0.005)
+        f = sim.flight
+        lat = max(lat, abs(f.velocity[1]), abs(f.angular_velocity[0]),
+                  abs(f.angular_velocity[2]), abs(f.quaternion[1]), abs(f.quaternion[3]))
+        lon = max(lon, abs(f.velocity[2] - r.flight.velocity[2]), abs(f.angular_velocity[1]))
+    assert lon > 0.01
+    assert lat < 1e-12 * max(lon, 1.0)
+    H = sim.H
+    pr = H[m.stations["right_tip"].node, 0]
+    pl = H[m.stations["left_tip"].node, 0]
+    np.testing.assert_allclose(pl, pr * [1, -1, 1], rtol=0, atol=1e-12 * np.abs(pr).max())

@@ -100,4 +100,40 @@ def cmd_trim(args, out) -> int:
     return 0 if res.converged else 3
 
 
-__all__ = ["add_parsers", "add_trim_arguments", "run_trim", "cmd_trim", "np"]
+def cmd_modes_trim(args, out) -> int:
+    """``strainbeam modes MODEL --trim --speed V ...``: flight and elastic
+    modes of the free aircraft about its wings-level trim
+    (aero/flight_modes.py)."""
+    if args.speed is None:
+        raise UsageError("modes --trim needs --speed V")
+    if args.loads:
+        raise UsageError("modes --trim takes no --loads (the trim is the state)")
+    from ..aero.flight_modes import flight_modes
+    model, res = run_trim(args)
+    if model.free_flight is None:
+        raise UsageError(f"{args.model}: modes --trim needs a model with a 'free_flight' block")
+    if not res.converged:
+        from ..errors import SolverError
+        raise SolverError(f"trim did not converge (relative residual "
+                          f"{res.residual['relative']:.3g})")
+    try:
+        fm = flight_modes(model, res, count=args.count)
+    except ValueError as exc:
+        raise UsageError(f"{args.model}: {exc}")
+    doc = {"about": "trim", "trim": trim_json(model, res), **fm.to_dict(args.count)}
+    if args.json:
+        out.write(dump_json(doc) + "\n")
+        return 0
+    rows = [[m["name"], f"{m['eigenvalue'][0]:.5g}", f"{m['eigenvalue'][1]:.5g}",
+             f"{m['frequency_hz']:.5g}", f"{m['damping_ratio']:.4g}"] for m in fm.flight_modes]
+    lines = [f"flight modes about the trim at {res.speed:g} m/s (alpha {res.alpha:.5g} rad)",
+             table(["mode", "re [1/s]", "im [rad/s]", "frequency [Hz]", "damping ratio"], rows),
+             "", "elastic modes:",
+             table(["mode", "frequency [Hz]", "damping ratio"],
+                   [[str(i + 1), f"{f:.6g}", f"{z:.4g}"]
+                    for i, (f, z) in enumerate(zip(fm.frequencies_hz, fm.elastic_damping))])]
+    out.write("\n".join(lines) + "\n")
+    return 0
+
+
+__all__ = ["add_parsers", "add_trim_arguments", "run_trim", "cmd_trim", "cmd_modes_trim"]

@@ -38,6 +38,11 @@ def add_parsers(sub) -> dict:
     m.add_argument("--count", metavar="K", type=positive_int, default=6,
                    help="number of modes (default 6)")
     m.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    # free aircraft about a trim: flight and elastic modes together (cli/flight.py)
+    from .flight import add_trim_arguments
+    m.add_argument("--trim", action="store_true",
+                   help="free model: linearize about the trim at --speed (flight modes)")
+    add_trim_arguments(m, required_speed=False)
     return {"static": cmd_static, "modes": cmd_modes}
 
 
@@ -170,6 +175,9 @@ def _mass_report(model, eps, H, loads, dt):
 
 
 def cmd_modes(args, out) -> int:
+    if getattr(args, "trim", False):
+        from .flight import cmd_modes_trim
+        return cmd_modes_trim(args, out)
     model, loads = load_inputs(args)
     from ..beam.modal import solve_modes
 

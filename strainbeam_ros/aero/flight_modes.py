@@ -1,0 +1,221 @@
+"""Flight modes of the free flexible aircraft about a wings-level trim
+(docs/theory/flight-dynamics.md Secs. 5-6; issue 17).
+
+Linearization (Sec. 5): the free-flight residual of the stepper (Eq. 68
+stacked with the body's six Newton-Euler equations, beam/free_step.py, the
+strips seeing the body state, beam/step_inputs.py) is differentiated at
+the trim by central differences in the strains q, their rates v and the
+body velocities beta = [v_B, w_B], by forward differences (exact: the
+residual is affine in them) in the accelerations q'' and beta', and
+centrally in the attitude perturbation theta (zeta = zeta_0 exp(theta),
+a rotation vector in B).  With theta' = dw (wings-level trim: zeta_0
+constant) the state y = [dq, dv, dbeta, theta] obeys ``E y' = A y``, a
+generalized eigenproblem of size 2 n_s + 9.  Heading and position do not
+enter the forces (uniform air density): the yaw angle gives one zero
+eigenvalue, position none.
+
+Identification (Sec. 6): each eigenvector's kinetic energy splits into the
+rigid part (beta^H M_BB beta) and the elastic part (v^H M_FF v); modes with
+a rigid share above one half are flight modes.  Their rigid states as
+angles (u/V, w/V, v/V; rates divided by |lambda|; the attitude) say
+longitudinal or lateral; oscillatory longitudinal pairs are the phugoid
+(the largest speed share u/V) and the short period, the oscillatory
+lateral pair the Dutch roll, the real lateral roots the roll (the
+fastest) and the spiral (the slowest nonzero), the zero root the heading.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+#: relative central-difference step (of max(1, |x|) per state)
+FD_STEP = 1e-6
+#: eigenvalues below this [1/s] are the heading's neutral root
+ZERO_ROOT = 1e-6
+
+_LON = (0, 2, 4)       # u, w, q in beta
+_LAT = (1, 3, 5)       # v, p, r
+
+
+@dataclass
+class FlightModes:
+    """Result of :func:`flight_modes`: ``flight_modes`` list of dicts
+    {name, eigenvalue [re, im] [1/s], frequency_hz (|lambda| / 2 pi),
+    damping_ratio (-re / |lambda|), rigid_share, longitudinal_share};
+    ``frequencies_hz`` (the elastic oscillatory modes, ascending, |lambda|
+    / 2 pi) with their ``elastic_damping``; ``rigid_body_modes`` the
+    rigid-dominated eigenvalues (n, 2) [re, im]; ``eigenvalues`` all
+    finite ones; ``A``, ``E`` the linear model (state [dq, dv, dbeta,
+    theta]); ``trim`` the TrimResult."""
+
+    flight_modes: list
+    frequencies_hz: np.ndarray
+    elastic_damping: np.ndarray
+    rigid_body_modes: np.ndarray
+    eigenvalues: np.ndarray
+    A: np.ndarray = field(repr=False, default=None)
+    E: np.ndarray = field(repr=False, default=None)
+    trim: object = None
+
+    def to_dict(self, count=None) -> dict:
+        n = len(self.frequencies_hz) if count is None else int(count)
+        return {"frequencies_hz": self.frequencies_hz[:n].tolist(),
+                "elastic_damping_ratio": self.elastic_damping[:n].tolist(),
+                "rigid_body_modes": [{"eigenvalue": [float(l.real), float(l.imag)]}
+                                     for l in self.rigid_body_modes],
+                "flight_modes": [dict(m) for m in self.flight_modes]}
+
+
+def linearize_free(sim, h_scale=FD_STEP):
+    """(A, E, info) of the free aircraft at the current state of ``sim``
+    (a trimmed :class:`~strainbeam_ros.beam.transient.Transient` of a free
+    model, wings level: Sec. 5).  info: n_s, M_FF and M_BB blocks for the
+    energy split."""
+    from ..beam import free_step
+    from ..beam.free_flight import mass_blocks, quat_exp, quat_multiply
+    s = sim.state
+    fl = s.flight
+    q0, v0 = s.q.copy(), s.v.copy()
+    a0 = s.qdd.copy()
+    b0, bd0, z0 = fl.beta.copy(), fl.betad.copy(), fl.zeta.copy()
+    t = s.t
+    ns = sim.sys.ns
+
+    def R(q=q0, v=v0, a=a0, b=b0, bd=bd0, th=None):
+        z = z0 if th is None else quat_multiply(z0, quat_exp(th))
+        return free_step.residual(sim, q, v, a, b, bd, z, t)[1]
+
+    n = ns + 6
+    K = np.empty((n, ns))
+    C = np.empty((n, ns))
+    M = np.empty((n, ns))
+    Bb = np.empty((n, 6))
+    Mb = np.empty((n, 6))
+    Z = np.empty((n, 3))
+    r0 = R()
+    for j in range(ns):
+        h = h_scale * max(1.0, abs(q0[j]))
+        e = np.zeros(ns)
+        e[j] = h
+        K[:, j] = (R(q=q0 + e) - R(q=q0 - e)) / (2 * h)
+        hv = h_scale * max(1.0, abs(v0[j]))
+        e[j] = hv
+        C[:, j] = (R(v=v0 + e) - R(v=v0 - e)) / (2 * hv)
+        M[:, j] = (R(a=a0 + e) - r0) / hv
+    for k in range(6):
+        h = h_scale * max(1.0, abs(b0[k]))
+        e = np.zeros(6)
+        e[k] = h
+        Bb[:, k] = (R(b=b0 + e) - R(b=b0 - e)) / (2 * h)
+        Mb[:, k] = (R(bd=bd0 + e) - r0) / h
+    for k in range(3):
+        e = np.zeros(3)
+        e[k] = h_scale
+        Z[:, k] = (R(th=e) - R(th=-e)) / (2 * h_scale)
+    # back to the trim state (the residual set gravity and the body state)
+    free_step.residual(sim, q0, v0, a0, b0, bd0, z0, t)
+    N = 2 * ns + 9
+    A = np.zeros((N, N))
+    E = np.zeros((N, N))
+    iq, iv, ib, it = slice(0, ns), slice(ns, 2 * ns), slice(2 * ns, 2 * ns + 6), \
+        slice(2 * ns + 6, N)
+    E[iq, iq] = np.eye(ns)
+    A[iq, iv] = np.eye(ns)
+    rows = slice(ns, 2 * ns + 6)
+    E[rows, iv] = M
+    E[rows, ib] = Mb
+    A[rows, iq] = -K
+    A[rows, iv] = -C
+    A[rows, ib] = -Bb
+    A[rows, it] = -Z
+    E[it, it] = np.eye(3)
+    A[it, 2 * ns + 9 - 6:2 * ns + 6] = np.eye(3)       # theta' = w
+    st = sim.sys.kin.evaluate(q0.reshape(-1, 4), order=1)
+    M_FB, M_BB = mass_blocks(sim.sys, st, sim.model.body)
+    return A, E, dict(ns=ns, M_FF=sim.sys.M_FF(st), M_BB=M_BB, residual=r0)
+
+
+def flight_modes(model, trim_result, count=10) -> FlightModes:
+    """Flight and elastic modes of ``model`` (with ``free_flight``) about
+    ``trim_result`` (a wings-level :func:`~strainbeam_ros.aero.trim.trim`
+    result): module docstring.  ``count`` elastic frequencies reported."""
+    from ..beam.transient import Transient
+    if getattr(model, "free_flight", None) is None:
+        raise ValueError("flight modes need a model with a 'free_flight' block")
+    if trim_result.bank != 0.0:
+        raise ValueError("flight modes about a turn are not supported (wings-level trims)")
+    sim = Transient(model)
+    trim_result.apply(sim)
+    A, E, info = linearize_free(sim)
+    lam, vec = sla.eig(A, E)
+    ok = np.isfinite(lam) & (np.abs(lam) < 1e6)
+    lam, vec = lam[ok], vec[:, ok]
+    ns = info["ns"]
+    V = float(np.linalg.norm(trim_result.flight.velocity))
+    modes = []
+    rig = []
+    el_f, el_z = [], []
+    for i, l in enumerate(lam):
+        y = vec[:, i]
+        dv, db, th = y[ns:2 * ns], y[2 * ns:2 * ns + 6], y[2 * ns + 6:]
+        Tr = float(np.real(np.conj(db) @ info["M_BB"] @ db))
+        Te = float(np.real(np.conj(dv) @ info["M_FF"] @ dv))
+        al = abs(l)
+        if al < ZERO_ROOT:
+            share, lon = 1.0, 0.0 if np.abs(th[2]) > np.abs(th[1]) else 1.0
+        else:
+            share = Tr / max(Tr + Te, 1e-300)
+            ang = np.abs(np.concatenate([db[:3] / V, db[3:] / al, th]))
+            lon_part = ang[[0, 2, 4, 7]].sum()
+            lat_part = ang[[1, 3, 5, 6, 8]].sum()
+            lon = lon_part / max(lon_part + lat_part, 1e-300)
+        if share > 0.5:
+            if l.imag < -1e-12:
+                continue                     # one of each conjugate pair
+            rig.append(l)
+            uV = abs(db[0] / V) / max(np.abs(np.concatenate([db[:3] / V, db[3:] / max(al, 1e-12),
+                                                             th])).sum(), 1e-300)
+            modes.append(dict(eigenvalue=[float(l.real), float(l.imag)],
+                              frequency_hz=al / (2 * np.pi),
+                              damping_ratio=float(-l.real / al) if al > 0 else 0.0,
+                              rigid_share=share, longitudinal_share=float(lon),
+                              speed_share=float(uV), oscillatory=bool(l.imag > 1e-9)))
+        elif l.imag > 1e-9:
+            el_f.append(al / (2 * np.pi))
+            el_z.append(-l.real / al)
+    _name(modes)
+    order = np.argsort(el_f)
+    return FlightModes(modes, np.asarray(el_f)[order][:count], np.asarray(el_z)[order][:count],
+                       np.asarray(rig), lam, A, E, trim_result)
+
+
+def _name(modes):
+    """Names by the eigenvectors (module docstring)."""
+    lon_osc = [m for m in modes if m["longitudinal_share"] > 0.5 and m["oscillatory"]]
+    lat = [m for m in modes if m["longitudinal_share"] <= 0.5]
+    for m in modes:
+        m["name"] = "longitudinal" if m["longitudinal_share"] > 0.5 else "lateral"
+    if lon_osc:
+        ph = max(lon_osc, key=lambda m: m["speed_share"])
+        ph["name"] = "phugoid"
+        rest = [m for m in lon_osc if m is not ph]
+        if rest:
+            min(rest, key=lambda m: -m["frequency_hz"])["name"] = "short_period"
+    else:
+        # an overdamped short period: the two real longitudinal roots
+        pass
+    osc = [m for m in lat if m["oscillatory"]]
+    if osc:
+        max(osc, key=lambda m: m["rigid_share"])["name"] = "dutch_roll"
+    real = [m for m in lat if not m["oscillatory"] and m["frequency_hz"] * 2 * np.pi > ZERO_ROOT]
+    if real:
+        max(real, key=lambda m: abs(m["eigenvalue"][0]))["name"] = "roll"
+        if len(real) > 1:
+            min(real, key=lambda m: abs(m["eigenvalue"][0]))["name"] = "spiral"
+    for m in modes:
+        if m["frequency_hz"] * 2 * np.pi <= ZERO_ROOT:
+            m["name"] = "heading"
+    modes.sort(key=lambda m: m["frequency_hz"])

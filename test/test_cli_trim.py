@@ -69,3 +69,26 @@ def test_trim_refusals_are_one_line(args, frag):
 def test_trim_needs_aero():
     p = run("trim", ROOT / "config" / "paper_table1.yaml", "--speed", "25")
     assert p.returncode == 2 and "needs a model with an 'aero' block" in p.stderr, p.stderr
+
+
+def test_modes_trim_json(capsys):
+    """``modes --trim``: flight modes named, elastic frequencies apart; the
+    numbers are those of aero/flight_modes.py (tested against a rigid
+    aircraft in test/beam/test_trim_modes.py)."""
+    code = main(["modes", str(FREE), "--trim", "--speed", "25", "--controls", "elevator",
+                 "--count", "3", "--json"])
+    text, err = capsys.readouterr()
+    assert code == 0, err
+    d = json.loads(text)
+    names = {m["name"] for m in d["flight_modes"]}
+    assert {"phugoid", "short_period", "dutch_roll", "roll", "spiral"} <= names
+    for m in d["flight_modes"]:
+        assert set(m) >= {"name", "eigenvalue", "frequency_hz", "damping_ratio"}
+        assert len(m["eigenvalue"]) == 2
+    assert len(d["frequencies_hz"]) == 3 and d["frequencies_hz"][0] > 0.5
+    assert d["rigid_body_modes"] and d["trim"]["controls"]["elevator"] > 0
+
+
+def test_modes_trim_needs_speed():
+    p = run("modes", FREE, "--trim")
+    assert p.returncode == 2 and "needs --speed" in p.stderr, p.stderr

@@ -150,7 +150,13 @@ def flight_modes(model, trim_result, count=10) -> FlightModes:
     sim = Transient(model)
     trim_result.apply(sim)
     A, E, info = linearize_free(sim)
-    lam, vec = sla.eig(A, E)
+    # the standard problem E^-1 A: LAPACK's geev balances it (ggev of the
+    # pencil does not), which the small rigid roots of a stiff structure
+    # need (their absolute error is eps |A|, |A| ~ the axial stiffness)
+    try:
+        lam, vec = sla.eig(np.linalg.solve(E, A))
+    except np.linalg.LinAlgError:           # massless strains: the pencil
+        lam, vec = sla.eig(A, E)
     ok = np.isfinite(lam) & (np.abs(lam) < 1e6)
     lam, vec = lam[ok], vec[:, ok]
     ns = info["ns"]

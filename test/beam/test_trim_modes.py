@@ -1,0 +1,229 @@
+"""Flight modes of the free aircraft (strainbeam_ros/aero/flight_modes.py,
+docs/theory/flight-dynamics.md Secs. 5-6) against an independent rigid
+aircraft written here.
+
+Reference (independent of the solver's code): the six rigid-body
+Newton-Euler equations about B's origin (Etkin & Reid 1996 Ch. 4, body
+axes: m (v' + w x v + w' x c + w x (w x c)) = F, I_O w' + w x I_O w + m c x
+(v' + w x v) = M), the attitude as a small rotation vector (theta' = w
+about a wings-level trim), gravity rotated into B, the thrust, and the
+strip theory of docs/theory/aerodynamics.md Secs. 2 and 4 (quasi-steady:
+lift, drag, moment with the pitch-rate and apparent-mass terms) on strips
+lumped with the documented nodal weights (ds/4, ds/2, ds/4 per element).
+Mass properties of straight uniform members in closed form (line mass
+plus section inertia).  Trim by fsolve, linearization by central
+differences of the implicit equations F(x, x') = 0, eigenvalues of the
+9-state pencil.
+
+Comparison: the solver's stiff aircraft (every stiffness x 1e3: wing tip
+deflection ~2 mm) against the rigid reference, eigenvalue by eigenvalue
+(phugoid, short period, Dutch roll, roll, spiral), within 0.2 % of
+|lambda| (measured: below 0.09 %); the flexibility left moves them by
+O(1/stiffness), so the x 1e2 aircraft is checked to be ten times farther
+(5-20): the agreement is convergence to the rigid aircraft, not luck.
+"""
+
+import math
+import pathlib
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+from scipy.optimize import fsolve
+
+from strainbeam_ros.aero.flight_modes import flight_modes
+from strainbeam_ros.aero.trim import trim
+from strainbeam_ros.formats.model_file import load_model
+
+from test_trim import stiff
+
+CONFIG = pathlib.Path(__file__).resolve().parents[2] / "config"
+
+
+def skew(a):
+    return np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+
+
+def rot(th):
+    """Rotation matrix of the rotation vector th (Rodrigues)."""
+    a = np.linalg.norm(th)
+    if a < 1e-300:
+        return np.eye(3) + skew(th)
+    K = skew(th / a)
+    return np.eye(3) + math.sin(a) * K + (1 - math.cos(a)) * K @ K
+
+
+class RigidAircraft:
+    """The rigid aircraft of a model file's numbers (module docstring)."""
+
+    def __init__(self, model):
+        self.rho = model.aero.air_density
+        strips = []
+        m = 0.0
+        S1 = np.zeros(3)
+        IO = np.zeros((3, 3))
+        for mem in model.members:
+            W = np.asarray(mem.root_axes, float)
+            p0 = np.asarray(mem.root_position, float)
+            sec = mem.sections[0]
+            L = float(np.sum(mem.element_lengths))
+            mu = sec.mass_per_length
+            ex = W[0]
+            # closed-form line mass and section inertia
+            m += mu * L
+            S1 += mu * (L * p0 + 0.5 * L * L * ex)
+            RR = L * np.outer(p0, p0) + 0.5 * L * L * (np.outer(p0, ex) + np.outer(ex, p0)) \
+                + L ** 3 / 3 * np.outer(ex, ex)
+            IO += mu * (np.trace(RR) * np.eye(3) - RR) + L * W.T @ np.asarray(sec.inertia) @ W
+        self.members = {mem.name: mem for mem in model.members}
+        for s in model.aero.surfaces:
+            mem = self.members[s.member]
+            W = np.asarray(mem.root_axes, float)
+            sg = 1.0 if W[2, 2] >= 0 else -1.0
+            c = mem.sections[0].chord
+            a = 2 * mem.sections[0].reference_axis - 1
+            ds = np.asarray(mem.element_lengths, float)
+            # nodes: ends and middle of every element, weights ds/4, ds/2, ds/4
+            s_nodes = np.concatenate([[0.0], np.repeat(np.cumsum(ds), 2)])
+            s_nodes[1::2] = np.cumsum(ds) - 0.5 * ds
+            w = np.zeros(len(s_nodes))
+            for e, d in enumerate(ds):
+                w[2 * e] += d / 4
+                w[2 * e + 1] += d / 2
+                w[2 * e + 2] += d / 4
+            fl = s.flaps[0] if s.flaps else None
+            for sn, wn in zip(s_nodes, w):
+                inside = fl is not None and fl.s_range[0] - 1e-9 <= sn <= fl.s_range[1] + 1e-9
+                strips.append(dict(r=np.asarray(mem.root_position, float) + sn * W[0],
+                                   ax=sg * W[0], ay=W[1], az=sg * W[2], w=wn, b=c / 2, a=a,
+                                   cla=s.lift_slope, a0=-s.cl0 / s.lift_slope, cd0=s.cd0,
+                                   cm0=s.cm0,
+                                   flap=(fl.name, fl.sign * fl.cl_delta, fl.sign * fl.cm_delta)
+                                   if inside else None))
+        body = model.body
+        c_b = np.asarray(body.cg, float)
+        m += body.mass
+        S1 += body.mass * c_b
+        IO += np.asarray(body.inertia) + body.mass * (c_b @ c_b * np.eye(3) - np.outer(c_b, c_b))
+        self.m, self.S1, self.IO = m, S1, IO
+        self.strips = strips
+        self.thrusters = body.thrusters
+        self.g_w = np.asarray(model.gravity, float)
+
+    def loads(self, v, w, vd, wd, delta):
+        """Air force and moment about B's origin (3,), (3,) [N, N m, B]."""
+        F = np.zeros(3)
+        M = np.zeros(3)
+        rho = self.rho
+        for s in self.strips:
+            r, ax, ay, az, b, a = s["r"], s["ax"], s["ay"], s["az"], s["b"], s["a"]
+            vr = -(v + np.cross(w, r))
+            UT, UP = -vr @ ay, vr @ az
+            V = math.hypot(UT, UP)
+            al = math.atan2(UP, UT)
+            om, omd = w @ ax, wd @ ax
+            ap = vd + np.cross(w, v) + np.cross(wd, r) + np.cross(w, np.cross(w, r))
+            wdm = -(ap @ az) + UT * om - a * b * omd
+            q = 0.5 * rho * V * V
+            cld = cmd = 0.0
+            if s["flap"] is not None:
+                d = delta.get(s["flap"][0], 0.0)
+                cld, cmd = s["flap"][1] * d, s["flap"][2] * d
+            c = 2 * b
+            Gam = V * (al - s["a0"]) + b * (0.5 - a) * om
+            L = rho * b * s["cla"] * V * Gam + q * c * cld
+            D = q * c * s["cd0"]
+            Nnc = math.pi * rho * b * b * wdm
+            Mm = (q * c * c * (s["cm0"] + cmd) + b * (0.5 + a) * (L * math.cos(al)
+                                                                 + D * math.sin(al))
+                  + a * b * Nnc - math.pi * rho * b ** 3 * (0.5 * UT * om + 0.125 * b * omd))
+            fy = s["w"] * (math.sin(al) * L - math.cos(al) * D)
+            fz = s["w"] * (math.cos(al) * L + math.sin(al) * D + Nnc)
+            f = fy * ay + fz * az
+            F += f
+            M += np.cross(r, f) + s["w"] * Mm * ax
+        return F, M
+
+    def residual(self, x, xd, R0, delta, thrust):
+        """Newton-Euler (6) and attitude kinematics (3) of x = [v, w, theta]."""
+        v, w, th = x[:3], x[3:6], x[6:]
+        vd, wd, thd = xd[:3], xd[3:6], xd[6:]
+        g_B = (R0 @ rot(th)).T @ self.g_w
+        Fa, Ma = self.loads(v, w, vd, wd, delta)
+        m, S1, IO = self.m, self.S1, self.IO
+        T = np.zeros(3)
+        MT = np.zeros(3)
+        for t in self.thrusters:
+            f = thrust.get(t.name, 0.0) * np.asarray(t.direction)
+            T += f
+            MT += np.cross(t.position, f)
+        a0 = vd + np.cross(w, v)
+        rF = m * a0 + np.cross(wd, S1) + np.cross(w, np.cross(w, S1)) - Fa - m * g_B - T
+        rM = IO @ wd + np.cross(w, IO @ w) + np.cross(S1, a0) - Ma - np.cross(S1, g_B) - MT
+        return np.concatenate([rF, rM, thd - w])
+
+    def trim_and_modes(self, V):
+        """Level trim (alpha, elevator, thrust) and the 9 eigenvalues."""
+        def x_of(alpha):
+            return np.array([V * math.cos(alpha), 0, -V * math.sin(alpha), 0, 0, 0, 0, 0, 0])
+
+        def R0_of(alpha):
+            return rot(np.array([0.0, -alpha, 0.0]))        # nose up by alpha (FLU)
+
+        def bal(p):
+            al, de, T = p
+            r = self.residual(x_of(al), np.zeros(9), R0_of(al), {"elevator": de}, {"prop": T})
+            return [r[0], r[2], r[4]]
+
+        al, de, T = fsolve(bal, [0.02, 0.1, 5.0], xtol=1e-13)
+        x0, R0 = x_of(al), R0_of(al)
+        d, th = {"elevator": de}, {"prop": T}
+        A = np.zeros((9, 9))
+        E = np.zeros((9, 9))
+        h = 1e-6
+        for k in range(9):
+            e = np.zeros(9)
+            e[k] = h
+            A[:, k] = -(self.residual(x0 + e, np.zeros(9), R0, d, th)
+                        - self.residual(x0 - e, np.zeros(9), R0, d, th)) / (2 * h)
+            E[:, k] = (self.residual(x0, e, R0, d, th)
+                       - self.residual(x0, -e, R0, d, th)) / (2 * h)
+        return (al, de, T), sla.eig(A, E)[0]
+
+
+def _by_name(fm):
+    return {m["name"]: complex(*m["eigenvalue"]) for m in fm.flight_modes}
+
+
+def _match(ref, lam):
+    """The reference eigenvalue closest to lam."""
+    return ref[np.argmin(np.abs(ref - lam))]
+
+
+def test_stiff_aircraft_flight_modes_match_the_rigid_aircraft():
+    ref_cache = {}
+    errs = {}
+    for factor in (1e2, 1e3):
+        m = stiff(None, factor, whole_elevator=False)
+        r = trim(m, 25.0, controls=["elevator"])
+        if not ref_cache:
+            ref_cache["trim"], ref_cache["eig"] = RigidAircraft(m).trim_and_modes(25.0)
+        fm = flight_modes(m, r)
+        named = _by_name(fm)
+        for name in ("phugoid", "short_period", "dutch_roll", "roll", "spiral"):
+            assert name in named, (name, fm.flight_modes)
+        errs[factor] = {n: abs(named[n] - _match(ref_cache["eig"], named[n])) / abs(named[n])
+                        for n in ("phugoid", "short_period", "dutch_roll", "roll", "spiral")}
+    al, de, T = ref_cache["trim"]
+    # the same trim (at x 1e3 the flexibility left moves alpha by 6e-4 and the small
+    # elevator by 1.4 % of themselves; test_trim.py checks the 1/stiffness convergence)
+    assert r.alpha == pytest.approx(al, rel=2e-3)
+    assert r.controls["elevator"] == pytest.approx(de, rel=3e-2)
+    for n in errs[1e3]:
+        assert errs[1e3][n] < 2e-3, (n, errs)
+        # convergence to the rigid aircraft as 1/stiffness
+        assert 5.0 < errs[1e2][n] / errs[1e3][n] < 20.0, (n, errs)
+    # the heading is neutral (uniform air: no force depends on it)
+    assert abs(named["heading"]) < 1e-8
+    # the reference's own spiral is unstable here, as the solver's
+    assert named["spiral"].real > 0

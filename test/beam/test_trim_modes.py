@@ -227,3 +227,27 @@ def test_stiff_aircraft_flight_modes_match_the_rigid_aircraft():
     assert abs(named["heading"]) < 1e-8
     # the reference's own spiral is unstable here, as the solver's
     assert named["spiral"].real > 0
+
+
+def test_phugoid_destabilizes_as_the_wing_gets_more_flexible():
+    """Patil, Hodges & Cesnik (2001), J. Aircraft 38(1), 88-94 (Sec. on
+    flight dynamics of the HALE aircraft) and Tantaroudas et al. (2026):
+    as the wing gets more flexible and its trimmed shape bends up, the
+    phugoid's damping falls until the mode is unstable.  The HALE aircraft
+    with every stiffness x 10, x 1 and x 0.6 (trimmed tip rise 0.14, 2.0,
+    4.5 m): the phugoid damping ratio falls monotonically, from a stable
+    mode (x 10) to an unstable one (x 0.6); its frequency stays near
+    0.2 rad/s (a slow mode in all three, named by its eigenvector)."""
+    zeta, tips = [], []
+    for factor in (10.0, 1.0, 0.6):
+        m = stiff(None, factor, whole_elevator=False)
+        r = trim(m, 25.0, controls=["elevator"])
+        tips.append(r.H[m.stations["right_tip"].node, 0][2])
+        fm = flight_modes(m, r)
+        ph = [x for x in fm.flight_modes if x["name"] == "phugoid"]
+        assert len(ph) == 1, fm.flight_modes
+        zeta.append(ph[0]["damping_ratio"])
+        assert 0.15 < ph[0]["eigenvalue"][1] < 0.3
+    assert tips[0] < tips[1] < tips[2]
+    assert zeta[0] > zeta[1] > zeta[2]
+    assert zeta[0] > 0.05 and zeta[2] < 0.0

@@ -51,6 +51,8 @@ imports the aerodynamics package (strainbeam_ros/aero/__init__.py).
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import numpy as np
 
 from .body_motion import BodyMotion
@@ -89,7 +91,8 @@ def as_gust_field(gust):
 class StepperInputs:
     """The input half of :class:`~strainbeam_ros.beam.transient.Transient`
     (a mixin: it uses ``self.sys``, ``self.aero``, ``self.t``, ``self.q``,
-    ``self.v``, ``self.mu``).  See the module docstring."""
+    ``self.v``, ``self.mu``; :meth:`holding` clears ``self._balance_cache``).
+    See the module docstring."""
 
     def _init_inputs(self, loads, gust):
         self._pending = {}
@@ -137,6 +140,24 @@ class StepperInputs:
         """Names of the inputs given to :meth:`set_inputs` and not yet
         applied (they take effect at the next step)."""
         return tuple(k for k in _NAMES if k in self._pending)
+
+    @contextmanager
+    def holding(self, *, body_motion=KEEP):
+        """Inputs in effect at once for a ``with`` block only, for
+        evaluations at the current state under other inputs (the added mass
+        of beam/coupling.py); the homes get their values back on leaving,
+        pending inputs stay pending.  body_motion: as in :meth:`set_inputs`
+        (B components, read at the simulated time)."""
+        new = {} if body_motion is KEEP else {"body_motion": body_motion}
+        self._check_inputs(new)
+        saved = self._body_motion
+        self._apply(new)
+        try:
+            yield self
+        finally:
+            self._body_motion = saved
+            # a balance() evaluation under the held motion is not the state's
+            self._balance_cache = None
 
     def _check_inputs(self, new):
         aero = self.aero
@@ -217,32 +238,16 @@ class StepperInputs:
         """The load set the step uses (set with :meth:`set_inputs`)."""
         return self._loads
 
-    @loads.setter
-    def loads(self, value):
-        # node-port: remove when node uses set_inputs (immediate, not at the
-        # next step: the node swaps the load set around solve_static)
-        self._apply({"loads": value})
-
     @property
     def body_motion(self):
         """The prescribed body-frame motion the step uses (BodyMotion or
         None), read at the simulated time."""
         return self._body_motion
 
-    @body_motion.setter
-    def body_motion(self, value):
-        # node-port: remove when node uses set_inputs
-        self._apply({"body_motion": value})
-
     @property
     def gust(self):
         """The gust field the step uses instead of the load set's (or None)."""
         return self._gust_field
-
-    @gust.setter
-    def gust(self, value):
-        # node-port: remove when node uses set_inputs
-        self._gust_field = as_gust_field(value)
 
     def set_body_motion(self, angular_velocity, angular_acceleration=(0.0, 0.0, 0.0),
                         linear_acceleration=(0.0, 0.0, 0.0), specific_force=False):

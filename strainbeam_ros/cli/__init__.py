@@ -1,20 +1,24 @@
 """The ``strainbeam`` command line (also ``python -m strainbeam_ros``).
 
 One module per group of subcommands (``static.py``: static, modes;
-``transient.py``; ``aero.py``: flutter, linearize); ``_common.py`` holds the
+``transient.py``; ``aero.py``: flutter, linearize; ``campaign.py``: campaign,
+envelope); ``_common.py`` holds the
 parser, argument types and output helpers they share.
 
 Subcommands::
 
     strainbeam static    MODEL [--loads LOADS] [--method newton|fixed_point] [--json]
     strainbeam modes     MODEL [--loads LOADS] [--count K] [--json]
-    strainbeam transient MODEL --loads LOADS --duration T --dt DT
+    strainbeam transient MODEL [--loads LOADS] --duration T --dt DT [--start rest|static]
                          [--rho-inf R] [--csv OUT] [--every N] [--quiet]
     strainbeam flutter   MODEL [--loads LOADS] --speeds V0:V1:dV [--json]
     strainbeam linearize MODEL [--loads LOADS] [--speed V] [--inputs ...] [--outputs ...]
                          --out ss.npz|ss.mat
     strainbeam trim      MODEL --speed V [--climb-angle G] [--bank B] [--controls A,B]
                          [--thrusters T,...] [--json] [--out STATE]
+    strainbeam campaign  CAMPAIGN --out DIR [--scheduler ADDR | --workers N | --serial]
+                         [--resume] [--keep-going]      (docs/campaigns.md)
+    strainbeam envelope  DIR [--station S] [--pairs My:Mx,...]
 
 All positions and axes are in the model's body frame B [m]; strains are per
 element ``[eps_x, k_x, k_y, k_z]`` [-, 1/m, 1/m, 1/m].  A load file's ``body_motion``
@@ -39,7 +43,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import ModelError, SolverError
-from . import aero, flight, static, transient
+from . import aero, campaign, flight, static, transient
 from ._common import (EXIT_INPUT, EXIT_INTERNAL, EXIT_SOLVER, PROG, Parser, Progress,
                       UsageError)
 
@@ -56,7 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "docs/file-formats.md.")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
-    for group in (static, transient, aero, flight):
+    for group in (static, transient, aero, campaign, flight):
         _COMMANDS.update(group.add_parsers(sub))
     return p
 

@@ -38,7 +38,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from . import messages as ros_msgs
 from .load_schedule import (Channel, PlayerError, Schedule, channels,  # noqa: F401
                             loadset_from_args, loadset_from_file, schedule_from_args)
-from .player import play, player_clock, spin_timer, wait_for_clock, wait_for_subscribers
+from .player import play, run_notes, spin_timer, start_clock, wait_for_subscribers
 
 
 def build_parser():
@@ -178,10 +178,7 @@ class LoadPlayer(Node):
         why = missing_targets(self, list(self.pubs))
         if why:
             raise PlayerError(why)
-        clock = player_clock(self, self.use_sim_time)
-        if self.use_sim_time:
-            wait_for_clock(self, ex, clock, self.wait, stop)
-        start = clock.now().nanoseconds
+        clock, start = start_clock(self, ex, stop)
 
         def tick():
             if self.done:
@@ -198,9 +195,7 @@ class LoadPlayer(Node):
             p.wait_for_all_acked(rclpy.duration.Duration(seconds=2.0))
         return (f"{self.sent} messages on "
                 f"{', '.join(self.resolve_topic_name(t) for t in self.pubs)} over "
-                f"{self.t:.2f} s; zero wrenches sent"
-                + (" (interrupted)" if stop() else "")
-                + (" (clock stalled)" if self.stalled else ""))
+                f"{self.t:.2f} s; zero wrenches sent" + run_notes(self, stop))
 
 
 def main(argv=None) -> int:

@@ -290,3 +290,131 @@ def test_singular_rigid_body_inertia_is_refused():
     with pytest.raises(ModelError) as exc:
         Transient(model)
     assert exc.value.key == "body"
+
+
+def test_free_free_axial_and_torsion_frequencies():
+    """The same free-free beam of length 2L in extension and twist: the
+    wave equation's omega_n = n pi / (2L) sqrt(EA/m), sqrt(GJ/I_xx)
+    (the free-free rod and shaft, e.g. Blevins, Formulas for Natural
+    Frequency and Mode Shape, Ch. 8), the
+    first of each, picked by the strain energy of the mode shape;
+    O(ds^2): error ratio > 3.5 per halving and < 5e-4 at 20 elements."""
+    m, L, EA, GJ, Ixx = 0.5, 1.0, 4560.0, 8.1e-3, 2e-6
+    sec = section(m=m, EA=EA, GJ=GJ, EIy=2.0, EIz=200.0, rot=(Ixx, 1e-6, 1e-6))
+    ref = {0: np.pi / (2 * L) * np.sqrt(EA / m), 1: np.pi / (2 * L) * np.sqrt(GJ / Ixx)}
+    k = np.array([EA, GJ, 2.0, 200.0])
+    errs = []
+    for n in (5, 10, 20):
+        res = solve_modes(free_model(n=n, sec=sec, L=L), count=10)
+        E = (res.strain_shapes ** 2 * k).sum(axis=1)
+        dom = E.argmax(axis=1)
+        errs.append([abs(res.omega[dom == j][0] / ref[j] - 1) for j in (0, 1)])
+    errs = np.array(errs)
+    assert np.all(errs[-1] < 5e-4)
+    assert np.all(errs[:-1] / errs[1:] > 3.5)
+
+
+def test_energy_with_world_gravity():
+    """A tumbling flexible body falling under a world gravity (tilted start,
+    gravity with a horizontal part): kinetic + strain + world gravity
+    potential (docs/theory/free-flight.md Sec. 6) is conserved at rho_inf
+    = 1 while ~120 J pass from potential to kinetic in 1 s; second order
+    (measured ratio 3.8 per halving, > 3 asserted; error < 1e-3 J at 5 ms)."""
+    model = free_model(n=2, sec=section(EA=300.0, GJ=20.0, EIy=20.0, EIz=40.0),
+                       body=dict(mass=1.0, cg=[0.1, 0.0, 0.05],
+                                 inertia=dict(xx=0.1, yy=0.2, zz=0.25, xy=0.01)),
+                       gravity=[0, 1.0, -9.81],
+                       free=dict(initial=dict(angular_velocity=[0.3, 0.2, 2.0],
+                                              velocity=[0.5, 0.0, 0.1],
+                                              attitude=dict(roll=0.4))))
+    errs = []
+    for dt in (0.01, 0.005):
+        eps = model.eps0.copy()
+        eps[:, 2] = 0.05
+        sim = Transient(model, rho_inf=1.0, eps=eps, tol=1e-11)
+        E0 = sim.energy()["total"]
+        err = 0.0
+        for _ in range(int(round(1.0 / dt))):
+            sim.step(dt)
+            err = max(err, abs(sim.energy()["total"] - E0))
+        assert sim.energy()["kinetic"] > 100.0
+        errs.append(err)
+    assert errs[1] < 1e-3 and errs[0] / errs[1] > 3.0
+
+
+def test_attitude_helpers_against_scipy():
+    """wxyz helpers (views of beam/quaternion.py) against
+    scipy.spatial.transform.Rotation: Z-Y-X Euler angles, rotation vector,
+    Hamilton product (round-off)."""
+    from scipy.spatial.transform import Rotation
+    from strainbeam_ros.beam.free_flight import quat_exp, quat_multiply
+    z = quat_from_euler(0.3, -0.2, 0.7)
+    assert np.allclose(quat_to_matrix(z),
+                       Rotation.from_euler("ZYX", [0.7, -0.2, 0.3]).as_matrix(), atol=1e-14)
+    th = np.array([0.3, -0.5, 0.9])
+    assert np.allclose(quat_to_matrix(quat_exp(th)), Rotation.from_rotvec(th).as_matrix(),
+                       atol=1e-14)
+    a, b = quat_exp([0.1, 0.2, 0.3]), quat_exp([-0.4, 0.1, 0.2])
+    assert np.allclose(quat_to_matrix(quat_multiply(a, b)),
+                       quat_to_matrix(a) @ quat_to_matrix(b), atol=1e-14)
+
+
+def test_body_mass_block_against_mass_properties():
+    """M_BB of the body equations (Gamma^T M Gamma + the rigid part, Sec. 2)
+    against the independently derived rigid-body mass properties of
+    beam/mass_properties.py (spatial inertia about B's origin) plus the
+    rigid part's, at a deformed shape; and the rod's closed form for the
+    total mass and the pitch inertia (2 m L^3 / 3 + section inertia)."""
+    from strainbeam_ros.beam.free_flight import mass_blocks
+    from strainbeam_ros.beam.mass_properties import MassProperties, mass_properties
+    from strainbeam_ros.beam.system import BeamSystem
+    body = dict(mass=2.0, cg=[0.1, -0.05, 0.2], inertia=dict(xx=0.3, yy=0.4, zz=0.5, xz=0.02))
+    model = free_model(n=4, body=body)
+    sys_ = BeamSystem(model)
+    eps = model.eps0.copy()
+    eps[:, 2] = 0.1
+    eps[:, 1] = -0.05
+    st = sys_.kin.evaluate(eps, order=1)
+    M_FB, M_BB = mass_blocks(sys_, st, model.body)
+    tot = mass_properties(model, st.H, sys_)["total"]
+    rp = model.body
+    ref = tot.spatial_inertia() + MassProperties(rp.mass, rp.cg, rp.inertia).spatial_inertia()
+    assert np.allclose(M_BB, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    # undeformed: closed form of two uniform rods along +-y
+    st0 = sys_.kin.evaluate(model.eps0, order=1)
+    _, M0 = mass_blocks(sys_, st0, None)
+    m, L = 0.75, 1.0
+    assert np.isclose(M0[0, 0], 2 * m * L, rtol=1e-14)
+    # about B's x axis: int y^2 dm plus the sections' int rho_z^2 dm (local z = B z)
+    assert np.isclose(M0[3, 3], 2 * m * L ** 3 / 3 + 2 * L * 0.5 * (1e-3 + 5e-4 - 5e-4),
+                      rtol=1e-12)
+
+
+def test_tree_with_child_member_and_lumped_mass_conserves_momentum():
+    """Wings, a fin hanging off a wing node (a child member, rotated root)
+    and a lumped mass with a cg offset in one free model, tumbling in space:
+    the body rows must collect every member of the tree (Newton-Euler:
+    P and h_O constant; to the integration error of the tumbling test,
+    1e-4 at dt = 5 ms)."""
+    sec = section(EA=300.0, GJ=20.0, EIy=20.0, EIz=40.0)
+    d = dict(members=[dict(name="right", length=1.0, elements=2, section=sec,
+                           root=dict(axes=RIGHT)),
+                      dict(name="left", length=1.0, elements=2, section=sec,
+                           root=dict(axes=LEFT)),
+                      dict(name="fin", length=0.5, elements=2, section=sec,
+                           root=dict(parent="right", s=0.5,
+                                     axes=[[0, 0, 1], [0, 1, 0], [-1, 0, 0]]))],
+             lumped_masses=[dict(member="left", s=1.0, mass=0.3, cg=[0.0, 0.05, 0.0])],
+             body=dict(mass=1.0, inertia=dict(xx=0.1, yy=0.2, zz=0.25)),
+             gravity=[0, 0, 0],
+             free_flight=dict(initial=dict(angular_velocity=[0.3, 0.2, 2.0],
+                                           velocity=[0.5, 0.0, 0.1])))
+    model = model_from_dict(d)
+    sim = Transient(model, rho_inf=1.0, tol=1e-11)
+    P0, H0 = sim.momentum()
+    for _ in range(200):
+        sim.step(0.005)
+    P, H = sim.momentum()
+    assert np.abs(P - P0).max() < 1e-4 * np.abs(P0).max()
+    assert np.abs(H - H0).max() < 1e-4 * np.abs(H0).max()
+    assert np.abs(sim.q).max() > 1e-4       # the tree deforms (centrifugal loads)

@@ -92,3 +92,31 @@ def test_modes_trim_json(capsys):
 def test_modes_trim_needs_speed():
     p = run("modes", FREE, "--trim")
     assert p.returncode == 2 and "needs --speed" in p.stderr, p.stderr
+
+
+def test_transient_starts_from_the_trim_state(tmp_path, capsys):
+    """``transient --state`` of a trim state file: the free aircraft flies
+    on at the trimmed body velocity (no --loads); the CSV's first and last
+    rows carry the same body velocity (1e-8 m/s) and B advanced 25 m/s x t."""
+    import csv
+    import io
+    st = tmp_path / "trim.json"
+    assert main(["trim", str(FREE), "--speed", "25", "--controls", "elevator",
+                 "--out", str(st)]) == 0
+    capsys.readouterr()
+    out = tmp_path / "run.csv"
+    code = main(["transient", str(FREE), "--state", str(st), "--duration", "0.1",
+                 "--dt", "0.005", "--csv", str(out), "--quiet"])
+    assert code == 0, capsys.readouterr()[1]
+    rows = list(csv.DictReader(io.StringIO(out.read_text())))
+    s = load_state(st)
+    for row in (rows[0], rows[-1]):
+        for k, c in enumerate("xyz"):
+            assert float(row[f"body.v{c}"]) == pytest.approx(s.flight.velocity[k], abs=1e-8)
+    # level flight: B's world position advances at the airspeed, horizontally
+    assert float(rows[-1]["body.x"]) == pytest.approx(float(rows[-1]["t"]) * 25.0, rel=1e-9)
+    assert abs(float(rows[-1]["body.z"])) < 1e-8
+    p = run("transient", FREE, "--state", tmp_path / "run.csv", "--duration", "0.01",
+            "--dt", "0.005")
+    assert p.returncode == 2 and "--state" in p.stderr and "not a strainbeam trim state" \
+        in p.stderr, p.stderr

@@ -36,6 +36,9 @@ def add_parsers(sub) -> dict:
                    help="initial state: 'rest' (default) at the model's initial strain, or "
                         "'static': at rest at the static equilibrium under the loads, the "
                         "body motion and (with aero) the air loads at t = 0")
+    t.add_argument("--state", metavar="STATE", default=None,
+                   help="start from a trim state file ('strainbeam trim --out'): its "
+                        "strains, controls, thrust and (free flight) body state")
     t.add_argument("--csv", metavar="OUT", help="write the CSV here instead of stdout")
     t.add_argument("--every", metavar="N", type=positive_int, default=1,
                    help="write every N-th step (default 1; the last step is always written)")
@@ -73,6 +76,14 @@ def _run_transient(args, model, loads, fh, out) -> int:
         # at rest at the equilibrium of the t = 0 loads and body motion (the
         # static solver's tolerance, 1e-10 relative; steady inflow states)
         sim.solve_static()
+    if getattr(args, "state", None):
+        # a trimmed start (aero/trim.py; docs/file-formats.md Sec. 6)
+        from ..aero.trim import load_state
+        from ._common import UsageError
+        try:
+            load_state(args.state).apply(sim)
+        except (ValueError, TypeError) as exc:
+            raise UsageError(f"--state: {exc}")
     n_steps = max(1, int(math.ceil(args.duration / args.dt - 1e-9)))
 
     stations = list(model.stations.values())

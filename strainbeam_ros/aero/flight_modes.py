@@ -225,3 +225,111 @@ def _name(modes):
         if m["frequency_hz"] * 2 * np.pi <= ZERO_ROOT:
             m["name"] = "heading"
     modes.sort(key=lambda m: m["frequency_hz"])
+
+
+# ----------------------------------------------------------------------
+# the flight-control design model (Sec. 5, with inputs and outputs)
+
+_AX = {"x": 0, "y": 1, "z": 2}
+_BODY = {"vx": 0, "vy": 1, "vz": 2, "wx": 3, "wy": 4, "wz": 5}
+_ATT = {"roll": 0, "pitch": 1, "yaw": 2}
+
+
+def free_state_space(model, trim_result, inputs=None, outputs=None, h=FD_STEP):
+    """Linear model ``x' = A x + B u``, ``y = C x + D u`` of the free
+    aircraft about a wings-level trim (Sec. 5), x = [dq, dq', dbeta,
+    theta] (strains, their rates, B's velocities [m/s, rad/s, B], the
+    attitude perturbation [rad, B axes]).
+
+    inputs (names): ``flap:<name>`` [rad], ``thrust:<name>`` [N],
+    ``gust:<x|y|z>`` a uniform gust velocity [m/s, world] (default: every
+    flap and thruster and gust:z).  outputs: ``body:<vx|vy|vz|wx|wy|wz>``
+    (odometry twist, B), ``attitude:<roll|pitch|yaw>`` (small rotation
+    about B's axes), ``gauge:<name>``, ``station:<name>:<x|y|z>`` (node
+    displacement relative to B [m]) (default: body rates and attitude and
+    every gauge).  Returns dict(A, B, C, D, inputs, outputs, E, A_pencil).
+    ValueError for an unknown name."""
+    from ..beam import free_step
+    from ..beam.outputs import gauge_matrix
+    from ..beam.step_inputs import UniformGust
+    from ..beam.transient import Transient
+    if trim_result.bank != 0.0:
+        raise ValueError("the linear model about a turn is not supported (wings-level trims)")
+    sim = Transient(model)
+    trim_result.apply(sim)
+    A, E, info = linearize_free(sim)
+    ns = info["ns"]
+    aero, fb = sim.aero, sim.free
+    if inputs is None:
+        inputs = ([f"flap:{n}" for n in aero.flap_names]
+                  + [f"thrust:{n}" for n in fb.thruster_names] + ["gust:z"])
+    if outputs is None:
+        outputs = ([f"body:{k}" for k in _BODY] + [f"attitude:{k}" for k in _ATT]
+                   + [f"gauge:{g.name}" for g in model.gauges])
+    s = sim.state
+    fl = s.flight
+
+    def R():
+        return free_step.residual(sim, s.q, s.v, s.qdd, fl.beta, fl.betad, fl.zeta, s.t)[1]
+
+    Bu = np.zeros((A.shape[0], len(inputs)))
+    for j, name in enumerate(inputs):
+        kind, _, arg = name.partition(":")
+        if kind == "flap" and arg in aero.flap_names:
+            k = aero.flap_names.index(arg)
+            d0 = aero.delta.copy()
+            rr = []
+            for sg in (1.0, -1.0):
+                aero.delta = d0.copy()
+                aero.delta[k] += sg * h
+                rr.append(R())
+            aero.delta = d0
+        elif kind == "thrust" and arg in fb.thruster_names:
+            k = fb.thruster_names.index(arg)
+            t0 = fb.thrust.copy()
+            rr = []
+            for sg in (1.0, -1.0):
+                fb.thrust = t0.copy()
+                fb.thrust[k] += sg * h
+                rr.append(R())
+            fb.thrust = t0
+        elif kind == "gust" and arg in _AX:
+            g0 = sim._gust_field
+            rr = []
+            for sg in (1.0, -1.0):
+                e = np.zeros(3)
+                e[_AX[arg]] = sg * h
+                sim._gust_field = UniformGust(e)
+                rr.append(R())
+            sim._gust_field = g0
+        else:
+            raise ValueError(f"unknown input {name!r} (flap:<name>, thrust:<name>, "
+                             f"gust:<x|y|z>)")
+        Bu[ns:2 * ns + 6, j] = -(rr[0] - rr[1]) / (2 * h)
+    R()                                      # back to the trim's evaluation
+    N = A.shape[0]
+    C = np.zeros((len(outputs), N))
+    Gm = gauge_matrix(model)
+    gnames = [g.name for g in model.gauges]
+    st = sim.sys.kin.evaluate(s.q.reshape(-1, 4), order=1)
+    for i, name in enumerate(outputs):
+        kind, _, arg = name.partition(":")
+        if kind == "body" and arg in _BODY:
+            C[i, 2 * ns + _BODY[arg]] = 1.0
+        elif kind == "attitude" and arg in _ATT:
+            C[i, 2 * ns + 6 + _ATT[arg]] = 1.0
+        elif kind == "gauge" and arg in gnames:
+            C[i, :ns] = Gm[gnames.index(arg)]
+        elif kind == "station":
+            st_name, _, ax = arg.partition(":")
+            if st_name not in model.stations or ax not in _AX:
+                raise ValueError(f"unknown output {name!r}")
+            node = model.stations[st_name].node
+            C[i, :ns] = st.J[node, 0, _AX[ax]].reshape(-1)
+        else:
+            raise ValueError(f"unknown output {name!r} (body:<vx..wz>, attitude:<roll|pitch|"
+                             f"yaw>, gauge:<name>, station:<name>:<x|y|z>)")
+    As = np.linalg.solve(E, A)
+    Bs = np.linalg.solve(E, Bu)
+    return dict(A=As, B=Bs, C=C, D=np.zeros((len(outputs), len(inputs))),
+                inputs=list(inputs), outputs=list(outputs), E=E, A_pencil=A)

@@ -251,3 +251,62 @@ def test_phugoid_destabilizes_as_the_wing_gets_more_flexible():
     assert tips[0] < tips[1] < tips[2]
     assert zeta[0] > zeta[1] > zeta[2]
     assert zeta[0] > 0.05 and zeta[2] < 0.0
+
+
+def test_linear_free_model_predicts_the_nonlinear_elevator_response():
+    """The flight-control design model (aero/flight_modes.py
+    free_state_space: inputs flap/thrust/gust, outputs body rates,
+    attitude, gauges, stations) against the nonlinear free-flight
+    transient: a 2 mrad elevator step from the trim of the flexible HALE
+    aircraft, 1 s at dt = 2.5 ms.  The linear response (exact, by the
+    matrix exponential) and the transient agree within 1 % of the largest
+    response of each output (measured: below 0.45 %; the second-order time error
+    and the O(delta) nonlinearity); the lateral outputs stay zero."""
+    from scipy.linalg import expm
+    from strainbeam_ros.aero.flight_modes import free_state_space
+    from strainbeam_ros.beam.transient import Transient
+    m = load_model(CONFIG / "hale_aircraft_free.yaml")
+    r = trim(m, 25.0, controls=["elevator"])
+    outs = ["body:vx", "body:vz", "body:wy", "attitude:pitch", "gauge:right_root_upper",
+            "station:right_tip:z", "body:wx"]
+    ss = free_state_space(m, r, inputs=["flap:elevator", "thrust:prop", "gust:z"],
+                          outputs=outs)
+    A, B, C = ss["A"], ss["B"][:, :1], ss["C"]
+    n = A.shape[0]
+    du = 2e-3
+    sim = Transient(m)
+    r.apply(sim)
+    z0 = sim.flight.quaternion.copy()
+    y0 = np.array(_outputs(m, sim, z0))
+    sim.set_inputs(flaps={"elevator": r.controls["elevator"] + du})
+    dt, T = 0.0025, 1.0
+    lin, non = [], []
+    Z = np.zeros((n + 1, n + 1))
+    Z[:n, :n] = A
+    Z[:n, n:] = B * du
+    for k in range(1, int(T / dt) + 1):
+        sim.step(dt)
+        if k % 40 == 0:
+            x = expm(Z * k * dt)[:n, n]
+            lin.append(C @ x)
+            non.append(np.array(_outputs(m, sim, z0)) - y0)
+    lin, non = np.array(lin), np.array(non)
+    peak = np.abs(lin).max(axis=0)
+    assert np.all(peak[:6] > 0)
+    np.testing.assert_array_less(np.abs(lin - non)[:, :6].max(axis=0), 0.01 * peak[:6])
+    assert np.abs(non[:, 6]).max() < 1e-12 and np.abs(lin[:, 6]).max() < 1e-12
+
+
+def _outputs(m, sim, z0):
+    """The outputs of the test above from the nonlinear state (z0 the trim
+    attitude)."""
+    from strainbeam_ros.beam.free_flight import quat_multiply
+    from strainbeam_ros.beam.outputs import gauge_matrix
+    f = sim.flight
+    # attitude perturbation: zeta = zeta0 exp(theta), small: theta = 2 vec(zeta0^* zeta)
+    zc = np.array([z0[0], -z0[1], -z0[2], -z0[3]])
+    th = 2.0 * quat_multiply(zc, f.quaternion)[1:]
+    g = gauge_matrix(m)[0] @ sim.eps.ravel()
+    tip = sim.H[m.stations["right_tip"].node, 0, 2]
+    return [f.velocity[0], f.velocity[2], f.angular_velocity[1], th[1], g, tip,
+            f.angular_velocity[0]]

@@ -120,3 +120,30 @@ def test_transient_starts_from_the_trim_state(tmp_path, capsys):
             "--dt", "0.005")
     assert p.returncode == 2 and "--state" in p.stderr and "not a strainbeam trim state" \
         in p.stderr, p.stderr
+
+
+def test_linearize_trim_writes_the_free_model(tmp_path, capsys):
+    """``linearize --trim``: the free aircraft's A, B, C, D with names; its
+    eigenvalues are the flight and elastic modes of ``modes --trim``."""
+    import numpy as np
+    from strainbeam_ros.aero.flight_modes import flight_modes
+    out = tmp_path / "ss.npz"
+    code = main(["linearize", str(FREE), "--trim", "--speed", "25", "--controls", "elevator",
+                 "--inputs", "flap:elevator,thrust:prop,gust:z",
+                 "--outputs", "body:wy,attitude:pitch,gauge:right_root_upper",
+                 "--out", str(out)])
+    text, err = capsys.readouterr()
+    assert code == 0, err
+    d = np.load(out)
+    assert list(d["input_names"]) == ["flap:elevator", "thrust:prop", "gust:z"]
+    assert d["B"].shape == (d["A"].shape[0], 3) and d["C"].shape == (3, d["A"].shape[0])
+    assert d["state_names"][-1] == "attitude:yaw"
+    m = load_model(FREE)
+    fm = flight_modes(m, trim(m, 25.0, controls=["elevator"]))
+    ev = np.linalg.eigvals(d["A"])
+    for x in fm.flight_modes:
+        lam = complex(*x["eigenvalue"])
+        assert np.min(np.abs(ev - lam)) < 1e-6 * max(1.0, abs(lam))
+    p = run("linearize", FREE, "--trim", "--speed", "25", "--inputs", "flap:nose",
+            "--out", tmp_path / "x.npz")
+    assert p.returncode == 2 and "unknown input 'flap:nose'" in p.stderr, p.stderr

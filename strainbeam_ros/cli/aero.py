@@ -64,6 +64,11 @@ def add_parsers(sub) -> dict:
                          "about the root point), imu:<name>:<fx|fy|fz|wx|wy|wz> [m/s^2, "
                          "rad/s] (local frame) (default: every gauge and station z)")
     li.add_argument("--out", metavar="FILE", required=True, help="output .npz or .mat")
+    # free aircraft about a trim (cli/flight.py): rigid-body states included
+    from .flight import add_trim_arguments
+    li.add_argument("--trim", action="store_true",
+                    help="free model: the flight-control model about the trim at --speed")
+    add_trim_arguments(li, speed=False)
     return {"flutter": cmd_flutter, "linearize": cmd_linearize}
 
 
@@ -122,6 +127,9 @@ def cmd_flutter(args, out) -> int:
 
 def cmd_linearize(args, out) -> int:
     """``strainbeam linearize``: named A, B, C, D to .npz / .mat."""
+    if getattr(args, "trim", False):
+        from .flight import cmd_linearize_trim
+        return cmd_linearize_trim(args, out)
     model, loads = load_inputs(args)
     if getattr(model, "aero", None) is None and args.speed is not None:
         raise ModelError(args.model, "aero", "--speed needs a model with an 'aero' block")

@@ -28,10 +28,12 @@ def _angle(text):
     return x
 
 
-def add_trim_arguments(p, required_speed=True):
-    """The trim flags (shared with ``modes --trim``)."""
-    p.add_argument("--speed", metavar="V", type=positive_float, required=required_speed,
-                   default=None, help="airspeed [m/s]")
+def add_trim_arguments(p, required_speed=True, speed=True):
+    """The trim flags (shared with ``modes --trim`` and ``linearize --trim``;
+    ``speed`` False: the parser has its own --speed)."""
+    if speed:
+        p.add_argument("--speed", metavar="V", type=positive_float, required=required_speed,
+                       default=None, help="airspeed [m/s]")
     p.add_argument("--climb-angle", metavar="G", type=_angle, default=0.0,
                    help="flight-path angle above the horizon [rad] (default 0)")
     p.add_argument("--bank", metavar="B", type=_angle, default=0.0,
@@ -136,4 +138,48 @@ def cmd_modes_trim(args, out) -> int:
     return 0
 
 
-__all__ = ["add_parsers", "add_trim_arguments", "run_trim", "cmd_trim", "cmd_modes_trim"]
+def cmd_linearize_trim(args, out) -> int:
+    """``strainbeam linearize MODEL --trim --speed V ... --out ss.npz``: the
+    free aircraft's flight-control design model about its trim
+    (aero/flight_modes.py free_state_space): states [dq, dq', dbeta, theta],
+    inputs flap:/thrust:/gust:, outputs body:/attitude:/gauge:/station:."""
+    if args.speed is None:
+        raise UsageError("linearize --trim needs --speed V")
+    if args.loads:
+        raise UsageError("linearize --trim takes no --loads (the trim is the state)")
+    path = str(args.out)
+    if not path.endswith((".npz", ".mat")):
+        raise UsageError(f"--out: expected a .npz or .mat file, got {path!r}")
+    from ..aero.flight_modes import free_state_space
+    model, res = run_trim(args)
+    if model.free_flight is None:
+        raise UsageError(f"{args.model}: linearize --trim needs a 'free_flight' block")
+    split = lambda t: [x.strip() for x in t.split(",") if x.strip()] if t else None  # noqa
+    try:
+        ss = free_state_space(model, res, split(args.inputs), split(args.outputs))
+    except ValueError as exc:
+        raise UsageError(f"{args.model}: {exc}")
+    ns = model.n_strains
+    states = ([f"eps:{i}" for i in range(ns)] + [f"eps_dot:{i}" for i in range(ns)]
+              + [f"body:{k}" for k in ("vx", "vy", "vz", "wx", "wy", "wz")]
+              + [f"attitude:{k}" for k in ("roll", "pitch", "yaw")])
+    d = dict(A=ss["A"], B=ss["B"], C=ss["C"], D=ss["D"], speed=np.array([[res.speed]]),
+             state_names=np.array(states, dtype=str),
+             input_names=np.array(ss["inputs"], dtype=str),
+             output_names=np.array(ss["outputs"], dtype=str))
+    if path.endswith(".mat"):
+        import scipy.io
+        scipy.io.savemat(path, {k: (np.array(v, dtype=object) if k.endswith("_names") else v)
+                                for k, v in d.items()})
+    else:
+        np.savez(path, **d)
+    ev = np.linalg.eigvals(ss["A"])
+    out.write(f"{args.model}: free aircraft about the trim at {res.speed:g} m/s: "
+              f"{ss['A'].shape[0]} states, {len(ss['inputs'])} inputs "
+              f"({', '.join(ss['inputs'])}), {len(ss['outputs'])} outputs; largest "
+              f"eigenvalue real part {ev.real.max():.4g} 1/s; wrote {path}\n")
+    return 0
+
+
+__all__ = ["add_parsers", "add_trim_arguments", "run_trim", "cmd_trim", "cmd_modes_trim",
+           "cmd_linearize_trim"]

@@ -52,6 +52,19 @@ class _Convected:
 class OneMinusCosine(_Convected):
     """Discrete 1-cosine gust: length L_g [m] (full), amplitude w0 [m/s]."""
 
+    def in_world(self, p_B, R, v_air, t_now):
+        """The same gust frozen in the air (:class:`WorldOneMinusCosine`)
+        for an aircraft whose B origin is at air-frame position ``p_B`` (3,)
+        [m] at time ``t_now`` [s], attitude R (B -> world) and velocity
+        relative to the air ``v_air`` (3,) [m/s, world]: its front meets
+        the reference point at ``start`` if the aircraft flies straight on
+        (docs/theory/flight-dynamics.md Sec. 4)."""
+        V = float(np.linalg.norm(v_air))
+        e = np.asarray(v_air, float) / V
+        origin = (np.asarray(p_B, float) + R @ self.p0
+                  + np.asarray(v_air, float) * (self.start - t_now))
+        return WorldOneMinusCosine(self.length, self.amplitude, origin, e, R @ self.n)
+
     def __init__(self, length, amplitude, start=0.0, direction=(0, 0, 1),
                  reference=(0, 0, 0)):
         super().__init__(direction, reference, start)
@@ -205,3 +218,33 @@ def gust_field(loads, V_inf):
         return v, vd
 
     return field
+
+
+def world_gust_field(loads, p_B, R, v_air, t_now):
+    """The LoadSet's gusts frozen in the air, one field with ``frame =
+    "world"`` ``(t, p_air, u) -> (v, v')`` (world), or None without gusts
+    (free flight; arguments as :meth:`OneMinusCosine.in_world`)."""
+    gusts = list(getattr(loads, "gusts", None) or ())
+    if not gusts:
+        return None
+    world = []
+    for g in gusts:
+        conv = getattr(g, "in_world", None)
+        if conv is None:
+            raise ValueError(f"a {type(g).__name__} gust has no world-fixed form in free "
+                             f"flight yet (use a 1-cosine gust or a gust input)")
+        world.append(conv(p_B, R, v_air, t_now))
+
+    class _Sum:
+        frame = "world"
+
+        def __call__(self, t, p, u=None):
+            v = np.zeros((len(p), 3))
+            vd = np.zeros((len(p), 3))
+            for g in world:
+                a, b = g(t, p, u)
+                v += a
+                vd += b
+            return v, vd
+
+    return _Sum()

@@ -513,6 +513,13 @@ class AeroModel:
         from .gust import gust_field
         return gust_field(loads, self._V)
 
+    def world_gust_field(self, loads, p_B, R, v_air, t_now):
+        """The load case's gusts as fields frozen in the air (free flight;
+        aero/gust.py ``in_world``), or None; a gust without a world form
+        (turbulence) raises ValueError."""
+        from .gust import world_gust_field
+        return world_gust_field(loads, p_B, R, v_air, t_now)
+
     def air_motion(self, bs=None) -> BodyVelocity:
         """The body motion the strips see: ``self.body`` (the air-relative
         velocity perturbation) with B's rotation from ``bs``, a

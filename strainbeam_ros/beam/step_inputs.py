@@ -287,6 +287,22 @@ class StepperInputs:
             b = (s.beta, s.betad, s.zeta)
         return b
 
+    def _load_gusts_in_world(self):
+        """Free flight: the load set's gusts frozen in the air, placed once
+        (per load set) from the body state when first needed
+        (docs/theory/flight-dynamics.md Sec. 4)."""
+        key = id(self._loads)
+        cache = getattr(self, "_world_gusts", None)
+        if cache is None or cache[0] != key:
+            from .free_flight import quat_to_matrix
+            anchor = getattr(self, "_gust_anchor", None)     # the last reset's body state
+            s, t = anchor if anchor is not None else (self.state.flight, self.state.t)
+            R = quat_to_matrix(s.zeta)
+            f = self.aero.world_gust_field(self._loads, s.p - self._wind * t, R,
+                                           R @ s.beta[:3] - self._wind, t)
+            self._world_gusts = cache = (key, f)
+        return cache[1]
+
     def _air(self, t):
         """The air-relative body motion the strips see at t: in prescribed
         motion :meth:`AeroModel.air_motion` of the structural body motion
@@ -311,12 +327,13 @@ class StepperInputs:
         (``frame == "world"``) at the strips' world positions (module
         docstring)."""
         field = self._gust_field
+        fb = self._free_body()
         if field is None:
-            field = self.aero.gust_field(self._loads)
+            field = (self.aero.gust_field(self._loads) if fb is None
+                     else self._load_gusts_in_world())
             if field is None:
                 return None, None
         p = H[self.aero.nodes, 0]
-        fb = self._free_body()
         world = getattr(field, "frame", "body") == "world"
         if not world and not (fb is not None and isinstance(field, UniformGust)):
             return field(t, p)

@@ -307,6 +307,8 @@ class Transient(StepperInputs):
         if self.free is not None:
             from . import free_step
             fl = self._flight_reset or free_step.initial_body(self)
+            # load-file gusts placed anew from this body state (step_inputs.py)
+            self._world_gusts, self._gust_anchor = None, (fl, t)
             free_step.set_state(self, t, q, np.array(eps_dot, float).ravel(),
                                 np.array(lam, float), fl)
             self._st = self.sys.kin.evaluate(q.reshape(-1, 4), order=1)

@@ -251,3 +251,36 @@ def test_symmetric_aircraft_stays_symmetric_in_a_symmetric_gust():
     pr = H[m.stations["right_tip"].node, 0]
     pl = H[m.stations["left_tip"].node, 0]
     np.testing.assert_allclose(pl, pr * [1, -1, 1], rtol=0, atol=1e-12 * np.abs(pr).max())
+
+
+def test_load_file_gust_is_frozen_in_the_air_in_free_flight():
+    """A load set's 1-cosine gust in free flight becomes a field frozen in
+    the air, placed so that its front meets the reference point at
+    ``start`` on the straight path from the last reset: the same strip
+    gusts (to round-off) as the explicit world gust of that placement;
+    the transient runs from it (the load file's route)."""
+    from strainbeam_ros.aero.gust import OneMinusCosine, WorldOneMinusCosine
+    from strainbeam_ros.beam.loads import LoadSet
+    m, r, sim = trimmed_sim()
+    sim.set_inputs(loads=LoadSet(gusts=[OneMinusCosine(10.0, 1.0, start=0.2)]))
+    sim.step(0.005)
+    f = sim.flight
+    R = f.rotation
+    va = R @ r.flight.velocity                       # world velocity of the trim
+    ref = WorldOneMinusCosine(10.0, 1.0, origin=va * 0.2, axis=va / np.linalg.norm(va),
+                              direction=R @ np.array([0.0, 0.0, 1.0]))
+    other = Transient_like(m, r, ref)
+    for t in (0.19, 0.25, 0.4, 0.6):
+        va_, _ = sim._gust(t, sim.H)
+        vb_, _ = other._gust(t, sim.H)
+        np.testing.assert_allclose(va_, vb_, rtol=0, atol=1e-13)
+    assert np.abs(sim._gust(0.4, sim.H)[0]).max() > 0.5
+
+
+def Transient_like(m, r, field):
+    from strainbeam_ros.beam.transient import Transient
+    sim = Transient(m)
+    r.apply(sim)
+    sim.set_inputs(gust=field)
+    sim.step(0.005)
+    return sim

@@ -219,3 +219,34 @@ def test_unknown_names_are_refused():
         trim(m, 25.0, controls=["flap"])
     with pytest.raises(ValueError, match="unknown thruster 'jet'.*prop"):
         trim(m, 25.0, thrusters=["jet"])
+
+
+def test_ned_world_trims_the_same_aircraft():
+    """The aircraft turned into FRD axes (a rotation by pi about x of every
+    position and axis) in an NED world: the same alpha, pitch and thrust to
+    round-off (the trim's frames, docs/theory/flight-dynamics.md Sec. 1),
+    the body velocity's z mirrored; the elevator's sign flips because the
+    strips' upper surface is the one toward +z_B (docs/theory/aerodynamics.md
+    Sec. 1), which FRD turns over."""
+    m = load_model(FREE)
+    r = trim(m, 25.0, controls=["elevator"])
+    T = np.diag([1.0, -1.0, -1.0])
+    n = load_model(FREE)
+    for i, mem in enumerate(n.members):
+        n.members[i] = dataclasses.replace(mem, root_position=T @ mem.root_position,
+                                           root_axes=mem.root_axes @ T.T)
+    n.body = dataclasses.replace(n.body, cg=T @ n.body.cg, thrusters=tuple(
+        dataclasses.replace(t, position=T @ t.position, direction=T @ t.direction)
+        for t in n.body.thrusters))
+    n.free_flight = dataclasses.replace(n.free_flight, world="NED")
+    n.gravity = np.array([0.0, 0.0, 9.81])
+    n.index()
+    rn = trim(n, 25.0, controls=["elevator"])
+    assert rn.converged
+    assert rn.alpha == pytest.approx(r.alpha, rel=1e-10)
+    assert rn.pitch == pytest.approx(r.pitch, rel=1e-10)
+    assert rn.thrust["prop"] == pytest.approx(r.thrust["prop"], rel=1e-10)
+    assert rn.controls["elevator"] == pytest.approx(-r.controls["elevator"], rel=1e-10)
+    np.testing.assert_allclose(rn.flight.velocity, T @ r.flight.velocity, atol=1e-12)
+    # nose up in NED: a positive rotation about y (FRD's right wing)
+    assert rn.flight.quaternion[2] > 0 > r.flight.quaternion[2]

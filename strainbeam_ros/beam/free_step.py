@@ -34,6 +34,7 @@ from .body_motion import skew
 from .free_flight import BodyStep, body_state, mass_blocks, rigid_project
 from .initial_state import StepState
 from .linalg import factor, solve
+from . import free_inflow
 
 #: relative (and absolute floor) forward-difference step of the body
 #: coupling columns and rows (docs/theory/free-flight.md Sec. 5): about the
@@ -66,7 +67,7 @@ def initial_body(sim) -> BodyStep:
                     np.zeros(6), np.zeros(6))
 
 
-def residual(sim, q, v, qdd, beta, betad, zeta, t):
+def residual(sim, q, v, qdd, beta, betad, zeta, t, mu=None):
     """(st, R (n_s + 6,), scale): Eq. 68 and the body equations at the
     iterate (docs/theory/free-flight.md Sec. 2); scale [N] the force level
     of :func:`~strainbeam_ros.beam.newton.step_residual`."""
@@ -75,8 +76,13 @@ def residual(sim, q, v, qdd, beta, betad, zeta, t):
     fb.set_gravity(g)
     sim._ff_body = body_state(beta, betad, g)
     sim._ff_beta = (beta, betad, zeta)             # the air loads' body state (F2)
-    # quasi-steady strips only in free flight (F2): no inflow states
-    mu = None if sim.aero is None else np.zeros((sim.aero.n, sim.aero.N))
+    # inflow states (F2, beam/free_inflow.py): the step's iterate's, else the state's
+    if sim.aero is not None and mu is None:
+        mu = getattr(sim, "_ff_mu", None)
+        s = getattr(sim, "_state", None)
+        if mu is None:
+            mu = (s.mu if s is not None and s.mu is not None
+                  else np.zeros((sim.aero.n, sim.aero.N)))
     st, rF, scale = sim._residual(q, v, qdd, t, mu)
     bufs = sim._last_bufs
     rB, big = fb.body_rows(st.H, bufs[11], bufs[12], beta, betad, g)
@@ -91,7 +97,16 @@ def set_state(sim, t, q, v, lam, flight: BodyStep):
     fb = sim.free
     ns = sim.sys.ns
     zero = np.zeros(6)
-    _, R0, _ = residual(sim, q, v, np.zeros(ns), flight.beta, zero, flight.zeta, t)
+    mu = sim._ff_mu = None
+    if free_inflow.active(sim):
+        # steady inflow at the body state (F2)
+        sim._ff_beta = (flight.beta, zero, flight.zeta)
+        fb.set_gravity(fb.g_body(flight.zeta))
+        mu = free_inflow.steady(sim, t, sim.sys.kin.evaluate(q.reshape(-1, 4), order=0).H)
+    elif sim.aero is not None:
+        mu = np.zeros((sim.aero.n, sim.aero.N))
+    _, R0, _ = residual(sim, q, v, np.zeros(ns), flight.beta, zero, flight.zeta, t, mu)
+    mud = None if mu is None else sim._mud_model.copy()
     st = sim.sys.kin.evaluate(q.reshape(-1, 4), order=1)
     M_FB, M_BB = mass_blocks(sim.sys, st, fb.rigid)
     ev = np.linalg.eigvalsh(M_BB)
@@ -106,7 +121,8 @@ def set_state(sim, t, q, v, lam, flight: BodyStep):
     x = sla.lstsq(Mf / np.outer(d, d), -R0 / d, cond=1e-12)[0] / d
     qdd, betad = x[:ns], x[ns:]
     fl = BodyStep(flight.p, flight.zeta, flight.beta, betad, betad.copy())
-    sim._state = StepState(t, q, v, qdd, qdd.copy(), lam, flight=fl)
+    sim._state = StepState(t, q, v, qdd, qdd.copy(), lam, mu=mu, mud=mud,
+                           bmu=None if mud is None else mud.copy(), flight=fl)
     sim._drop_caches()
     sync(sim)
 
@@ -251,13 +267,22 @@ def step(sim, h):
     gp = gamma / (beta_n * h)
     if sim._lu is not None and not _same_step(sim._lu_h, h):
         sim._lu = None
+    inflow = free_inflow.active(sim)
+    if inflow:                               # (F2) Peters inflow, staggered
+        mu, mud, cmu = free_inflow.predict(sim, s, h)
+        blocks = None
     rel_prev = np.inf
     for it in range(1, sim.max_iter + 1):
         zeta, p = fb.advance(fs, beta, h)
+        if inflow:
+            sim._ff_mu = mu
         st, R, scale = residual(sim, q, v, qdd, beta, betad, zeta, t1)
         if not np.all(np.isfinite(R)):
             raise SolverError("non-finite residual", iterations=it)
         rel = float(np.abs(R).max() / scale)
+        if inflow:
+            mu, mud, rmu, blocks = free_inflow.correct(sim, st, mu, mud, cmu, blocks)
+            rel = max(rel, rmu)
         if rel < sim.tol:
             break
         rate = rel / rel_prev
@@ -278,7 +303,11 @@ def step(sim, h):
     else:
         sim._not_converged(rel)
     bufs = sim._last_bufs
-    sim._accept(h, rel, st, q, v, qdd, s.lam, bufs)
+    if inflow:
+        sim._accept(h, rel, st, q, v, qdd, s.lam, bufs, mu, mud)
+        sim._ff_mu = None
+    else:
+        sim._accept(h, rel, st, q, v, qdd, s.lam, bufs)
     b = (af * fs.betad - am * fs.b + (1 - af) * betad) / (1 - am)
     sim._state.flight = BodyStep(p, zeta, beta, betad, b, fs.betad)
     return it

@@ -169,11 +169,6 @@ class Transient(StepperInputs):
         self.free = None
         if getattr(model, "free_flight", None) is not None:
             from .free_flight import FreeBody
-            if self.aero is not None and self.aero.n_states:
-                # (F2) the free step integrates no inflow states yet
-                raise ModelError(model.source, "free_flight",
-                                 "free flight with Peters inflow states is not implemented "
-                                 "yet: give the surfaces 'model: quasi_steady'")
             if model.constraints:
                 raise ModelError(model.source, "free_flight",
                                  "constraints in free flight are not supported")

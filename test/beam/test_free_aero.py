@@ -125,12 +125,22 @@ def test_shared_flap_is_one_linear_input():
 # ---------------------------------------------------------------- free flight
 
 FREE = CONFIG / "hale_aircraft_free.yaml"
+_PEAK = {}
 
 
-def trimmed_sim(wind=None):
+def unsteady(m):
+    """The aircraft with Peters inflow (8 states per strip) on every surface."""
+    m.aero = dataclasses.replace(m.aero, surfaces=tuple(
+        dataclasses.replace(s, model="unsteady") for s in m.aero.surfaces))
+    return m
+
+
+def trimmed_sim(wind=None, inflow=False):
     from strainbeam_ros.aero.trim import trim
     from strainbeam_ros.beam.transient import Transient
     m = load_model(FREE)
+    if inflow:
+        m = unsteady(m)
     r = trim(m, 25.0, controls=["elevator"], wind=wind)
     sim = Transient(m)
     if wind is not None:
@@ -138,14 +148,16 @@ def trimmed_sim(wind=None):
     return m, r, r.apply(sim)
 
 
-def test_trimmed_aircraft_flies_straight_and_level():
+@pytest.mark.parametrize("inflow", [False, True])
+def test_trimmed_aircraft_flies_straight_and_level(inflow):
     """The trim (a static solution balanced through the root wrenches) is
     an equilibrium of the free-flight dynamics (the monolithic step with
-    the strips seeing the body state): the consistent accelerations at the
-    start vanish (1e-8 m/s^2; the trim's balances close to 1e-12 of the
-    weight) and after 1 s at dt 5 ms the body velocity and attitude are
+    the strips seeing the body state; quasi-steady strips, and Peters
+    inflow starting from its steady states): the consistent accelerations
+    at the start vanish (1e-8 m/s^2; the trim's balances close to 1e-12 of
+    the weight) and after 1 s at dt 5 ms the body velocity and attitude are
     unchanged (1e-8) while B moved 25 m along the flight path."""
-    m, r, sim = trimmed_sim()
+    m, r, sim = trimmed_sim(inflow=inflow)
     f0 = sim.flight
     assert np.abs(f0.acceleration).max() < 1e-8 and np.abs(f0.angular_acceleration).max() < 1e-8
     for _ in range(200):
@@ -229,14 +241,17 @@ def test_world_gust_is_convected_past_the_aircraft():
     assert abs((vg @ R.T)[tail][0, 2] - 1.0) < 1e-2 and np.all((vg @ R.T)[wing] == 0.0)
 
 
-def test_symmetric_aircraft_stays_symmetric_in_a_symmetric_gust():
+@pytest.mark.parametrize("inflow", [False, True])
+def test_symmetric_aircraft_stays_symmetric_in_a_symmetric_gust(inflow):
     """The mirror-symmetric aircraft (x-z plane) flying into a vertical
     1-cosine gust: the lateral motion (side velocity, roll and yaw rates,
     the quaternion's x and z parts) stays zero to round-off (1e-12 of the
     longitudinal response) and the tips stay mirror images, while the gust
-    moves the aircraft (heave and pitch rates of order 0.1)."""
+    moves the aircraft (heave and pitch rates of order 0.1); with Peters
+    inflow the lag of the circulatory lift (Wagner, Kuessner) makes the
+    heave response smaller than the quasi-steady strips'."""
     from strainbeam_ros.aero.gust import WorldOneMinusCosine
-    m, r, sim = trimmed_sim()
+    m, r, sim = trimmed_sim(inflow=inflow)
     sim.set_inputs(gust=WorldOneMinusCosine(10.0, 1.0, origin=(5.0, 0, 0)))
     lat, lon = 0.0, 0.0
     for _ in range(160):
@@ -247,6 +262,9 @@ def test_symmetric_aircraft_stays_symmetric_in_a_symmetric_gust():
         lon = max(lon, abs(f.velocity[2] - r.flight.velocity[2]), abs(f.angular_velocity[1]))
     assert lon > 0.01
     assert lat < 1e-12 * max(lon, 1.0)
+    _PEAK[inflow] = lon
+    if len(_PEAK) == 2:
+        assert _PEAK[True] < 0.9 * _PEAK[False]
     H = sim.H
     pr = H[m.stations["right_tip"].node, 0]
     pl = H[m.stations["left_tip"].node, 0]

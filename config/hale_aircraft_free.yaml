@@ -19,6 +19,7 @@
 #    the wing's elastic axis: total cg at x = -0.21 m, about 0.27 chord
 #    ahead of the strip-theory neutral point -0.48 m), inertia 1 kg m^2
 #    about each axis; one thruster 'prop' at the body origin along +x;
+#  * Peters inflow (8 states per strip) on every surface;
 #  * the flaps: one 'elevator' on both tail halves (sign +1), one
 #    'aileron' on both wings (sign -1 on the left: roll), a 'rudder' on
 #    the fin.
@@ -120,22 +121,22 @@ aero:
     - member: wing_right
       lift_slope: 6.283185307179586   # 1/rad
       cd0: 0.01                       # chosen: profile drag (the thrust then has work to do)
-      model: quasi_steady             # free flight: no inflow states yet
+      model: unsteady                 # Peters finite-state inflow
       flaps: [{name: aileron, s_range: [12.0, 16.0], cl_delta: 1.0, cm_delta: -0.2}]
     - member: wing_left
       lift_slope: 6.283185307179586
       cd0: 0.01                       # chosen: profile drag (the thrust then has work to do)
-      model: quasi_steady             # free flight: no inflow states yet
+      model: unsteady                 # Peters finite-state inflow
       flaps: [{name: aileron, s_range: [12.0, 16.0], cl_delta: 1.0, cm_delta: -0.2, sign: -1}]
     - member: tail_right
       lift_slope: 6.283185307179586
-      model: quasi_steady             # free flight: no inflow states yet
+      model: unsteady                 # Peters finite-state inflow
       flaps: [{name: elevator, s_range: [0.5, 2.5], cl_delta: 1.0, cm_delta: -0.2}]
     - member: tail_left
       lift_slope: 6.283185307179586
-      model: quasi_steady             # free flight: no inflow states yet
+      model: unsteady                 # Peters finite-state inflow
       flaps: [{name: elevator, s_range: [0.5, 2.5], cl_delta: 1.0, cm_delta: -0.2}]
     - member: fin
       lift_slope: 6.283185307179586
-      model: quasi_steady             # free flight: no inflow states yet
+      model: unsteady                 # Peters finite-state inflow
       flaps: [{name: rudder, s_range: [0.5, 2.5], cl_delta: 1.0, cm_delta: -0.2}]

@@ -16,7 +16,9 @@ eigenvalue, position none.
 
 Identification (Sec. 6): each eigenvector's kinetic energy splits into the
 rigid part (beta^H M_BB beta) and the elastic part (v^H M_FF v); modes with
-a rigid share above one half are flight modes.  Their rigid states as
+a rigid share above one half are flight modes, unless the inflow states
+carry more (their amplitudes weighted by the strips' apparent mass pi rho
+b^2 width: an aerodynamic lag mode).  Their rigid states as
 angles (u/V, w/V, v/V; rates divided by |lambda|; the attitude) say
 longitudinal or lateral; oscillatory longitudinal pairs are the phugoid
 (the largest speed share u/V) and the short period, the oscillatory
@@ -72,9 +74,11 @@ class FlightModes:
 def linearize_free(sim, h_scale=FD_STEP):
     """(A, E, info) of the free aircraft at the current state of ``sim``
     (a trimmed :class:`~strainbeam_ros.beam.transient.Transient` of a free
-    model, wings level: Sec. 5).  info: n_s, M_FF and M_BB blocks for the
-    energy split."""
-    from ..beam import free_step
+    model, wings level: Sec. 5).  With Peters inflow the unsteady strips'
+    states join (their equations r_mu = mu' - mu'_model, Sec. 5).  info:
+    n_s, n_mu, M_FF and M_BB blocks for the energy split, and ``rext`` the
+    extended residual function of the inputs' columns."""
+    from ..beam import free_inflow, free_step
     from ..beam.free_flight import mass_blocks, quat_exp, quat_multiply
     s = sim.state
     fl = s.flight
@@ -83,59 +87,83 @@ def linearize_free(sim, h_scale=FD_STEP):
     b0, bd0, z0 = fl.beta.copy(), fl.betad.copy(), fl.zeta.copy()
     t = s.t
     ns = sim.sys.ns
+    inflow = free_inflow.active(sim)
+    ss = sim.aero.state_strips if inflow else np.zeros(0, int)
+    mu0 = s.mu.copy() if inflow else None
+    nmu = mu0[ss].size if inflow else 0
 
-    def R(q=q0, v=v0, a=a0, b=b0, bd=bd0, th=None):
+    def R(q=q0, v=v0, a=a0, b=b0, bd=bd0, th=None, mu=None):
         z = z0 if th is None else quat_multiply(z0, quat_exp(th))
-        return free_step.residual(sim, q, v, a, b, bd, z, t)[1]
+        m = mu0 if mu is None else mu
+        r = free_step.residual(sim, q, v, a, b, bd, z, t, m)[1]
+        if not inflow:
+            return r
+        return np.concatenate([r, -sim._mud_model[ss].ravel()])
 
-    n = ns + 6
+    n = ns + 6 + nmu
+    cols = {}
+
+    def central(f, x0, k, h):
+        e = np.zeros_like(x0)
+        e.flat[k] = h
+        return (f(x0 + e) - f(x0 - e)) / (2 * h)
+
+    r0 = R()
     K = np.empty((n, ns))
     C = np.empty((n, ns))
     M = np.empty((n, ns))
-    Bb = np.empty((n, 6))
-    Mb = np.empty((n, 6))
-    Z = np.empty((n, 3))
-    r0 = R()
     for j in range(ns):
         h = h_scale * max(1.0, abs(q0[j]))
-        e = np.zeros(ns)
-        e[j] = h
-        K[:, j] = (R(q=q0 + e) - R(q=q0 - e)) / (2 * h)
+        K[:, j] = central(lambda x: R(q=x), q0, j, h)
         hv = h_scale * max(1.0, abs(v0[j]))
+        C[:, j] = central(lambda x: R(v=x), v0, j, hv)
+        e = np.zeros(ns)
         e[j] = hv
-        C[:, j] = (R(v=v0 + e) - R(v=v0 - e)) / (2 * hv)
         M[:, j] = (R(a=a0 + e) - r0) / hv
+    Bb = np.empty((n, 6))
+    Mb = np.empty((n, 6))
     for k in range(6):
         h = h_scale * max(1.0, abs(b0[k]))
+        Bb[:, k] = central(lambda x: R(b=x), b0, k, h)
         e = np.zeros(6)
         e[k] = h
-        Bb[:, k] = (R(b=b0 + e) - R(b=b0 - e)) / (2 * h)
         Mb[:, k] = (R(bd=bd0 + e) - r0) / h
+    Z = np.empty((n, 3))
     for k in range(3):
-        e = np.zeros(3)
-        e[k] = h_scale
-        Z[:, k] = (R(th=e) - R(th=-e)) / (2 * h_scale)
+        Z[:, k] = central(lambda x: R(th=x), np.zeros(3), k, h_scale)
+    G = np.empty((n, nmu))
+    if inflow:
+        idx = np.array([(i, j) for i in ss for j in range(mu0.shape[1])])
+        for c, (i, j) in enumerate(idx):
+            h = h_scale * max(1.0, abs(mu0[i, j]))
+            e = np.zeros_like(mu0)
+            e[i, j] = h
+            G[:, c] = (R(mu=mu0 + e) - R(mu=mu0 - e)) / (2 * h)
     # back to the trim state (the residual set gravity and the body state)
-    free_step.residual(sim, q0, v0, a0, b0, bd0, z0, t)
-    N = 2 * ns + 9
+    R()
+    N = 2 * ns + 9 + nmu
     A = np.zeros((N, N))
     E = np.zeros((N, N))
-    iq, iv, ib, it = slice(0, ns), slice(ns, 2 * ns), slice(2 * ns, 2 * ns + 6), \
-        slice(2 * ns + 6, N)
+    iq, iv, ib = slice(0, ns), slice(ns, 2 * ns), slice(2 * ns, 2 * ns + 6)
+    it, im = slice(2 * ns + 6, 2 * ns + 9), slice(2 * ns + 9, N)
     E[iq, iq] = np.eye(ns)
     A[iq, iv] = np.eye(ns)
-    rows = slice(ns, 2 * ns + 6)
+    # rows: Eq. 68 and the body (ns + 6), then the inflow (nmu)
+    rows = np.r_[ns:2 * ns + 6, 2 * ns + 9:N]
     E[rows, iv] = M
     E[rows, ib] = Mb
+    E[im, im] += np.eye(nmu)
     A[rows, iq] = -K
     A[rows, iv] = -C
     A[rows, ib] = -Bb
     A[rows, it] = -Z
+    A[rows, im] = -G
     E[it, it] = np.eye(3)
-    A[it, 2 * ns + 9 - 6:2 * ns + 6] = np.eye(3)       # theta' = w
+    A[it, 2 * ns + 3:2 * ns + 6] = np.eye(3)       # theta' = w
     st = sim.sys.kin.evaluate(q0.reshape(-1, 4), order=1)
     M_FB, M_BB = mass_blocks(sim.sys, st, sim.model.body)
-    return A, E, dict(ns=ns, M_FF=sim.sys.M_FF(st), M_BB=M_BB, residual=r0)
+    return A, E, dict(ns=ns, n_mu=nmu, rows=rows, M_FF=sim.sys.M_FF(st), M_BB=M_BB,
+                      residual=r0, rext=R)
 
 
 def flight_modes(model, trim_result, count=10) -> FlightModes:
@@ -161,15 +189,24 @@ def flight_modes(model, trim_result, count=10) -> FlightModes:
     lam, vec = lam[ok], vec[:, ok]
     ns = info["ns"]
     V = float(np.linalg.norm(trim_result.flight.velocity))
+    aero = sim.aero
+    ss = aero.state_strips
+    w_mu = np.repeat(np.pi * aero.rho * aero.b[ss] ** 2 * aero.width[ss], aero.N)
     modes = []
     rig = []
     el_f, el_z = [], []
     for i, l in enumerate(lam):
         y = vec[:, i]
-        dv, db, th = y[ns:2 * ns], y[2 * ns:2 * ns + 6], y[2 * ns + 6:]
+        dv, db, th = y[ns:2 * ns], y[2 * ns:2 * ns + 6], y[2 * ns + 6:2 * ns + 9]
         Tr = float(np.real(np.conj(db) @ info["M_BB"] @ db))
         Te = float(np.real(np.conj(dv) @ info["M_FF"] @ dv))
         al = abs(l)
+        if info["n_mu"]:
+            # an inflow (aerodynamic lag) mode: its states' "energy" with the
+            # strips' apparent mass pi rho b^2 width exceeds the mechanical one
+            dm = np.abs(y[2 * ns + 9:]) ** 2
+            if float(w_mu @ dm) > Tr + Te:
+                continue
         if al < ZERO_ROOT:
             share, lon = 1.0, 0.0 if np.abs(th[2]) > np.abs(th[1]) else 1.0
         else:
@@ -192,10 +229,51 @@ def flight_modes(model, trim_result, count=10) -> FlightModes:
         elif l.imag > 1e-9:
             el_f.append(al / (2 * np.pi))
             el_z.append(-l.real / al)
-    _name(modes)
+    if info["n_mu"]:
+        _follow(modes, model, trim_result)
+    else:
+        _name(modes)
     order = np.argsort(el_f)
     return FlightModes(modes, np.asarray(el_f)[order][:count], np.asarray(el_z)[order][:count],
                        np.asarray(rig), lam, A, E, trim_result)
+
+
+NAMES = ("phugoid", "short_period", "dutch_roll", "roll", "spiral", "heading")
+
+
+def _follow(modes, model, trim_result):
+    """Names with Peters inflow states (Sec. 6): the aerodynamic lag adds
+    slow real roots that mix with the rigid motion, so each flight mode is
+    followed from the quasi-steady twin (the same model and trim with
+    quasi-steady strips): the nearest root (relative distance) of the same
+    kind (longitudinal or lateral, oscillatory or real) among the
+    rigid-dominated ones."""
+    import copy
+    import dataclasses
+    twin = copy.copy(model)
+    twin.aero = dataclasses.replace(model.aero, surfaces=tuple(
+        dataclasses.replace(sf, model="quasi_steady") for sf in model.aero.surfaces))
+    ref = flight_modes(twin, trim_result).flight_modes
+    for m in modes:
+        m["name"] = "longitudinal" if m["longitudinal_share"] > 0.5 else "lateral"
+    taken = set()
+    for r in ref:
+        if r["name"] not in NAMES:
+            continue
+        lr = complex(*r["eigenvalue"])
+        lon = r["longitudinal_share"] > 0.5
+        best, dist = None, np.inf
+        for i, m in enumerate(modes):
+            if i in taken or (m["longitudinal_share"] > 0.5) != lon \
+                    or m["oscillatory"] != r["oscillatory"]:
+                continue
+            d = abs(complex(*m["eigenvalue"]) - lr) / max(abs(lr), 1e-3)
+            if d < dist:
+                best, dist = i, d
+        if best is not None:
+            taken.add(best)
+            modes[best]["name"] = r["name"]
+    modes.sort(key=lambda m: m["frequency_hz"])
 
 
 def _name(modes):
@@ -249,7 +327,6 @@ def free_state_space(model, trim_result, inputs=None, outputs=None, h=FD_STEP):
     displacement relative to B [m]) (default: body rates and attitude and
     every gauge).  Returns dict(A, B, C, D, inputs, outputs, E, A_pencil).
     ValueError for an unknown name."""
-    from ..beam import free_step
     from ..beam.outputs import gauge_matrix
     from ..beam.step_inputs import UniformGust
     from ..beam.transient import Transient
@@ -266,11 +343,8 @@ def free_state_space(model, trim_result, inputs=None, outputs=None, h=FD_STEP):
     if outputs is None:
         outputs = ([f"body:{k}" for k in _BODY] + [f"attitude:{k}" for k in _ATT]
                    + [f"gauge:{g.name}" for g in model.gauges])
-    s = sim.state
-    fl = s.flight
-
-    def R():
-        return free_step.residual(sim, s.q, s.v, s.qdd, fl.beta, fl.betad, fl.zeta, s.t)[1]
+    R = info["rext"]
+    rows = info["rows"]
 
     Bu = np.zeros((A.shape[0], len(inputs)))
     for j, name in enumerate(inputs):
@@ -305,13 +379,13 @@ def free_state_space(model, trim_result, inputs=None, outputs=None, h=FD_STEP):
         else:
             raise ValueError(f"unknown input {name!r} (flap:<name>, thrust:<name>, "
                              f"gust:<x|y|z>)")
-        Bu[ns:2 * ns + 6, j] = -(rr[0] - rr[1]) / (2 * h)
+        Bu[rows, j] = -(rr[0] - rr[1]) / (2 * h)
     R()                                      # back to the trim's evaluation
     N = A.shape[0]
     C = np.zeros((len(outputs), N))
     Gm = gauge_matrix(model)
     gnames = [g.name for g in model.gauges]
-    st = sim.sys.kin.evaluate(s.q.reshape(-1, 4), order=1)
+    st = sim.sys.kin.evaluate(sim.state.q.reshape(-1, 4), order=1)
     for i, name in enumerate(outputs):
         kind, _, arg = name.partition(":")
         if kind == "body" and arg in _BODY:

@@ -128,6 +128,13 @@ FREE = CONFIG / "hale_aircraft_free.yaml"
 _PEAK = {}
 
 
+def quasi(m):
+    """The aircraft with quasi-steady strips on every surface."""
+    m.aero = dataclasses.replace(m.aero, surfaces=tuple(
+        dataclasses.replace(s, model="quasi_steady") for s in m.aero.surfaces))
+    return m
+
+
 def unsteady(m):
     """The aircraft with Peters inflow (8 states per strip) on every surface."""
     m.aero = dataclasses.replace(m.aero, surfaces=tuple(
@@ -139,8 +146,7 @@ def trimmed_sim(wind=None, inflow=False):
     from strainbeam_ros.aero.trim import trim
     from strainbeam_ros.beam.transient import Transient
     m = load_model(FREE)
-    if inflow:
-        m = unsteady(m)
+    m = unsteady(m) if inflow else quasi(m)
     r = trim(m, 25.0, controls=["elevator"], wind=wind)
     sim = Transient(m)
     if wind is not None:

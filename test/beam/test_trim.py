@@ -38,10 +38,19 @@ CONFIG = pathlib.Path(__file__).resolve().parents[2] / "config"
 FREE = CONFIG / "hale_aircraft_free.yaml"
 
 
+def quasi(m):
+    """The model with quasi-steady strips on every surface (the references'
+    strip theory; steady results are the same with Peters inflow)."""
+    m.aero = dataclasses.replace(m.aero, surfaces=tuple(
+        dataclasses.replace(s, model="quasi_steady") for s in m.aero.surfaces))
+    return m
+
+
 def stiff(model, factor=1e5, whole_elevator=True):
-    """The aircraft with every stiffness times ``factor``; the elevator on
-    the whole tail span (so the reference needs no strip lumping)."""
-    m = load_model(FREE) if model is None else model
+    """The aircraft with every stiffness times ``factor``, quasi-steady
+    strips; the elevator on the whole tail span (so the reference needs no
+    strip lumping)."""
+    m = quasi(load_model(FREE) if model is None else model)
     for i, mem in enumerate(m.members):
         secs = tuple(dataclasses.replace(s, stiffness=np.asarray(s.stiffness) * factor)
                      for s in mem.sections)

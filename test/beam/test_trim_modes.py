@@ -35,7 +35,7 @@ from strainbeam_ros.aero.flight_modes import flight_modes
 from strainbeam_ros.aero.trim import trim
 from strainbeam_ros.formats.model_file import load_model
 
-from test_trim import stiff
+from test_trim import quasi, stiff
 
 CONFIG = pathlib.Path(__file__).resolve().parents[2] / "config"
 
@@ -265,7 +265,7 @@ def test_linear_free_model_predicts_the_nonlinear_elevator_response():
     from scipy.linalg import expm
     from strainbeam_ros.aero.flight_modes import free_state_space
     from strainbeam_ros.beam.transient import Transient
-    m = load_model(CONFIG / "hale_aircraft_free.yaml")
+    m = quasi(load_model(CONFIG / "hale_aircraft_free.yaml"))
     r = trim(m, 25.0, controls=["elevator"])
     outs = ["body:vx", "body:vz", "body:wy", "attitude:pitch", "gauge:right_root_upper",
             "station:right_tip:z", "body:wx"]
@@ -310,3 +310,27 @@ def _outputs(m, sim, z0):
     tip = sim.H[m.stations["right_tip"].node, 0, 2]
     return [f.velocity[0], f.velocity[2], f.angular_velocity[1], th[1], g, tip,
             f.angular_velocity[0]]
+
+
+def test_flight_modes_with_peters_inflow_tend_to_quasi_steady_at_low_frequency():
+    """With Peters inflow (8 states per strip) the linear model carries the
+    inflow states (docs/theory/flight-dynamics.md Sec. 5): the slow flight
+    modes, at reduced frequencies k = omega b / V of 0.0001-0.02, see the
+    lift deficiency C(k) -> 1 (Theodorsen; the finite-state C_N of
+    docs/theory/aerodynamics.md Sec. 3), so phugoid and spiral agree with
+    the quasi-steady strips' within 1 % of |lambda| and the Dutch roll
+    within 5 %; every flight mode is found and named (followed from the
+    quasi-steady twin)."""
+    import dataclasses
+    m = quasi(load_model(CONFIG / "hale_aircraft_free.yaml"))
+    r = trim(m, 25.0, controls=["elevator"])
+    qs = _by_name(flight_modes(m, r))
+    m.aero = dataclasses.replace(m.aero, surfaces=tuple(
+        dataclasses.replace(s, model="unsteady") for s in m.aero.surfaces))
+    un = _by_name(flight_modes(m, r))
+    for n in ("phugoid", "short_period", "dutch_roll", "roll", "spiral", "heading"):
+        assert n in un, un
+    for n, tol in (("phugoid", 0.01), ("spiral", 0.01), ("dutch_roll", 0.05)):
+        assert abs(un[n] - qs[n]) < tol * abs(qs[n]), (n, un[n], qs[n])
+    # the faster short period feels the lag (k ~ 0.1): a different root
+    assert abs(un["short_period"] - qs["short_period"]) > 0.05 * abs(qs["short_period"])

@@ -115,7 +115,7 @@ def test_transient_starts_from_the_trim_state(tmp_path, capsys):
             assert float(row[f"body.v{c}"]) == pytest.approx(s.flight.velocity[k], abs=1e-8)
     # level flight: B's world position advances at the airspeed, horizontally
     assert float(rows[-1]["body.x"]) == pytest.approx(float(rows[-1]["t"]) * 25.0, rel=1e-9)
-    assert abs(float(rows[-1]["body.z"])) < 1e-8
+    assert abs(float(rows[-1]["body.z"]) - 20000.0) < 1e-8      # the file's altitude
     p = run("transient", FREE, "--state", tmp_path / "run.csv", "--duration", "0.01",
             "--dt", "0.005")
     assert p.returncode == 2 and "--state" in p.stderr and "not a strainbeam trim state" \

@@ -59,7 +59,8 @@ class TrimResult:
     the member root]; residual {force (3,) [N], moment (3,) [N m], relative,
     structure} (the balances left and the relative static residual);
     flight: the body's :class:`~strainbeam_ros.beam.free_flight.FlightState`
-    (position 0, attitude, velocity and angular velocity in B);
+    (position: the file's ``free_flight.initial.position``, else 0; the
+    attitude; velocity relative to the world and angular velocity in B);
     world 'ENU' | 'NED'; converged; iterations (outer)."""
 
     speed: float
@@ -378,7 +379,9 @@ def trim(model, speed, climb_angle=0.0, bank=0.0, controls=(), thrusters=None,
     u = 1.0 if _world(model) == "ENU" else -1.0
     quat = quat_from_euler(bank, -u * info["theta"], 0.0)
     v_world = info["v_B"] + info["R"].T @ P.wind_w
-    flight = FlightState(np.zeros(3), quat, v_world, info["w_B"], info["a_B"], np.zeros(3))
+    ff = getattr(model, "free_flight", None)
+    pos = np.zeros(3) if ff is None else np.array(ff.position, float)   # the file's start
+    flight = FlightState(pos, quat, v_world, info["w_B"], info["a_B"], np.zeros(3))
     gn = float(np.linalg.norm(model.gravity))
     return TrimResult(
         speed=float(speed), climb_angle=float(climb_angle), bank=float(bank),

@@ -172,7 +172,7 @@ def test_trimmed_aircraft_flies_straight_and_level(inflow):
     np.testing.assert_allclose(f.velocity, f0.velocity, atol=1e-8)
     np.testing.assert_allclose(f.angular_velocity, 0.0, atol=1e-8)
     np.testing.assert_allclose(f.quaternion, f0.quaternion, atol=1e-8)
-    np.testing.assert_allclose(f.position, [25.0, 0.0, 0.0], atol=1e-7)
+    np.testing.assert_allclose(f.position, [25.0, 0.0, 20000.0], atol=1e-7)
 
 
 def test_steady_wind_is_galilean():
@@ -291,7 +291,7 @@ def test_load_file_gust_is_frozen_in_the_air_in_free_flight():
     f = sim.flight
     R = f.rotation
     va = R @ r.flight.velocity                       # world velocity of the trim
-    ref = WorldOneMinusCosine(10.0, 1.0, origin=va * 0.2, axis=va / np.linalg.norm(va),
+    ref = WorldOneMinusCosine(10.0, 1.0, origin=r.flight.position + va * 0.2, axis=va / np.linalg.norm(va),
                               direction=R @ np.array([0.0, 0.0, 1.0]))
     other = Transient_like(m, r, ref)
     for t in (0.19, 0.25, 0.4, 0.6):

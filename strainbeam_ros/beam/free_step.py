@@ -85,7 +85,16 @@ def residual(sim, q, v, qdd, beta, betad, zeta, t, mu=None):
                   else np.zeros((sim.aero.n, sim.aero.N)))
     st, rF, scale = sim._residual(q, v, qdd, t, mu)
     bufs = sim._last_bufs
-    rB, big = fb.body_rows(st.H, bufs[11], bufs[12], beta, betad, g)
+    sched = sim._thrust_schedules(t)        # (F2) load-file thrust schedules
+    if sched is None:
+        rB, big = fb.body_rows(st.H, bufs[11], bufs[12], beta, betad, g)
+    else:
+        held = fb.thrust
+        fb.thrust = held + sched
+        try:
+            rB, big = fb.body_rows(st.H, bufs[11], bufs[12], beta, betad, g)
+        finally:
+            fb.thrust = held
     return st, np.concatenate([rF, rB]), max(scale, big)
 
 

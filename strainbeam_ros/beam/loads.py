@@ -90,6 +90,16 @@ class DistributedLoad:
 
 
 @dataclass
+class ThrustInput:
+    """Thrust [N] of the thruster ``name`` scaled by ``signal`` (a load
+    file's ``thrust`` schedule, free flight)."""
+
+    name: str
+    force: float
+    signal: object
+
+
+@dataclass
 class LoadSet:
     """All external loads of a case.  Gravity comes from the model.
 
@@ -105,7 +115,10 @@ class LoadSet:
     flaps: list = field(default_factory=list)
     #: prescribed motion of the body frame (beam/body_motion.py) or None
     body_motion: object = None
+    #: thrust schedules of a free-flight model (ThrustInput), added to the
+    #: held thrust input (beam/step_inputs.py)
+    thrust: list = field(default_factory=list)
 
     def is_empty(self) -> bool:
         return (not self.point and not self.distributed and not self.gusts and not self.flaps
-                and self.body_motion is None)
+                and self.body_motion is None and not self.thrust)

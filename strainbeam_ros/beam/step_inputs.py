@@ -270,6 +270,18 @@ class StepperInputs:
         bs = bm.state(t, self.sys.g)
         return None if bs.is_zero else bs
 
+    def _thrust_schedules(self, t):
+        """The load set's thrust schedules at t (n_thrusters,) [N], or None
+        without any (free flight: added to the held thrust input)."""
+        sched = getattr(self._loads, "thrust", None)
+        if not sched:
+            return None
+        names = self.free.thruster_names
+        out = np.zeros(len(names))
+        for th in sched:
+            out[names.index(th.name)] += th.force * th.signal(t)
+        return out
+
     @property
     def wind(self) -> np.ndarray:
         """The steady wind the step uses (3,) [m/s, world] (a copy)."""

@@ -69,7 +69,7 @@ def _build_loads(data, model: Model, ck: Checker) -> LoadSet:
         raise ck.error("", "the file is empty; expected a mapping with 'point_loads' and/or "
                            "'distributed_loads'")
     ck.mapping(data, "", (), ("description", "point_loads", "distributed_loads", "gusts",
-                              "flaps", "body_motion"),
+                              "flaps", "body_motion", "thrust"),
                what="a mapping with 'point_loads', 'distributed_loads', 'body_motion', "
                     "'gusts' and/or 'flaps'")
     if "description" in data:
@@ -88,7 +88,29 @@ def _build_loads(data, model: Model, ck: Checker) -> LoadSet:
         _parse_air_inputs(data, loads, model, ck)
     if data.get("body_motion") is not None:
         loads.body_motion = _parse_body_motion(data["body_motion"], "body_motion", ck)
+    if data.get("thrust") is not None:
+        _parse_thrust(data["thrust"], loads, model, ck)
     return loads
+
+
+def _parse_thrust(raw, loads, model: Model, ck: Checker):
+    """``thrust: [{name, force [N], signal}]``: schedules of the model
+    body's thrusters (free flight), added to the held thrust input."""
+    from ..beam.loads import ThrustInput
+    body = getattr(model, "body", None)
+    names = [t.name for t in (body.thrusters if body is not None else ())]
+    if getattr(model, "free_flight", None) is None:
+        raise ck.error("thrust", f"the model {model.source} has no 'free_flight' block "
+                                 f"(thrust schedules drive a free aircraft)")
+    for i, r in enumerate(ck.sequence(raw, "thrust")):
+        path = f"thrust[{i}]"
+        ck.mapping(r, path, ("name", "force"), ("signal",), what="a thrust mapping")
+        name = r["name"]
+        if not isinstance(name, str) or name not in names:
+            raise ck.error(path + ".name", unknown_value_reason(str(name), names, "thruster")
+                           if names else f"the model {model.source} has no thrusters")
+        loads.thrust.append(ThrustInput(name, ck.number(r["force"], path + ".force"),
+                                        _parse_signal(r.get("signal"), path + ".signal", ck)))
 
 
 #: longest turbulence record (samples) a load file may ask for: it is

@@ -308,3 +308,25 @@ def Transient_like(m, r, field):
     sim.set_inputs(gust=field)
     sim.step(0.005)
     return sim
+
+
+def test_load_file_thrust_schedule(tmp_path):
+    """A load file's ``thrust`` schedule adds to the held thrust: a step
+    of +5 N from t = 0 flies the same (to round-off) as the held input
+    raised by 5 N, and the aircraft speeds up; a thruster the body does not
+    have is refused by key."""
+    from strainbeam_ros.formats.load_file import load_loads
+    p = tmp_path / "thrust.yaml"
+    p.write_text("thrust: [{name: prop, force: 5.0, signal: {type: step, t0: 0.0}}]\n")
+    m, r, a = trimmed_sim()
+    a.set_inputs(loads=load_loads(p, m))
+    _, _, b = trimmed_sim()
+    b.set_inputs(thrust={"prop": r.thrust["prop"] + 5.0})
+    for _ in range(40):
+        a.step(0.005)
+        b.step(0.005)
+    np.testing.assert_allclose(a.flight.velocity, b.flight.velocity, rtol=0, atol=1e-12)
+    assert a.flight.velocity[0] > r.flight.velocity[0] + 1e-3
+    p.write_text("thrust: [{name: jet, force: 5.0}]\n")
+    with pytest.raises(Exception, match=r"thrust\[0\]\.name.*jet"):
+        load_loads(p, m)

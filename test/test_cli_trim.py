@@ -137,7 +137,7 @@ def test_linearize_trim_writes_the_free_model(tmp_path, capsys):
     d = np.load(out)
     assert list(d["input_names"]) == ["flap:elevator", "thrust:prop", "gust:z"]
     assert d["B"].shape == (d["A"].shape[0], 3) and d["C"].shape == (3, d["A"].shape[0])
-    assert d["state_names"][-1] == "attitude:yaw"
+    assert len(d["state_names"]) == d["A"].shape[0] and "attitude:yaw" in list(d["state_names"])
     m = load_model(FREE)
     fm = flight_modes(m, trim(m, 25.0, controls=["elevator"]))
     ev = np.linalg.eigvals(d["A"])

@@ -51,7 +51,7 @@ class FlightModes:
     / 2 pi) with their ``elastic_damping``; ``rigid_body_modes`` the
     rigid-dominated eigenvalues (n, 2) [re, im]; ``eigenvalues`` all
     finite ones; ``A``, ``E`` the linear model (state [dq, dv, dbeta,
-    theta]); ``trim`` the TrimResult."""
+    theta, dmu (Peters inflow)]); ``trim`` the TrimResult."""
 
     flight_modes: list
     frequencies_hz: np.ndarray
@@ -101,7 +101,6 @@ def linearize_free(sim, h_scale=FD_STEP):
         return np.concatenate([r, -sim._mud_model[ss].ravel()])
 
     n = ns + 6 + nmu
-    cols = {}
 
     def central(f, x0, k, h):
         e = np.zeros_like(x0)
@@ -316,8 +315,8 @@ _ATT = {"roll": 0, "pitch": 1, "yaw": 2}
 def free_state_space(model, trim_result, inputs=None, outputs=None, h=FD_STEP):
     """Linear model ``x' = A x + B u``, ``y = C x + D u`` of the free
     aircraft about a wings-level trim (Sec. 5), x = [dq, dq', dbeta,
-    theta] (strains, their rates, B's velocities [m/s, rad/s, B], the
-    attitude perturbation [rad, B axes]).
+    theta, dmu] (strains, their rates, B's velocities [m/s, rad/s, B], the
+    attitude perturbation [rad, B axes], Peters inflow states [m/s]).
 
     inputs (names): ``flap:<name>`` [rad], ``thrust:<name>`` [N],
     ``gust:<x|y|z>`` a uniform gust velocity [m/s, world] (default: every

@@ -323,10 +323,12 @@ def trim(model, speed, climb_angle=0.0, bank=0.0, controls=(), thrusters=None,
     (others held at 0); ``thrusters`` thruster names to solve for (default
     all of ``model.body``'s); ``wind`` (3,) [m/s, world] steady wind (the
     airspeed, climb angle and turn are relative to the air; the flight
-    state's velocity is relative to the world, airspeed plus wind); ``sideslip``: solve for it (default:
-    in a turn, bank != 0; else zero).  Raises ValueError for unknown names,
-    SolverError when the structure does not converge; an outer failure is
-    returned with ``converged`` False and the residual."""
+    state's velocity is relative to the world, airspeed plus wind);
+    ``sideslip``: solve for it (default: in a turn, bank != 0; else zero).
+    Raises ValueError for unknown names, SolverError when the structure
+    does not converge or no outer step reduces the balances; a
+    least-squares trim that stops short of zero balances is returned with
+    its ``residual``."""
     body = getattr(model, "body", None)
     if thrusters is None:
         thrusters = [t.name for t in body.thrusters] if body is not None else []

@@ -163,6 +163,7 @@ def cmd_linearize_trim(args, out) -> int:
     states = ([f"eps:{i}" for i in range(ns)] + [f"eps_dot:{i}" for i in range(ns)]
               + [f"body:{k}" for k in ("vx", "vy", "vz", "wx", "wy", "wz")]
               + [f"attitude:{k}" for k in ("roll", "pitch", "yaw")])
+    states += [f"inflow:{k}" for k in range(ss["A"].shape[0] - len(states))]   # Peters
     d = dict(A=ss["A"], B=ss["B"], C=ss["C"], D=ss["D"], speed=np.array([[res.speed]]),
              state_names=np.array(states, dtype=str),
              input_names=np.array(ss["inputs"], dtype=str),

@@ -15,8 +15,7 @@ import pathlib
 import numpy as np
 import pytest
 
-from strainbeam_ros.aero.strips import AeroModel, Flap
-from strainbeam_ros.beam.static import solve_static
+from strainbeam_ros.aero.strips import AeroModel
 from strainbeam_ros.beam.system import BeamSystem
 from strainbeam_ros.formats.model_file import load_model
 
@@ -291,7 +290,8 @@ def test_load_file_gust_is_frozen_in_the_air_in_free_flight():
     f = sim.flight
     R = f.rotation
     va = R @ r.flight.velocity                       # world velocity of the trim
-    ref = WorldOneMinusCosine(10.0, 1.0, origin=r.flight.position + va * 0.2, axis=va / np.linalg.norm(va),
+    ref = WorldOneMinusCosine(10.0, 1.0, origin=r.flight.position + va * 0.2,
+                              axis=va / np.linalg.norm(va),
                               direction=R @ np.array([0.0, 0.0, 1.0]))
     other = Transient_like(m, r, ref)
     for t in (0.19, 0.25, 0.4, 0.6):

@@ -86,6 +86,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Optional
 
 import numpy as np
 
@@ -107,13 +108,18 @@ MODELS = ("unsteady", "quasi_steady")
 @dataclass(frozen=True)
 class Flap:
     """A control surface on the strips whose arc length s [m] lies in
-    ``s_range``: cl += cl_delta delta, cm_c/4 += cm_delta delta (per rad;
-    delta > 0 trailing edge down, toward -a_z)."""
+    ``s_range``: cl += sign cl_delta delta, cm_c/4 += sign cm_delta delta
+    (per rad; delta > 0 trailing edge down, toward -a_z).  One name may
+    appear on several surfaces: the one input ``delta`` of that name moves
+    them all (a symmetric elevator on two tail halves), ``sign`` = -1 on a
+    surface deflects it the other way (an aileron pair;
+    docs/theory/aerodynamics.md Sec. 6)."""
 
     name: str
     s_range: tuple
     cl_delta: float
     cm_delta: float = 0.0
+    sign: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -225,9 +231,31 @@ class BodyVelocity:
     angular_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
     angular_acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    #: free flight (docs/theory/flight-dynamics.md Sec. 3): the air's own
+    #: velocity at B's origin [m/s, B] (the wind rotated into B) in place of
+    #: the freestream; ``velocity`` is then B's whole velocity relative to
+    #: the world.  None: the freestream (prescribed motion).
+    freestream: Optional[np.ndarray] = None
 
 
 REST = BodyVelocity()
+
+
+def flight_air(velocity, angular_velocity, acceleration, angular_acceleration, wind_B):
+    """The :class:`BodyVelocity` the strips see in free flight
+    (docs/theory/flight-dynamics.md Sec. 3): B's velocity v and angular
+    velocity w relative to the world [m/s, rad/s, B], their rates as seen in
+    B (v', w') and the steady wind rotated into B (wind_B = R^T W [m/s]).
+    The strips' air-relative origin acceleration must be v' + w x v (the
+    air does not accelerate); the kernels form ``A_0 = v_B' - w x
+    (V_inf - v_B)`` with ``V_inf = wind_B``, so the rate passed is
+    ``v' + w x wind_B`` (the rate in B of the wind's B components is
+    ``-w x wind_B``)."""
+    v = np.asarray(velocity, float)
+    w = np.asarray(angular_velocity, float)
+    W = np.asarray(wind_B, float)
+    return BodyVelocity(v, w, np.asarray(acceleration, float) + np.cross(w, W),
+                        np.asarray(angular_acceleration, float), W)
 
 
 # --------------------------------------------------------------------------
@@ -372,16 +400,19 @@ class AeroModel:
         # through the tree): +1 when w_z points up in B
         H0 = Kinematics(model).evaluate(model.eps0, order=0).H
         self.sign = np.where(H0[self.nodes, 3, 2] >= 0.0, 1.0, -1.0)
-        # flaps: per strip derivative tables (n, n_flaps)
-        self.flap_names = [fl.name for fl in flaps]
-        nf = len(flaps)
+        # flaps: per strip derivative tables (n, n_flaps), one column per
+        # flap NAME (first appearance order): a name on several surfaces is
+        # one input moving them all, each with its own sign (Flap.sign)
+        self.flap_names = list(dict.fromkeys(fl.name for fl in flaps))
+        nf = len(self.flap_names)
         self.cl_delta = np.zeros((self.n, nf))
         self.cm_delta = np.zeros((self.n, nf))
         offs = np.cumsum([0] + [len(x) for x in nodes])
-        for j, (fl, (k, inside)) in enumerate(zip(flaps, flap_rows)):
+        for fl, (k, inside) in zip(flaps, flap_rows):
+            j = self.flap_names.index(fl.name)
             rows = offs[k] + np.flatnonzero(inside)
-            self.cl_delta[rows, j] = fl.cl_delta
-            self.cm_delta[rows, j] = fl.cm_delta
+            self.cl_delta[rows, j] += fl.sign * fl.cl_delta
+            self.cm_delta[rows, j] += fl.sign * fl.cm_delta
         self.delta = np.zeros(nf)
         self.body = BodyVelocity()
         self.state_strips = np.flatnonzero(~self.quasi)
@@ -483,6 +514,13 @@ class AeroModel:
         from .gust import gust_field
         return gust_field(loads, self._V)
 
+    def world_gust_field(self, loads, p_B, R, v_air, t_now):
+        """The load case's gusts as fields frozen in the air (free flight;
+        aero/gust.py ``in_world``), or None; a gust without a world form
+        (turbulence) raises ValueError."""
+        from .gust import world_gust_field
+        return world_gust_field(loads, p_B, R, v_air, t_now)
+
     def air_motion(self, bs=None) -> BodyVelocity:
         """The body motion the strips see: ``self.body`` (the air-relative
         velocity perturbation) with B's rotation from ``bs``, a
@@ -496,6 +534,9 @@ class AeroModel:
         return BodyVelocity(np.asarray(b.velocity, float), np.asarray(b.angular_velocity, float)
                             + bs.w, np.asarray(b.acceleration, float),
                             np.asarray(b.angular_acceleration, float) + bs.alpha)
+
+    #: the strips' body motion in free flight (module function flight_air)
+    flight_air = staticmethod(flight_air)
 
     def body_air_motion(self, body_motion, t: float, g) -> BodyVelocity:
         """:meth:`air_motion` of a
@@ -533,7 +574,8 @@ class AeroModel:
         the air with the freestream constant in B (module docstring)."""
         body = body or self.body
         air = np.empty((4, 3))
-        air[0] = self._V - np.asarray(body.velocity, float)
+        V = self._V if getattr(body, "freestream", None) is None else body.freestream
+        air[0] = V - np.asarray(body.velocity, float)
         air[1] = body.angular_velocity
         air[2] = body.angular_acceleration
         air[3] = body.acceleration

@@ -169,9 +169,6 @@ class Transient(StepperInputs):
         self.free = None
         if getattr(model, "free_flight", None) is not None:
             from .free_flight import FreeBody
-            if self.aero is not None:
-                raise ModelError(model.source, "free_flight",
-                                 "air loads in free flight are not implemented yet")
             if model.constraints:
                 raise ModelError(model.source, "free_flight",
                                  "constraints in free flight are not supported")
@@ -285,6 +282,10 @@ class Transient(StepperInputs):
         loads = self.loads
         if self.body_motion is not loads.body_motion:
             loads = dataclasses.replace(loads, body_motion=self.body_motion)
+        if self.aero is not None and np.any(self._wind) and "air" not in kw:
+            # a steady wind adds to the freestream (step_inputs.py, prescribed motion)
+            kw["air"] = dataclasses.replace(self.aero.air, velocity=tuple(
+                np.asarray(self.aero.air.velocity) + self._wind))
         res = solve_static(self.model, loads, t=self.t, eps_start=self.q.reshape(-1, 4),
                            system=self.sys, **kw)
         self._set_state(res.eps, np.zeros(self.sys.ns), res.lam)
@@ -301,6 +302,8 @@ class Transient(StepperInputs):
         if self.free is not None:
             from . import free_step
             fl = self._flight_reset or free_step.initial_body(self)
+            # load-file gusts placed anew from this body state (step_inputs.py)
+            self._world_gusts, self._gust_anchor = None, (fl, t)
             free_step.set_state(self, t, q, np.array(eps_dot, float).ravel(),
                                 np.array(lam, float), fl)
             self._st = self.sys.kin.evaluate(q.reshape(-1, 4), order=1)

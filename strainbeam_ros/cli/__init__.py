@@ -14,6 +14,8 @@ Subcommands::
     strainbeam flutter   MODEL [--loads LOADS] --speeds V0:V1:dV [--json]
     strainbeam linearize MODEL [--loads LOADS] [--speed V] [--inputs ...] [--outputs ...]
                          --out ss.npz|ss.mat
+    strainbeam trim      MODEL --speed V [--climb-angle G] [--bank B] [--controls A,B]
+                         [--thrusters T,...] [--json] [--out STATE]
     strainbeam campaign  CAMPAIGN --out DIR [--scheduler ADDR | --workers N | --serial]
                          [--resume] [--strict]          (docs/campaigns.md)
     strainbeam envelope  DIR [--station S] [--pairs My:Mx,...]
@@ -41,7 +43,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import ModelError, SolverError
-from . import aero, campaign, static, transient
+from . import aero, campaign, flight, static, transient
 from ._common import (EXIT_INPUT, EXIT_INTERNAL, EXIT_SOLVER, PROG, Parser, Progress,
                       UsageError)
 
@@ -58,7 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "docs/file-formats.md.")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
-    for group in (static, transient, aero, campaign):
+    for group in (static, transient, aero, campaign, flight):
         _COMMANDS.update(group.add_parsers(sub))
     return p
 

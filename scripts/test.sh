@@ -20,6 +20,10 @@ trap 'rm -rf "$ROS_HOME"' EXIT
 export RCUTILS_COLORIZED_OUTPUT=0
 export CI="${CI:-true}"     # also keeps rerun's analytics off
 export PYTHONUNBUFFERED=1
+# one BLAS thread, as the node and the campaign workers run: on a shared
+# 2-core machine a threaded BLAS made small dense solves many times slower
+export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}" OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
+export MKL_NUM_THREADS="${MKL_NUM_THREADS:-1}"
 echo "scripts/test.sh: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_HOME=$ROS_HOME"
 
 set +e

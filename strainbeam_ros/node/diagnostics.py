@@ -109,6 +109,11 @@ def diagnostics_values(sim, now: float, rerun_dropped: int = 0) -> dict:
         "active_nodal_loads": len(sim._nodal_point_loads()),
         "air_velocity_held": "freestream" in sim.inputs["air"],
         "active_flaps": len(sim.inputs["flaps"]),
+        # free flight (node/free_flight.py)
+        "flight_mode": sim.p.get("flight_mode", "prescribed"),
+        "flight_hold": sim.flight_hold,
+        "flight_holds": sim.flight_holds,
+        "active_thrusts": len(sim.inputs["thrust"]) if "thrust" in sim.inputs else 0,
     }
 
 

@@ -27,7 +27,8 @@ class StepperDrive:
         """Held air data, gust and flaps, and the air_density parameter, into
         the stepper (``set_inputs``; only when one of them changed)."""
         rho = self.p["air_density"]
-        ver = (self.inputs["air"].version, self.inputs["flaps"].version, rho)
+        ver = (self.inputs["air"].version, self.inputs["flaps"].version, rho,
+               self._trim_version)
         if ver == self._air_version:
             return
         self._air_version = ver
@@ -35,9 +36,11 @@ class StepperDrive:
         held = self.inputs["air"]
         air = AirData(held.get("freestream", air0.velocity),
                       air0.density if rho < 0 else float(rho))
-        # a held gust is uniform over the span and constant between messages
-        self.transient.set_inputs(air=air, gust=held.get("gust"),
-                                  flaps=dict(self.inputs["flaps"].items()))
+        # a held gust is uniform over the span and constant between messages;
+        # in free flight the gust is a world vector added to the wind
+        # (node/free_flight.py) and the trim's flaps are the baseline
+        self.transient.set_inputs(air=air, gust=None if self.free else held.get("gust"),
+                                  flaps=self.current_flaps())
 
     def lift_distribution(self, H):
         """(positions (n, 3) [m], air force per unit span (n, 3) [N/m]) of
@@ -91,6 +94,11 @@ class StepperDrive:
             else:
                 timeout = self.p["load_timeout"] if held.timeout is None else held.timeout
             gone = held.expire(now, timeout)
+            if held.name == "wind":
+                for key in gone:
+                    self.log("warning", f"{key}: no message for {timeout:g} s: "
+                                        f"back to no {key}", throttle=True)
+                continue
             if held is self.inputs["air"]:
                 for key in gone:
                     self.log("warning", f"{'air_velocity' if key == 'freestream' else key}: "
@@ -118,6 +126,8 @@ class StepperDrive:
             self._applied_version = version
         if self.aero is not None:
             self._apply_air()
+        if self.free:
+            self._apply_free()
         bv = self.body_motion.version
         if bv != self._body_version:
             # sample and hold: the stepper reads this BodyMotion at any time

@@ -37,7 +37,10 @@ class TickOutput:
     mass_properties: on ticks that computed them, ``{"members": {root
     member: MassProperties}, "total": MassProperties}`` (kg, m, kg m^2,
     body frame) else None; added_mass: on ticks that computed it,
-    ``{"members": {root member: (6, 6)}, "total": (6, 6)}`` else None."""
+    ``{"members": {root member: (6, 6)}, "total": (6, 6)}`` else None.
+    flight: in ``flight_mode: free`` B's motion of the last good state
+    (:class:`~strainbeam_ros.node.free_flight.FlightOutput`: odom pose,
+    base_link twist and specific force), else None."""
 
     t: float
     H: np.ndarray
@@ -61,3 +64,4 @@ class TickOutput:
     body_moment: Optional[np.ndarray] = None
     mass_properties: Optional[dict] = None
     added_mass: Optional[dict] = None
+    flight: Optional[object] = None

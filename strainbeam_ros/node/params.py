@@ -34,6 +34,9 @@ EXECUTORS = ("single", "events")
 #: body_axes values: REP-103 FLU (x forward, y left, z up) or FRD (x
 #: forward, y right, z down: PX4, ArduPilot)
 BODY_AXES = ("FLU", "FRD")
+#: flight_mode values: B's motion prescribed (body_imu / body_accel, or at
+#: rest) or solved with the strains (the model's free_flight block)
+FLIGHT_MODES = ("prescribed", "free")
 
 
 class StartupError(Exception):
@@ -123,6 +126,19 @@ def _body_axes(v):
 def _executor(v):
     if v not in EXECUTORS:
         return f"must be one of {', '.join(EXECUTORS)}, got '{v}'"
+    return None
+
+
+def _flight_mode(v):
+    if v not in FLIGHT_MODES:
+        return f"must be one of {', '.join(FLIGHT_MODES)}, got '{v}'"
+    return None
+
+
+def _names(v):
+    for i, n in enumerate(v or []):
+        if not isinstance(n, str) or not n.strip() or n != n.strip():
+            return f"entry {i} {n!r} must be a non-empty name without surrounding spaces"
     return None
 
 
@@ -284,6 +300,28 @@ TABLE = [
           "computed only while subscribed; 0: once, on the first tick with a subscriber "
           "and after reset / solve_static.", True, lo=0.0, hi=INF),
 ]
+# free flight (issue 17; docs/node.md "Free flight"): the node is the vehicle
+TABLE += [
+    Param("flight_mode", "prescribed",
+          "prescribed: B's motion is given (at rest, or body_imu / body_accel from a flight "
+          "stack); free: B flies, solved with the strains (needs a model with a "
+          "'free_flight' block): inputs thrust/<name>, wind, gust, flaps/<name>; outputs "
+          "odom and imu/body.", False, check=_flight_mode),
+    Param("start_trimmed", False,
+          "free: start (and reset) in trimmed level flight at trim_speed (the model's "
+          "trim with trim_controls and every thruster) instead of the model file's "
+          "free_flight initial state.", False),
+    Param("trim_speed", 0.0,
+          "free: airspeed of the trim [m/s] (start_trimmed and ~/trim); 0: the speed of the "
+          "model's initial state (its freestream).", True, lo=0.0, hi=INF),
+    Param("trim_controls", None,
+          "free: flaps the trim may move (e.g. [elevator]); empty: the trim's default.",
+          False, check=_names),
+    Param("ground_altitude", 0.0,
+          "free: world altitude [m] (up, in the odom frame) below which B's origin or any "
+          "node is on the ground: the node holds the last good state and reports ERROR "
+          "until ~/reset or ~/trim.", True, check=_finite_number),
+]
 BY_NAME = {p.name: p for p in TABLE}
 #: (name, default, description, runtime) rows, as before the table existed
 PARAMS = [(p.name, p.default, p.description, p.runtime) for p in TABLE]
@@ -366,11 +404,14 @@ def unknown_parameters(given, known, argv=None) -> list:
 
 
 def defaults() -> dict:
-    """Every parameter at its default (``gauges``: ``[]``), plus
+    """Every parameter at its default (string arrays without one, e.g.
+    ``gauges``: ``[]``), plus
     ``use_sim_time: False``: a complete, valid parameter set."""
     out = {p.name: (list(p.default) if isinstance(p.default, list) else p.default)
            for p in TABLE}
-    out["gauges"] = []
+    for p in TABLE:                    # string arrays without a default
+        if p.default is None:
+            out[p.name] = []
     out["use_sim_time"] = False
     return out
 
@@ -400,6 +441,12 @@ def validate(values: dict) -> list:
     if _finite(rate) and _finite(dt) and rate > 0 and dt > 0 and 1.0 / (rate * dt) > MAX_SUBSTEPS:
         errors.append(f"dt: {dt:g} s makes {math.ceil(1.0 / (rate * dt))} solver steps per "
                       f"tick at rate_hz {rate:g}; at most {MAX_SUBSTEPS} (raise dt or rate_hz)")
+    if values.get("start_trimmed") and values.get("flight_mode") != "free":
+        errors.append("start_trimmed: needs flight_mode free (a trim is a state of the "
+                      "free aircraft)")
+    if values.get("start_static") and values.get("flight_mode") == "free":
+        errors.append("start_static: a free aircraft has no static equilibrium under gravity; "
+                      "use start_trimmed")
     rtf = values.get("realtime_factor", 1.0)
     if _finite(rtf) and rtf > 1.0 and not values.get("publish_clock"):
         errors.append(f"realtime_factor: {rtf:g} > 1 needs publish_clock: true "

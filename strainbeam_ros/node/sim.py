@@ -62,6 +62,7 @@ from ..errors import ModelError, SolverError
 from . import flight
 from .aircraft import ON_DEMAND, BodyOutputs
 from .drive import StepperDrive
+from .free_flight import FreeFlightCore
 from .diagnostics import (Report, TimeHistogram, Window, diagnostics_values, report_level,
                           summary_line)
 from .inputs import (REJECT_KINDS, HeldInputs, Rejected, Wrench, check_air_vector,
@@ -78,7 +79,7 @@ def _python_log(level, text, throttle=False):
 
 
 # ---------------------------------------------------------------- the core
-class WingSim(StepperDrive):
+class WingSim(StepperDrive, FreeFlightCore):
     """The simulation driven tick by tick.  See the module docstring.
 
     model: a Model; params: a complete, valid parameter dict (the node's
@@ -148,6 +149,8 @@ class WingSim(StepperDrive):
             self._air0 = self.aero.air        # the model file's air data
         self._air_version = None
         self._applied_version = self._loads_version
+        # flight_mode free (node/free_flight.py): thrust and wind inputs, B's state
+        self._init_free_flight()
         # failure and retry state
         self.solver_error = ""
         self.solver_failures = 0
@@ -200,6 +203,8 @@ class WingSim(StepperDrive):
                                    f"{model_file} under gravity: {exc}") from exc
             sim._take_good()
             sim._window.sim0 = sim.t
+        if sim.free and params["start_trimmed"]:
+            sim.start_trimmed()
         return sim
 
     # ------------------------------------------------------------ state
@@ -207,6 +212,7 @@ class WingSim(StepperDrive):
         tr = self.transient
         self.state = (tr.t, tr.H, tr.eps)
         self._readings_due = True
+        self._take_flight()
 
     @property
     def has_flight_outputs(self) -> bool:
@@ -269,7 +275,7 @@ class WingSim(StepperDrive):
         """Changes of the held loads (not of the body motion, which goes to
         the stepper by itself)."""
         return sum(h.version for k, h in self.inputs.items()
-                   if k not in ("body_motion", "air", "flaps"))
+                   if k not in ("body_motion", "air", "flaps", "thrust", "wind"))
 
     @property
     def point_loads(self) -> HeldInputs:
@@ -358,6 +364,7 @@ class WingSim(StepperDrive):
         (counted; checks: :func:`~strainbeam_ros.node.inputs.check_body_imu`)."""
         axes = self.p["body_axes"]
         try:
+            self._refuse_in_free()
             w, f, q = check_body_imu(angular_velocity, specific_force, orientation, frame,
                                      self.p)
         except Rejected as exc:
@@ -383,6 +390,7 @@ class WingSim(StepperDrive):
         IMU rate while held (``body_motion_timeout``).  Returns None or the
         reason it was rejected (counted)."""
         try:
+            self._refuse_in_free()
             a = check_body_accel(angular_acceleration, frame, self.p)
         except Rejected as exc:
             return self._reject(exc)
@@ -425,6 +433,7 @@ class WingSim(StepperDrive):
         rejected (counted)."""
         try:
             self._no_aero()
+            self._refuse_in_free()
             v = check_air_vector(velocity, frame, "air velocity", self.p)
             check_airspeed(v, self.p["min_airspeed"])
         except Rejected as exc:
@@ -436,7 +445,10 @@ class WingSim(StepperDrive):
     def receive_gust(self, velocity, frame: str = "", now: float = None) -> Optional[str]:
         """A ``gust`` message: gust velocity [m/s] (air velocity added to the
         freestream, uniform over the wing; ``body_axes`` axes).  Zero
-        removes it; held until ``body_motion_timeout``."""
+        removes it; held until ``body_motion_timeout``.  In free flight: a
+        world-frame gust (:meth:`receive_free_gust`)."""
+        if self.free:
+            return self.receive_free_gust(velocity, frame, now)
         try:
             self._no_aero()
             v = check_air_vector(velocity, frame, "gust", self.p)
@@ -518,7 +530,7 @@ class WingSim(StepperDrive):
         # per RETRY_INTERVAL_S (a failing retry costs up to 31 substeps; a
         # load stream changing every tick must not turn the node into one
         # long retry)
-        blocked = bool(self.solver_error) and (
+        blocked = bool(self.flight_hold) or bool(self.solver_error) and (
             self._failed_version == self.inputs_version
             or now - self._failed_at < RETRY_INTERVAL_S)
         stepped = not self.paused and not blocked
@@ -580,8 +592,17 @@ class WingSim(StepperDrive):
     def _check_state(self, now):
         tr = self.transient
         t, H, eps = tr.t, tr.H, tr.eps
-        if np.all(np.isfinite(H)) and np.all(np.isfinite(eps)) and math.isfinite(t):
+        finite = np.all(np.isfinite(H)) and np.all(np.isfinite(eps)) and math.isfinite(t)
+        problem = self._flight_problem(tr) if self.free and finite else ""
+        if problem or (self.free and not finite):
+            # free flight: below ground or diverged: hold (node/free_flight.py)
+            if self._readings_due:
+                self._readings_due = False
+                self.readings = None
+            self._hold_flight(problem or "diverged: non-finite state", now)
+        elif finite:
             self.state = (t, H, eps)
+            self._take_flight()
             self._readings_due = True
         else:
             if self._readings_due:
@@ -652,6 +673,7 @@ class WingSim(StepperDrive):
                 out.imu_orientation = flight.quat_multiply(
                     s.q, quaternions_from_axes(H[nodes, 1:4]))
         self.body_outputs.fill(self, out, r)
+        out.flight = self.flight_output()
         return out
 
     # ------------------------------------------------------------ commands
@@ -664,7 +686,10 @@ class WingSim(StepperDrive):
     def reset(self):
         """Back to the initial state at t = 0 (with ``start_static``: the
         static equilibrium under gravity, no loads); the held loads are
-        kept.  Returns ``(success, message)``."""
+        kept.  Returns ``(success, message)``.  In free flight: the start
+        state (node/free_flight.py ``reset_free``)."""
+        if self.free:
+            return self.reset_free()
         tr = self.transient
         tr.reset()
         if self.p["start_static"]:
@@ -692,6 +717,8 @@ class WingSim(StepperDrive):
         Returns ``(success, message)``; the message gives the static
         solution's own Newton iteration count.  On failure the state is
         unchanged."""
+        if self.free:
+            return False, "flight_mode free: no static equilibrium of a free aircraft; use ~/trim"
         self.apply_inputs()
         t0 = self.clock()
         try:

@@ -486,7 +486,8 @@ def test_diagnostics_values(model):
                        "rejected_messages", "solver_failures", "paused", "active_point_loads",
                        "active_distributed_loads", "solver_error", "rerun_dropped",
                        "model_file", "body_motion_held", "body_motion_timeouts",
-                       "active_nodal_loads", "air_velocity_held", "active_flaps"]
+                       "active_nodal_loads", "air_velocity_held", "active_flaps",
+                       "flight_mode", "flight_hold", "flight_holds", "active_thrusts"]
     assert v["tick_rate_hz"] == pytest.approx(100.0, rel=1e-9)
     assert v["real_time_factor"] == pytest.approx(1.0, rel=1e-9)
     assert v["step_time_mean_ms"] == pytest.approx(2.0, rel=1e-9)

@@ -269,3 +269,32 @@ def beam_markers(H, member_nodes, frame_id, stamp, extent, load_origins=(),
         mk.action = Marker.DELETE
         markers.append(mk)
     return markers
+
+
+def odometry(flight, stamp, odom_frame="odom", child_frame="base_link"):
+    """nav_msgs/Odometry of a free-flight state (a
+    :class:`~strainbeam_ros.node.free_flight.FlightOutput`), REP-105: the
+    pose of ``child_frame`` (B's origin, FLU) in ``odom_frame`` (ENU) [m],
+    the twist (velocity of B's origin relative to the world [m/s], angular
+    velocity [rad/s]) in ``child_frame``.  Covariances zero (exact)."""
+    from nav_msgs.msg import Odometry
+    msg = Odometry()
+    msg.header.frame_id = odom_frame
+    msg.header.stamp = stamp
+    msg.child_frame_id = child_frame
+    p, o = msg.pose.pose.position, msg.pose.pose.orientation
+    p.x, p.y, p.z = (float(v) for v in flight.position)
+    o.x, o.y, o.z, o.w = (float(v) for v in flight.orientation)
+    lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+    lin.x, lin.y, lin.z = (float(v) for v in flight.velocity)
+    ang.x, ang.y, ang.z = (float(v) for v in flight.angular_velocity)
+    return msg
+
+
+def odometry_to_numpy(msg):
+    """nav_msgs/Odometry -> (position (3,), orientation (4,) x, y, z, w,
+    velocity (3,), angular velocity (3,))."""
+    p, o = msg.pose.pose.position, msg.pose.pose.orientation
+    lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+    return (np.array([p.x, p.y, p.z]), np.array([o.x, o.y, o.z, o.w]),
+            np.array([lin.x, lin.y, lin.z]), np.array([ang.x, ang.y, ang.z]))

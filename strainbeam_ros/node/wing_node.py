@@ -46,6 +46,7 @@ from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E402
                        ReliabilityPolicy, qos_profile_sensor_data)
+from nav_msgs.msg import Odometry  # noqa: E402
 from rosgraph_msgs.msg import Clock as ClockMsg  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray, String  # noqa: E402
@@ -249,6 +250,7 @@ class WingNode(Node):
             self.subs += [self.create_subscription(
                 Float64, topic, lambda msg, n=name, tp=topic: self._on_flap(n, tp, msg),
                 QOS_LOADS) for name, topic in self.flap_topics.items()]
+        self._setup_free_flight(core)
         self.lift_scale = None
         self.pub_imu = {u.name: self.create_publisher(Imu, "imu/" + topic_token(u.name),
                                                       QOS_STREAM) for u in model.imus}
@@ -257,6 +259,7 @@ class WingNode(Node):
         self.srv_reset = self.create_service(Trigger, "~/reset", self._srv_reset)
         self.srv_pause = self.create_service(SetBool, "~/pause", self._srv_pause)
         self.srv_static = self.create_service(Trigger, "~/solve_static", self._srv_static)
+        self.srv_trim = self.create_service(Trigger, "~/trim", self._srv_trim)
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.timer = None
         self._make_timer()
@@ -348,6 +351,44 @@ class WingNode(Node):
         self._warn_rejected("gust", self.core.receive_gust([v.x, v.y, v.z],
                                                            msg.header.frame_id))
 
+    # ------------------------------------------------------------------ free flight
+    def _setup_free_flight(self, core):
+        """flight_mode free (node/free_flight.py, docs/node.md "Free flight"):
+        thrust/<name> (a held input like a load), wind (flight data);
+        outputs odom and imu/body."""
+        self.pub_odom = self.pub_imu_body = None
+        self.thrust_topics = {}
+        if not core.free:
+            return
+        if any(u.name == "body" for u in core.model.imus):
+            raise StartupError("flight_mode free publishes imu/body: rename the model's IMU "
+                               "'body'")
+        self.thrust_topics = {n: "thrust/" + topic_token(n) for n in core.thruster_names}
+        self.subs += [self.create_subscription(
+            Float64, topic, lambda msg, n=name, tp=topic: self._warn_rejected(
+                tp, self.core.receive_thrust(n, msg.data)), QOS_LOADS)
+            for name, topic in self.thrust_topics.items()]
+        self.subs.append(self.create_subscription(Vector3Stamped, "wind", self._on_wind,
+                                                  QOS_STREAM))
+        self.pub_odom = self.create_publisher(Odometry, "odom", QOS_STREAM)
+        self.pub_imu_body = self.create_publisher(Imu, "imu/body", QOS_STREAM)
+
+    def _on_wind(self, msg):
+        v = msg.vector
+        self._warn_rejected("wind", self.core.receive_wind([v.x, v.y, v.z],
+                                                           msg.header.frame_id))
+
+    def _publish_flight(self, fl, stamp):
+        if self.pub_odom.get_subscription_count():
+            self.pub_odom.publish(ros_msgs.odometry(fl, stamp, "odom", self.frame_id))
+        if self.pub_imu_body.get_subscription_count():
+            self.pub_imu_body.publish(ros_msgs.imu_message(
+                fl.specific_force, fl.angular_velocity, fl.orientation, self.frame_id, stamp))
+
+    def _srv_trim(self, request, response):
+        response.success, response.message = self.core.trim()
+        return response
+
     def _on_flap(self, name, topic, msg):
         self._warn_rejected(topic, self.core.receive_flap(name, msg.data))
 
@@ -410,6 +451,8 @@ class WingNode(Node):
                 pub.publish(ros_msgs.imu_message(
                     out.imu_specific_force[i], out.imu_angular_velocity[i], q,
                     f"{self.frame_id}/{name}", stamp))
+        if out.flight is not None:
+            self._publish_flight(out.flight, stamp)
         if out.body_force is not None and self.pub_body.get_subscription_count():
             self.pub_body.publish(ros_msgs.wrench_stamped(out.body_force, out.body_moment,
                                                           self.frame_id, stamp))

@@ -322,10 +322,27 @@ class FreeFlightCore:
         if ver == self._free_version:
             return
         self._free_version = ver
-        kw = {"wind": self.current_wind()}
+        kw = {}
+        wind = self.current_wind()
+        if self._stepper_takes("wind"):
+            kw["wind"] = wind
+        elif np.any(wind):
+            self.log("error", "wind and gust: this stepper takes no wind input; ignored",
+                     throttle=True)
         if self.thruster_names:
             kw["thrust"] = self.current_thrust()
-        self.transient.set_inputs(**kw)
+        if kw:
+            self.transient.set_inputs(**kw)
+
+    def _stepper_takes(self, name: str) -> bool:
+        """``set_inputs`` of the stepper has the keyword ``name`` (or takes
+        any keyword)."""
+        import inspect
+        try:
+            ps = inspect.signature(self.transient.set_inputs).parameters
+        except (TypeError, ValueError):
+            return True
+        return name in ps or any(p.kind is p.VAR_KEYWORD for p in ps.values())
 
     # ------------------------------------------------------------ trim and reset
     def _trim_speed(self) -> float:
@@ -340,6 +357,9 @@ class FreeFlightCore:
         kw = {"thrusters": self.thruster_names}
         if self.p["trim_controls"]:
             kw["controls"] = tuple(self.p["trim_controls"])
+        wind = self.current_wind()
+        if np.any(wind):                  # trimmed in the held wind
+            kw["wind"] = wind
         return trim(self.model, self._trim_speed(), **kw)
 
     def _apply_trim(self, res):

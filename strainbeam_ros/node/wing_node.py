@@ -177,7 +177,10 @@ class WingNode(Node):
                     root_members=[m.name for m in model.members if m.parent is None]
                     if core.has_flight_outputs else (),
                     imu_names=[u.name for u in model.imus] if core.has_flight_outputs
-                    else ())
+                    else (),
+                    # free flight: the aircraft in the odom frame, its trail, the ground
+                    world_view=core.free, ground_altitude=p["ground_altitude"],
+                    start_position=core.flight_output().position if core.free else None)
             except (RerunUnavailable, ValueError, OSError) as exc:
                 raise StartupError(f"rerun_mode {p['rerun_mode']}: {exc}") from exc
             except Exception as exc:  # rerun raises its own error types
@@ -492,7 +495,9 @@ class WingNode(Node):
                     out.t, out.H, out.eps, out.gauges if self.core.gauges else None,
                     out.point_loads, out.distributed_loads, root_force=out.root_force,
                     root_moment=out.root_moment, imu_specific_force=out.imu_specific_force,
-                    imu_angular_velocity=out.imu_angular_velocity, lift=out.lift))
+                    imu_angular_velocity=out.imu_angular_velocity, lift=out.lift,
+                    body_position=None if out.flight is None else out.flight.position,
+                    body_orientation=None if out.flight is None else out.flight.orientation))
 
     def _publish_diagnostics(self):
         if not self.context.ok():

@@ -23,8 +23,11 @@ class MirrorFrame:
     (n_roots, 3) [N, N m] body frame, ``imu_specific_force`` [m/s^2] /
     ``imu_angular_velocity`` [rad/s] (n_imus, 3) in each IMU's frame.
     ``lift``: None or (strip positions (n, 3) [m], air force per unit span
-    (n, 3) [N/m]), body frame.  The arrays must not be modified once the
-    frame is submitted to a mirror's worker."""
+    (n, 3) [N/m]), body frame.  Free flight (a mirror with ``world_view``):
+    ``body_position`` (3,) [m] and ``body_orientation`` (4,) (x, y, z, w) of
+    the body frame in the world frame ``odom`` (ENU, REP-105), None
+    otherwise.  The arrays must not be modified once the frame is
+    submitted to a mirror's worker."""
 
     t: float
     H: np.ndarray
@@ -37,6 +40,8 @@ class MirrorFrame:
     imu_specific_force: Optional[np.ndarray] = None
     imu_angular_velocity: Optional[np.ndarray] = None
     lift: Optional[tuple] = None
+    body_position: Optional[np.ndarray] = None
+    body_orientation: Optional[np.ndarray] = None
 
     @property
     def has_flight(self) -> bool:

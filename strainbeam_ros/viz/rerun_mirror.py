@@ -76,6 +76,7 @@ from .frame import MirrorFrame
 from .geometry import (WingSurface, camera, default_load_scale, diverging_colors,
                        element_positions, gradient_colors, lift_scale, load_arrows,
                        model_extent, model_name, nice_ceil, undeformed_H)
+from .world_view import WorldView
 
 MODES = ("off", "spawn", "connect", "save", "serve")
 STRAIN_COMPONENTS = ("eps_x", "k_x", "k_y", "k_z")
@@ -160,7 +161,8 @@ class RerunMirror:
     def __init__(self, model, mode="save", url="", path="", app_id="strainbeam_ros",
                  recording_id=None, gauge_names=(), logger=None, frames="stations",
                  load_scale=None, surface="k_y", surface_limit=None, notes="",
-                 root_members=(), imu_names=()):
+                 root_members=(), imu_names=(), world_view=False, ground_altitude=0.0,
+                 start_position=None):
         if mode not in MODES or mode == "off":
             raise ValueError(f"rerun mode must be one of {', '.join(MODES[1:])}, got '{mode}'")
         if frames not in FRAME_CHOICES:
@@ -170,6 +172,12 @@ class RerunMirror:
                              f"got '{surface}'")
         rr, rrb = _import_rerun()
         self.rr = rr
+        #: free flight (viz/world_view.py): the aircraft's entities under
+        #: /world/aircraft (moved by a Transform3D each tick), its trail and
+        #: a ground grid in the world frame (odom, ENU); else under /world
+        self.world = WorldView(model_extent(model), ground_altitude, start_position) \
+            if world_view else None
+        self.B = "/world/aircraft" if world_view else "/world"
         self.model = model
         self.mode = mode
         self.name = model_name(model)
@@ -263,6 +271,16 @@ class RerunMirror:
                 kind=rrb.Eye3DKind.Orbital, position=self.eye.tolist(),
                 look_target=self.look_target.tolist(), eye_up=self.up.tolist()),
             line_grid=rrb.LineGrid3D(visible=True, spacing=self.grid_spacing))
+        if self.world is not None:      # the camera follows the aircraft
+            o = self.world.start
+            view3d = rrb.Spatial3DView(
+                origin="/world", name=f"{self.name} in free flight (odom frame, ENU), ground "
+                                      f"grid {self.world.spacing:g} m",
+                eye_controls=rrb.EyeControls3D(
+                    kind=rrb.Eye3DKind.Orbital, position=(o + self.eye).tolist(),
+                    look_target=(o + self.look_target).tolist(), eye_up=self.up.tolist(),
+                    tracking_entity="/world/aircraft"),
+                line_grid=rrb.LineGrid3D(visible=False))
         return rrb.Blueprint(
             rrb.Horizontal(
                 rrb.Vertical(view3d, rrb.TextDocumentView(origin="/description",
@@ -360,25 +378,27 @@ class RerunMirror:
         v0 = self._wing.vertices(self._H0)
         ref = [self._H0[s, 0] for s in self._strips]
         ref += [v0[2 * s] for s in self._strips] + [v0[2 * s + 1] for s in self._strips]
-        rec.log("/world/reference", rr.LineStrips3D(
+        rec.log(f"{self.B}/reference", rr.LineStrips3D(
             ref, colors=[[150, 150, 150]], radii=[0.0015 * self.extent]), static=True)
         # colours, labels, radii and the mesh topology are static; per tick
         # only positions, normals, colours and vectors are sent
-        rec.log("/world/surface", rr.Mesh3D.from_fields(
+        rec.log(f"{self.B}/surface", rr.Mesh3D.from_fields(
             triangle_indices=self._wing.triangles,
             face_rendering=rr.components.MeshFaceRendering.DoubleSided), static=True)
-        rec.log("/world/beam", rr.LineStrips3D.from_fields(
+        rec.log(f"{self.B}/beam", rr.LineStrips3D.from_fields(
             colors=[[40, 40, 50]], radii=[0.002 * self.extent]), static=True)
         if nf:
-            rec.log("/world/frames", rr.Arrows3D.from_fields(
+            rec.log(f"{self.B}/frames", rr.Arrows3D.from_fields(
                 colors=frame_colors, radii=[0.1 * self.frame_len]), static=True)
         if self._station_nodes.size:
-            rec.log("/world/stations", rr.Points3D.from_fields(
+            rec.log(f"{self.B}/stations", rr.Points3D.from_fields(
                 labels=self._station_labels, radii=[0.006 * self.extent],
                 colors=[[20, 20, 20]]), static=True)
-        rec.log("/world/loads", rr.Arrows3D.from_fields(radii=[0.003 * self.extent],
+        rec.log(f"{self.B}/loads", rr.Arrows3D.from_fields(radii=[0.003 * self.extent],
                                                         show_labels=True), static=True)
         self._log_legend_bar()
+        if self.world is not None:
+            self.world.log_static(rr, rec)
 
     def _log_legend_bar(self):
         """Static horizontal colour bar under the middle of the span (below
@@ -405,7 +425,7 @@ class RerunMirror:
         tris = np.concatenate([np.stack([2 * k, 2 * k + 1, 2 * k + 2], 1),
                                np.stack([2 * k + 1, 2 * k + 3, 2 * k + 2], 1)])
         cols = np.repeat(diverging_colors(u, 1.0), 2, axis=0)
-        self.rec.log("/world/legend", rr.Mesh3D(
+        self.rec.log(f"{self.B}/legend", rr.Mesh3D(
             vertex_positions=verts, triangle_indices=tris, vertex_colors=cols,
             face_rendering=rr.components.MeshFaceRendering.DoubleSided), static=True)
         below = -0.02 * L * self.up
@@ -419,7 +439,7 @@ class RerunMirror:
         lim = self.surface_limit
         labels = [f"+{lim:g} {u}", "0", f"-{lim:g} {u}",
                   f"surface colour: {TITLES[self.surface]} [{u}]"]
-        self.rec.log("/world/legend/labels", self.rr.Points3D(
+        self.rec.log(f"{self.B}/legend/labels", self.rr.Points3D(
             self._legend_pos, labels=labels, radii=[0.001 * self.extent],
             colors=[[20, 20, 20]], show_labels=True), static=static)
 
@@ -435,18 +455,19 @@ class RerunMirror:
         rec.set_time("sim_time", duration=float(t))
         H = np.asarray(frame.H, float)
         pos = H[:, 0]
-        rec.log("/world/beam", rr.LineStrips3D.from_fields(strips=[pos[s] for s in self._strips]))
+        rec.log(f"{self.B}/beam",
+                rr.LineStrips3D.from_fields(strips=[pos[s] for s in self._strips]))
         if self._frame_nodes.size:
             fn = self._frame_nodes
-            rec.log("/world/frames", rr.Arrows3D.from_fields(
+            rec.log(f"{self.B}/frames", rr.Arrows3D.from_fields(
                 origins=np.repeat(pos[fn], 3, axis=0),
                 vectors=(H[fn, 1:4] * self.frame_len).reshape(-1, 3)))
         if self._station_nodes.size:
-            rec.log("/world/stations", rr.Points3D.from_fields(
+            rec.log(f"{self.B}/stations", rr.Points3D.from_fields(
                 positions=pos[self._station_nodes]))
         eps = np.asarray(frame.eps, float)
         sf = self._surface_values(eps[None], float(t))[0]
-        rec.log("/world/surface", rr.Mesh3D.from_fields(
+        rec.log(f"{self.B}/surface", rr.Mesh3D.from_fields(
             vertex_positions=self._wing.vertices(H), vertex_normals=self._wing.normals(H),
             vertex_colors=diverging_colors(self._wing.node_values(sf), self.surface_limit)))
         for j, c in enumerate(STRAIN_COMPONENTS):
@@ -461,6 +482,8 @@ class RerunMirror:
                 rec.log(path, rr.Scalars(row))
         if frame.lift is not None:
             self._log_lift(frame.lift)
+        if self.world is not None and frame.body_position is not None:
+            self.world.log(rr, rec, frame)
 
     def _log_lift(self, lift):
         rr, rec = self.rr, self.rec
@@ -469,7 +492,7 @@ class RerunMirror:
             self._lift_scale = lift_scale(f, self.extent)
             if self._lift_scale is None:
                 return
-        rec.log("/world/lift", rr.Arrows3D(origins=o, vectors=f * self._lift_scale,
+        rec.log(f"{self.B}/lift", rr.Arrows3D(origins=o, vectors=f * self._lift_scale,
                                            colors=[[50, 180, 255]]))
         rec.log("/flight/lift", rr.Scalars(f[:, 2]))
 
@@ -513,18 +536,18 @@ class RerunMirror:
         idx = [rr.TimeColumn("sim_time", duration=np.round(ts * 1e9).astype("timedelta64[ns]"))]
         Hs = np.stack([np.asarray(fr.H, float) for fr in frames])           # (K, N, 4, 3)
         pos = Hs[:, :, 0]                                                  # (K, N, 3)
-        rec.send_columns("/world/beam", indexes=idx, columns=rr.LineStrips3D.columns(
+        rec.send_columns(f"{self.B}/beam", indexes=idx, columns=rr.LineStrips3D.columns(
             strips=[pos[k][s] for k in range(K) for s in self._strips]).partition(
             [len(self._strips)] * K))
         nf = self._frame_nodes.size
         if nf:
             axes = Hs[:, self._frame_nodes, 1:4]                            # (K, nf, 3, 3)
-            rec.send_columns("/world/frames", indexes=idx, columns=rr.Arrows3D.columns(
+            rec.send_columns(f"{self.B}/frames", indexes=idx, columns=rr.Arrows3D.columns(
                 origins=np.repeat(pos[:, self._frame_nodes], 3, axis=1).reshape(-1, 3),
                 vectors=(axes * self.frame_len).reshape(-1, 3)).partition([3 * nf] * K))
         if self._station_nodes.size:
             ns = self._station_nodes.size
-            rec.send_columns("/world/stations", indexes=idx, columns=rr.Points3D.columns(
+            rec.send_columns(f"{self.B}/stations", indexes=idx, columns=rr.Points3D.columns(
                 positions=pos[:, self._station_nodes].reshape(-1, 3)).partition([ns] * K))
         eps = np.stack([np.asarray(fr.eps, float) for fr in frames])         # (K, n_e, 4)
         ne = eps.shape[1]
@@ -533,7 +556,7 @@ class RerunMirror:
         sf = self._surface_values(eps, float(ts[0]))
         nv = self._wing.n_vertices
         colors = diverging_colors(self._wing.node_values(sf), self.surface_limit)
-        rec.send_columns("/world/surface", indexes=idx, columns=rr.Mesh3D.columns(
+        rec.send_columns(f"{self.B}/surface", indexes=idx, columns=rr.Mesh3D.columns(
             vertex_positions=self._wing.vertices(Hs).reshape(-1, 3),
             vertex_normals=self._wing.normals(Hs).reshape(-1, 3),
             vertex_colors=colors.reshape(-1, 3)).partition([nv] * K))
@@ -554,6 +577,8 @@ class RerunMirror:
             if fr.lift is not None:
                 rec.set_time("sim_time", duration=float(ts[k]))
                 self._log_lift(fr.lift)
+        if self.world is not None:
+            self.world.send(rr, rec, frames)
         fl = [(k, fr) for k, fr in enumerate(frames) if fr.has_flight]
         if fl:
             fidx = [rr.TimeColumn("sim_time", duration=np.round(
@@ -578,7 +603,7 @@ class RerunMirror:
                 self._had_loads = True
             else:
                 rec.set_time("sim_time", duration=float(t))
-                rec.log("/world/loads", rr.Clear(recursive=False))
+                rec.log(f"{self.B}/loads", rr.Clear(recursive=False))
                 self._had_loads = False
         if not rows:
             return
@@ -589,7 +614,7 @@ class RerunMirror:
         colors = np.array([[255, 150, 0] if kd == "point" else [255, 100, 200] for kd in kinds],
                           np.uint8)
         t = np.round(np.asarray(times) * 1e9).astype("timedelta64[ns]")
-        rec.send_columns("/world/loads", indexes=[rr.TimeColumn("sim_time", duration=t)],
+        rec.send_columns(f"{self.B}/loads", indexes=[rr.TimeColumn("sim_time", duration=t)],
                          columns=rr.Arrows3D.columns(
                              origins=o, vectors=v * self.load_scale, colors=colors,
                              labels=[f"{f:.3g} N" for f in mag]).partition(
@@ -602,11 +627,11 @@ class RerunMirror:
             mag = np.linalg.norm(v, axis=1)
             colors = [[255, 150, 0] if kd == "point" else [255, 100, 200] for kd in kinds]
             labels = [f"{f:.3g} N" for f in mag]
-            rec.log("/world/loads", rr.Arrows3D.from_fields(
+            rec.log(f"{self.B}/loads", rr.Arrows3D.from_fields(
                 origins=o, vectors=v * self.load_scale, colors=colors, labels=labels))
             self._had_loads = True
         elif self._had_loads:
-            rec.log("/world/loads", rr.Clear(recursive=False))
+            rec.log(f"{self.B}/loads", rr.Clear(recursive=False))
             self._had_loads = False
 
     # ---------------------------------------------------------------- threaded

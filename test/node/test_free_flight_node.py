@@ -117,3 +117,31 @@ def test_ground_hold_reset_and_trim(probe, inproc_node, tmp_path, monkeypatch):
 def test_free_without_free_flight_block_refuses_to_start(probe, inproc_node, tiny_model):
     with pytest.raises(StartupError, match="no 'free_flight' block"):
         inproc_node(model_file=str(tiny_model), flight_mode="free")
+
+
+def test_save_mode_records_the_world_view(probe, inproc_node, tmp_path):
+    """rerun_mode save in free flight: the odom pose published is the
+    transform of /world/aircraft in the recording; the trail follows it."""
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "viz"))
+    from test_rerun import _seconds, read_rrd
+
+    rrd = tmp_path / "free.rrd"
+    node = inproc_node(cls=FakeFreeNode, model_file=_model_file(tmp_path, z0=1000.0,
+                                                                 v0=(20.0, 0.0, 0.0)),
+                       flight_mode="free", rerun_mode="save", rerun_path=str(rrd))
+    probe.spin_until(lambda: node.core.t >= 0.5, 20, "0.5 s of flight")
+    t_end, p_end = node.core.t, node.core.flight_output().position
+    node.close()
+    _, values, times = read_rrd(rrd)
+    key = "/world/aircraft:Transform3D:translation"
+    tt = [_seconds(v) for v in times[key]]
+    rows = [np.ravel(v) for v in values[key]]
+    i = int(np.argmin([abs(t - t_end) for t in tt]))
+    assert abs(tt[i] - t_end) < 1e-6
+    # rerun stores translations as float32: half an ulp, 2^-24 relative
+    np.testing.assert_allclose(rows[i], p_end, rtol=2.0 ** -24)
+    trail = values["/world/trail:LineStrips3D:strips"]
+    assert len(np.array(trail[-1][0])) >= 4
+    assert "/world/ground:LineStrips3D:strips" in values

@@ -48,3 +48,9 @@
     wrench_reference: [0.0, 0.0, 0.0]  # m, body frame: point of body_wrench and the total added_mass
     mass_properties_period: 1.0        # s: inertia[/member] while subscribed; 0: once
     added_mass_period: 0.0             # s: added_mass[/member] while subscribed; 0: once (costly)
+    # free flight, models with 'free_flight' (docs/node.md "Free flight")
+    flight_mode: prescribed   # prescribed (B given: at rest or body_imu) | free (the node is the vehicle)
+    start_trimmed: false      # free: start and reset in trimmed level flight at trim_speed
+    trim_speed: 0.0           # m/s: airspeed of the trim; 0: the model's initial speed
+    # trim_controls: [elevator]   # free: flaps the trim moves (empty: the trim's default)
+    ground_altitude: 0.0      # m, up in odom: below it (B or any node) the node holds and reports

@@ -121,8 +121,10 @@ def test_config_file_loads(name):
         values = params.defaults()
         values.update(given)
         assert params.validate(values) == []
-        # it lists every parameter (gauges, a list, only as a comment)
-        missing = sorted(set(params.PARAM_NAMES) - set(given) - {"gauges"})
+        # it lists every parameter (string arrays without a default, gauges and
+        # trim_controls, only as comments: an empty list has no ROS type)
+        lists = {p.name for p in params.TABLE if p.default is None}
+        missing = sorted(set(params.PARAM_NAMES) - set(given) - lists)
         assert not missing, f"config/{name}: parameters not listed {missing}"
         return
     from strainbeam_ros.formats.load_file import load_loads

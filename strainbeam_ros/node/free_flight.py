@@ -85,6 +85,15 @@ def attitude_to_odom(q_wxyz, world: str) -> np.ndarray:
     return -q if q[3] < 0 else q
 
 
+def body_axes_to_odom(q_wxyz, world: str) -> np.ndarray:
+    """The stepper's attitude as the rotation of B's OWN axes (FLU in an ENU
+    model, FRD in a NED one) into ``odom`` (x, y, z, w): for composing with
+    the node frames, which are given in B's axes."""
+    w, x, y, z = np.asarray(q_wxyz, float).reshape(4)
+    q = np.array([x, y, z, w]) / np.linalg.norm([x, y, z, w])
+    return quat_multiply(_Q_ENU_NED, q) if world == "NED" else q
+
+
 def node_altitudes(position, q_wxyz, H, world: str) -> np.ndarray:
     """World altitudes [m] (up) of B's origin and every node: ``(1 + N,)``;
     ``position`` (3,) [m, model world], ``H`` (N, 4, 3) [m, B]."""
@@ -243,6 +252,19 @@ class FreeFlightCore:
         self._failed_version = self.inputs_version
         self._failed_at = now
         self.log("error", f"t = {self.t:.4f} s: {self.solver_error}", throttle=True)
+
+    def fill_flight(self, out, readings):
+        """``out.flight`` (a TickOutput) and, in free flight, the virtual
+        IMUs' orientation in ``odom`` (B's attitude times the IMU node's
+        frame)."""
+        out.flight = self.flight_output()
+        if out.flight is None or readings is None or not len(readings.imus):
+            return
+        from ..beam.quaternion import quaternions_from_axes
+        nodes = [u.node for u in self.model.imus]
+        out.imu_orientation = quat_multiply(
+            body_axes_to_odom(self.flight.quaternion, self.world),
+            quaternions_from_axes(np.asarray(out.H)[nodes, 1:4]))
 
     def flight_output(self) -> Optional[FlightOutput]:
         """The :class:`FlightOutput` of the last good state (None in

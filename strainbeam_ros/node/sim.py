@@ -673,7 +673,7 @@ class WingSim(StepperDrive, FreeFlightCore):
                 out.imu_orientation = flight.quat_multiply(
                     s.q, quaternions_from_axes(H[nodes, 1:4]))
         self.body_outputs.fill(self, out, r)
-        out.flight = self.flight_output()
+        self.fill_flight(out, r)
         return out
 
     # ------------------------------------------------------------ commands

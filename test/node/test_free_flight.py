@@ -426,3 +426,49 @@ def test_failed_trim_leaves_the_state(tmp_path, monkeypatch):
     assert not ok and "did not converge" in msg and sim.t == t
     with pytest.raises(StartupError, match="start_trimmed: trim failed"):
         sim.start_trimmed()
+
+
+# ---------------------------------------------------------------- the real stepper
+def real_free_model(tmp_path, yaw=0.0):
+    """The IMU test cantilever (test_sim_flight.flight_model) with a 50 kg
+    body and a thruster, in free flight from 100 m, heading ``yaw``."""
+    from test_sim_flight import flight_model
+    path = tmp_path / "imu.yaml"
+    flight_model(path, stiff=True)
+    data = yaml.safe_load(path.read_text())
+    del data["gravity"]
+    data["body"] = {"mass": MASS, "inertia": {"xx": 10.0, "yy": 10.0, "zz": 10.0},
+                    "thrusters": [{"name": "prop", "position": [0.0, 0.0, 0.0],
+                                   "direction": [1.0, 0.0, 0.0]}]}
+    data["free_flight"] = {"initial": {"position": [0.0, 0.0, 100.0],
+                                       "attitude": {"yaw": yaw}}}
+    path.write_text(yaml.safe_dump(data))
+    return str(path)
+
+
+def test_real_stepper_free_fall_and_imu_orientation(tmp_path):
+    """F1's Transient through the core: a free fall from rest is exact
+    (z = z0 - g t^2/2: uniform gravity leaves the near-rigid wing
+    unstrained and the trapezoidal position update is exact for a velocity
+    linear in t); the virtual IMUs' orientation is the body's attitude
+    (yaw 90 deg) times the node frame."""
+    from strainbeam_ros.beam.quaternion import quaternions_from_axes
+    p = defaults()
+    p.update(flight_mode="free", model_file=real_free_model(tmp_path, yaw=math.pi / 2),
+             dt=0.01)
+    clock = FakeClock()
+    sim = WingSim.from_params(p, clock=clock)
+    outs = run(sim, clock, 20)
+    o = outs[-1]
+    assert sim.flight_hold == "" and sim.solver_error == ""
+    t = o.t
+    np.testing.assert_allclose(o.flight.position, [0.0, 0.0, 100.0 - 0.5 * G * t * t],
+                               atol=1e-9)
+    np.testing.assert_allclose(o.flight.specific_force, 0.0, atol=1e-8)
+    q_yaw = np.array([0.0, 0.0, math.sin(math.pi / 4), math.cos(math.pi / 4)])
+    np.testing.assert_allclose(o.flight.orientation, q_yaw, atol=1e-12)
+    assert o.imu_orientation is not None
+    nodes = [u.node for u in sim.model.imus]
+    from strainbeam_ros.beam.quaternion import quat_multiply
+    expect = quat_multiply(q_yaw, quaternions_from_axes(o.H[nodes, 1:4]))
+    np.testing.assert_allclose(o.imu_orientation, expect, atol=1e-12)

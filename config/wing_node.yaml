@@ -51,6 +51,7 @@
     # free flight, models with 'free_flight' (docs/node.md "Free flight")
     flight_mode: prescribed   # prescribed (B given: at rest or body_imu) | free (the node is the vehicle)
     start_trimmed: false      # free: start and reset in trimmed level flight at trim_speed
+    start_state: ""           # free: start and reset from a trim state file (strainbeam trim --out)
     trim_speed: 0.0           # m/s: airspeed of the trim; 0: the model's initial speed
     # trim_controls: [elevator]   # free: flaps the trim moves (empty: the trim's default)
     ground_altitude: 0.0      # m, up in odom: below it (B or any node) the node holds and reports

@@ -447,13 +447,42 @@ class FreeFlightCore:
                       + "; t = 0")
 
     def start_trimmed(self):
-        """``start_trimmed``: trim and remember it as the start state (reset
-        comes back to it).  Raises StartupError."""
+        """``start_trimmed`` (trim now) or ``start_state`` (a trim state
+        file): go there and remember it as the start state (reset comes back
+        to it).  Raises StartupError."""
+        path = self.p.get("start_state", "")
+        if path:
+            self._start_from_file(path)
+            return
         ok, msg = self.trim()
         if not ok:
             raise StartupError(f"start_trimmed: {msg}")
         self._start_trim = self.trim_result
         self.log("info", msg)
+
+    def _start_from_file(self, path):
+        try:
+            from ..aero.trim import load_state
+            st = load_state(path)
+        except (OSError, ValueError, KeyError, TypeError, ImportError) as exc:
+            raise StartupError(f"start_state: {path}: {exc}") from exc
+        if st.world != self.world:
+            raise StartupError(f"start_state: {path}: world {st.world}, the model's is "
+                               f"{self.world}")
+        n_e = self.model.n_elements
+        if np.shape(st.eps) != (n_e, 4):
+            raise StartupError(f"start_state: {path}: eps has shape {np.shape(st.eps)}, the "
+                               f"model has {n_e} elements (a state of another model?)")
+        unknown = sorted(set(st.thrust) - set(self.thruster_names))
+        if unknown:
+            raise StartupError(f"start_state: {path}: unknown thruster(s) {', '.join(unknown)}")
+        try:
+            self._apply_trim(st)
+        except SOLVER_ERRORS as exc:
+            raise StartupError(f"start_state: {path}: not applied: {exc}") from exc
+        self._after_jump()
+        self._start_trim = st
+        self.log("info", f"started from the trim state {path} ({st.speed:g} m/s)")
 
     def reset_free(self):
         """``~/reset`` in free flight: back to the start state (the

@@ -311,6 +311,10 @@ TABLE += [
           "free: start (and reset) in trimmed level flight at trim_speed (the model's "
           "trim with trim_controls and every thruster) instead of the model file's "
           "free_flight initial state.", False),
+    Param("start_state", "",
+          "free: start (and reset) from this trim state file (written by strainbeam trim "
+          "--out, TrimResult.save) instead of the model file's initial state; its flaps and "
+          "thrust become the baseline.", False),
     Param("trim_speed", 0.0,
           "free: airspeed of the trim [m/s] (start_trimmed and ~/trim); 0: the speed of the "
           "model's initial state (its freestream).", True, lo=0.0, hi=INF),
@@ -444,6 +448,10 @@ def validate(values: dict) -> list:
     if values.get("start_trimmed") and values.get("flight_mode") != "free":
         errors.append("start_trimmed: needs flight_mode free (a trim is a state of the "
                       "free aircraft)")
+    if values.get("start_state") and (values.get("flight_mode") != "free"
+                                      or values.get("start_trimmed")):
+        errors.append("start_state: needs flight_mode free and start_trimmed false (one "
+                      "start state)")
     if values.get("start_static") and values.get("flight_mode") == "free":
         errors.append("start_static: a free aircraft has no static equilibrium under gravity; "
                       "use start_trimmed")

@@ -203,7 +203,7 @@ class WingSim(StepperDrive, FreeFlightCore):
                                    f"{model_file} under gravity: {exc}") from exc
             sim._take_good()
             sim._window.sim0 = sim.t
-        if sim.free and params["start_trimmed"]:
+        if sim.free and (params["start_trimmed"] or params["start_state"]):
             sim.start_trimmed()
         return sim
 

@@ -472,3 +472,35 @@ def test_real_stepper_free_fall_and_imu_orientation(tmp_path):
     from strainbeam_ros.beam.quaternion import quat_multiply
     expect = quat_multiply(q_yaw, quaternions_from_axes(o.H[nodes, 1:4]))
     np.testing.assert_allclose(o.imu_orientation, expect, atol=1e-12)
+
+
+def _state_file(path, model, **over):
+    d = {"strainbeam_trim_state": 1, "speed": 22.0, "pitch": 0.03, "alpha": 0.03,
+         "world": "ENU", "controls": {"elevator": 0.01}, "thrust": {"prop": 7.5},
+         "flight": {"position": [0.0, 0.0, 300.0], "quaternion": [1.0, 0.0, 0.0, 0.0],
+                    "velocity": [22.0, 0.0, 0.0], "angular_velocity": [0.0, 0.0, 0.0]},
+         "eps": np.full((model.n_elements, 4), 2e-4).tolist()}
+    d.update(over)
+    path.write_text(yaml.safe_dump(d))
+    return str(path)
+
+
+def test_start_state_file_and_reset(tmp_path):
+    model = free_model(tmp_path)
+    f = _state_file(tmp_path / "trim.yaml", model)
+    sim, tr, clock, logs = make_sim(model, start_state=f)
+    sim.start_trimmed()                        # what from_params does
+    assert tr.thrust == {"prop": 7.5} and sim.current_flaps() == {"elevator": 0.01}
+    np.testing.assert_array_equal(tr.eps, 2e-4)
+    assert tr.p[2] == 300.0 and tr.v[0] == 22.0
+    run(sim, clock, 10)
+    assert sim.reset()[0] and tr.p[2] == 300.0 and sim.t == 0.0
+    for bad, match in (({"world": "NED"}, "world NED"), ({"eps": [[0.0] * 4]}, "elements"),
+                       ({"thrust": {"jet": 1.0}}, "unknown thruster")):
+        g = _state_file(tmp_path / "bad.yaml", model, **bad)
+        sim, tr, clock, _ = make_sim(model, start_state=g)
+        with pytest.raises(StartupError, match=match):
+            sim.start_trimmed()
+    p = defaults()
+    p.update(start_state=f)
+    assert any(e.startswith("start_state:") for e in validate(p))

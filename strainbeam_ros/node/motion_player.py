@@ -16,7 +16,7 @@ node's ``frame_id``, stamped with the player's clock; with columns
 ``gx,gy,gz`` geometry_msgs/Vector3Stamped on ``gust`` (best effort QoS, as
 an IMU driver); with ``flap.<name>`` std_msgs/Float64 on ``flaps/<name>``
 (reliable, like loads), and at the end a zero gust and zero flaps (back to
-trim).  ``--axes FRD`` negates y and z of every
+trim; not with ``--hold-end``).  ``--axes FRD`` negates y and z of every
 vector (the table is FLU; send it as an FRD stack would, for a node with
 ``body_axes: FRD``).  After the table's last time (or ``--duration``) it
 stops; wing_node returns to its model's gravity after
@@ -70,6 +70,9 @@ def build_parser():
                    "when a recorder listens too)")
     p.add_argument("--use-sim-time", action="store_true",
                    help="time base /clock instead of the wall clock")
+    p.add_argument("--hold-end", action="store_true",
+                   help="at the end send no zero gust and zero flaps: the node keeps the "
+                   "last values (free flight: absolute deflections about a trim)")
     p.add_argument("--quiet", action="store_true", help="no summary line")
     return p
 
@@ -94,7 +97,7 @@ class MotionPlayer(Node):
 
     def __init__(self, table: MotionTable, rate=100.0, duration=None, axes="FLU",
                  frame_id="base_link", use_sim_time=False, wait=5.0, namespace="",
-                 subscribers=1):
+                 subscribers=1, hold_end=False):
         super().__init__("motion_player", **({"namespace": namespace} if namespace else {}))
         if use_sim_time:
             self.set_parameters([rclpy.parameter.Parameter("use_sim_time", value=True)])
@@ -106,6 +109,7 @@ class MotionPlayer(Node):
         self.use_sim_time = use_sim_time
         self.wait = wait
         self.subscribers = int(subscribers)
+        self.hold_end = bool(hold_end)
         self.pub = (self.create_publisher(Imu, "body_imu", qos_profile_sensor_data)
                     if table.w is not None else None)
         self.pub_accel = (self.create_publisher(AccelStamped, "body_accel",
@@ -176,7 +180,7 @@ class MotionPlayer(Node):
             self.publish_at(self.t, self.get_clock().now().to_msg())
 
         spin_timer(self, ex, clock, self.rate, tick, stop, self.use_sim_time)
-        if self.pub_gust is not None or self.pub_flaps:
+        if (self.pub_gust is not None or self.pub_flaps) and not self.hold_end:
             # back to trim: still air, flaps neutral (held inputs otherwise stay)
             self.publish_gust_flaps(np.zeros(3), {k: 0.0 for k in self.pub_flaps},
                                     self.get_clock().now().to_msg())
@@ -198,7 +202,7 @@ def main(argv=None) -> int:
         return (lambda: MotionPlayer(table, rate=a.rate, duration=a.duration, axes=a.axes,
                                      frame_id=a.frame_id, use_sim_time=a.use_sim_time,
                                      wait=a.wait, namespace=a.namespace,
-                                     subscribers=a.subscribers)), a.quiet
+                                     subscribers=a.subscribers, hold_end=a.hold_end)), a.quiet
 
     return play("motion_player", argv, prepare)
 

@@ -47,7 +47,7 @@ trap cleanup EXIT
 # the trim builds the solver's compiled kernels on the first run (cached
 # afterwards), so the node then starts within the player's wait
 echo "demo: trimming ${MODEL} at ${SPEED} m/s (compiles the solver's kernels on the first run)"
-STATE=out/demo_trim.yaml
+STATE=out/demo_trim.json
 INPUTS=out/demo_inputs.csv
 "$PY" scripts/free_flight_demo.py "${MODEL}" --speed "${SPEED}" --state "${STATE}" \
     --csv "${INPUTS}" --duration "${DURATION}"

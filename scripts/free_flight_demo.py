@@ -13,7 +13,7 @@ flap.<name> [rad], absolute deflections about the trim's):
 * then the trim's deflections held to ``--duration``.
 
 Usage:
-    free_flight_demo.py MODEL --speed 25 --state out/demo_trim.yaml --csv out/demo_inputs.csv
+    free_flight_demo.py MODEL --speed 25 --state out/demo_trim.json --csv out/demo_inputs.csv
 Exit 2 with one line when the trim does not converge.
 """
 

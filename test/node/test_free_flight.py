@@ -481,13 +481,14 @@ def _state_file(path, model, **over):
                     "velocity": [22.0, 0.0, 0.0], "angular_velocity": [0.0, 0.0, 0.0]},
          "eps": np.full((model.n_elements, 4), 2e-4).tolist()}
     d.update(over)
-    path.write_text(yaml.safe_dump(d))
+    import json                      # JSON: also YAML, whichever the state file reader is
+    path.write_text(json.dumps(d))
     return str(path)
 
 
 def test_start_state_file_and_reset(tmp_path):
     model = free_model(tmp_path)
-    f = _state_file(tmp_path / "trim.yaml", model)
+    f = _state_file(tmp_path / "trim.json", model)
     sim, tr, clock, logs = make_sim(model, start_state=f)
     sim.start_trimmed()                        # what from_params does
     assert tr.thrust == {"prop": 7.5} and sim.current_flaps() == {"elevator": 0.01}
@@ -497,7 +498,7 @@ def test_start_state_file_and_reset(tmp_path):
     assert sim.reset()[0] and tr.p[2] == 300.0 and sim.t == 0.0
     for bad, match in (({"world": "NED"}, "world NED"), ({"eps": [[0.0] * 4]}, "elements"),
                        ({"thrust": {"jet": 1.0}}, "unknown thruster")):
-        g = _state_file(tmp_path / "bad.yaml", model, **bad)
+        g = _state_file(tmp_path / "bad.json", model, **bad)
         sim, tr, clock, _ = make_sim(model, start_state=g)
         with pytest.raises(StartupError, match=match):
             sim.start_trimmed()

@@ -243,12 +243,31 @@ class FreeFlightCore:
                     f"ground_altitude {ground:g} m")
         return ""
 
+    def _check_free_state(self, now):
+        """The transient's new state after a tick's steps: taken when it is
+        flyable, else the last good state is held (:meth:`_hold_flight`)."""
+        tr = self.transient
+        t, H, eps = tr.t, tr.H, tr.eps
+        finite = bool(np.all(np.isfinite(H)) and np.all(np.isfinite(eps)) and math.isfinite(t))
+        problem = self._flight_problem(tr) if finite else "diverged: non-finite state"
+        if problem:
+            if self._readings_due:
+                # the held state's readings were never evaluated and the
+                # transient has left it: none rather than wrong ones
+                self._readings_due = False
+                self.readings = None
+            self._hold_flight(problem, now)
+            return
+        self.state = (t, H, eps)
+        self._take_flight()
+        self._readings_due = True
+
     def _hold_flight(self, reason: str, now):
         """Hold the last good state (no more steps until ~/reset or ~/trim)
         and report ERROR."""
         self.flight_holds += 1
         self.flight_hold = reason
-        self.solver_error = f"{reason}; holding the last good state until ~/reset or ~/trim"
+        self.solver_error = f"{reason} (until ~/reset or ~/trim)"
         self._failed_version = self.inputs_version
         self._failed_at = now
         self.log("error", f"t = {self.t:.4f} s: {self.solver_error}", throttle=True)

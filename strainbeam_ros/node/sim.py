@@ -591,18 +591,11 @@ class WingSim(StepperDrive, FreeFlightCore):
 
     def _check_state(self, now):
         tr = self.transient
+        if self.free:          # below ground or diverged: hold (node/free_flight.py)
+            return self._check_free_state(now)
         t, H, eps = tr.t, tr.H, tr.eps
-        finite = np.all(np.isfinite(H)) and np.all(np.isfinite(eps)) and math.isfinite(t)
-        problem = self._flight_problem(tr) if self.free and finite else ""
-        if problem or (self.free and not finite):
-            # free flight: below ground or diverged: hold (node/free_flight.py)
-            if self._readings_due:
-                self._readings_due = False
-                self.readings = None
-            self._hold_flight(problem or "diverged: non-finite state", now)
-        elif finite:
+        if np.all(np.isfinite(H)) and np.all(np.isfinite(eps)) and math.isfinite(t):
             self.state = (t, H, eps)
-            self._take_flight()
             self._readings_due = True
         else:
             if self._readings_due:

@@ -38,6 +38,9 @@ class TickOutput:
     member: MassProperties}, "total": MassProperties}`` (kg, m, kg m^2,
     body frame) else None; added_mass: on ticks that computed it,
     ``{"members": {root member: (6, 6)}, "total": (6, 6)}`` else None.
+    input_stamp_ns: the stamp [ns] of the body_imu
+    sample the tick held (its motion gave these outputs), None when none
+    was held (docs/node.md "Output stamps").
     flight: in ``flight_mode: free`` B's motion of the last good state
     (:class:`~strainbeam_ros.node.free_flight.FlightOutput`: odom pose,
     base_link twist and specific force), else None."""
@@ -64,4 +67,5 @@ class TickOutput:
     body_moment: Optional[np.ndarray] = None
     mass_properties: Optional[dict] = None
     added_mass: Optional[dict] = None
+    input_stamp_ns: Optional[int] = None
     flight: Optional[object] = None

@@ -16,7 +16,10 @@ simulation by exactly ``1 / rate_hz`` in ``ceil(period / dt)`` equal
 substeps of at most ``dt``.  A tick whose work takes longer than its wall
 period is counted (``tick_overruns``); ticks the timer then skips are
 counted (``ticks_skipped``) and never replayed, so simulated time falls
-behind wall time rather than running ahead of it.
+behind wall time rather than running ahead of it (diagnostics report the
+lag).  With ``lockstep_topic: body_imu`` there is no tick timer: each
+sample runs one tick in its callback (docs/node.md "Lockstep with a
+flight stack"; tentative steps on ``tentative/body_imu``).
 """
 
 from __future__ import annotations
@@ -48,7 +51,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E40
                        ReliabilityPolicy, qos_profile_sensor_data)
 from nav_msgs.msg import Odometry  # noqa: E402
 from rosgraph_msgs.msg import Clock as ClockMsg  # noqa: E402
-from sensor_msgs.msg import Imu  # noqa: E402
+from sensor_msgs.msg import Imu, TimeReference  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray, String  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
@@ -78,6 +81,16 @@ QOS_DIAG = QoSProfile(depth=10)
 QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# lockstep (docs/node.md "Lockstep with a flight stack"): every sample is
+# taken (reliable, keep all: the middleware queues what arrives during a
+# tick), every tick's flight outputs are delivered (reliable; a best-effort
+# subscriber matches too)
+QOS_LOCKSTEP_IN = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
+QOS_LOCKSTEP_OUT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                              reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.VOLATILE)
 LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN,
           "ERROR": DiagnosticStatus.ERROR}
 TYPE_NAMES = {"float": "a double (e.g. 100.0, not 100)", "int": "an integer",
@@ -217,19 +230,35 @@ class WingNode(Node):
         # flight stack (docs/node.md "Flight stack"): best-effort subscriptions
         # match both reliable and best-effort publishers (a PX4 bridge is the
         # latter); nodal_loads is a load like the others (reliable)
-        self.subs.append(self.create_subscription(Imu, "body_imu", self._on_body_imu,
-                                                  QOS_STREAM))
-        self.subs.append(self.create_subscription(AccelStamped, "body_accel",
-                                                  self._on_body_accel, QOS_STREAM))
+        lockstep = bool(p["lockstep_topic"])
+        paired = p["lockstep_topic"] == "body_imu+body_accel"
+        if lockstep:
+            self.subs.append(self.create_subscription(Imu, "body_imu", self._on_lockstep_imu,
+                                                      QOS_LOCKSTEP_IN))
+            self.subs.append(self.create_subscription(
+                Imu, "tentative/body_imu", self._on_tentative_imu, QOS_LOCKSTEP_IN))
+        else:
+            self.subs.append(self.create_subscription(Imu, "body_imu", self._on_body_imu,
+                                                      QOS_STREAM))
+        qos_flight = QOS_LOCKSTEP_OUT if lockstep else QOS_STREAM
+        if paired:
+            self.subs.append(self.create_subscription(
+                AccelStamped, "body_accel", self._on_lockstep_accel, QOS_LOCKSTEP_IN))
+            self.subs.append(self.create_subscription(
+                AccelStamped, "tentative/body_accel", self._on_tentative_accel,
+                QOS_LOCKSTEP_IN))
+        else:
+            self.subs.append(self.create_subscription(AccelStamped, "body_accel",
+                                                      self._on_body_accel, QOS_STREAM))
         self.subs.append(self.create_subscription(Float64MultiArray, "nodal_loads",
                                                   self._on_nodal_loads, QOS_LOADS))
         self.pub_root = {m.name: self.create_publisher(
-            WrenchStamped, "root_wrench/" + topic_token(m.name), QOS_STREAM)
+            WrenchStamped, "root_wrench/" + topic_token(m.name), qos_flight)
             for m in model.members if m.parent is None}
         # the whole model (node/aircraft.py; docs/node.md "Aircraft"): its
         # wrench on the body every tick; mass properties and added mass
         # latched, computed only while subscribed; the gauge names once
-        self.pub_body = self.create_publisher(WrenchStamped, "body_wrench", QOS_STREAM)
+        self.pub_body = self.create_publisher(WrenchStamped, "body_wrench", qos_flight)
         self.pub_inertia = {None: self.create_publisher(InertiaStamped, "inertia",
                                                         QOS_LATCHED)}
         self.pub_added = {None: self.create_publisher(Float64MultiArray, "added_mass",
@@ -241,6 +270,17 @@ class WingNode(Node):
                 Float64MultiArray, "added_mass/" + topic_token(name), QOS_LATCHED)
         self.pub_gauge_names = self.create_publisher(String, "gauges/names", QOS_LATCHED)
         self.pub_gauge_names.publish(String(data="\n".join(core.gauge_names)))
+        # the stamp of the body sample each tick used (docs/node.md "Output stamps")
+        self.pub_input_stamp = self.create_publisher(TimeReference, "body_sample_stamp",
+                                                     qos_flight)
+        self.pub_try_root, self.pub_try_imu = {}, {}
+        if lockstep:
+            self.pub_try_root = {m.name: self.create_publisher(
+                WrenchStamped, "tentative/root_wrench/" + topic_token(m.name),
+                QOS_LOCKSTEP_OUT) for m in model.members if m.parent is None}
+            self.pub_try_imu = {u.name: self.create_publisher(
+                Imu, "tentative/imu/" + topic_token(u.name), QOS_LOCKSTEP_OUT)
+                for u in model.imus}
         self.flap_topics = {}
         if core.aero is not None:
             # air loads (docs/node.md "Air loads"): air data and gust are flight
@@ -256,7 +296,7 @@ class WingNode(Node):
         self._setup_free_flight(core)
         self.lift_scale = None
         self.pub_imu = {u.name: self.create_publisher(Imu, "imu/" + topic_token(u.name),
-                                                      QOS_STREAM) for u in model.imus}
+                                                      qos_flight) for u in model.imus}
         self._poses_msg = None             # refilled tick after tick (messages.pose_array)
         self._pubs_ready = True
         self.srv_reset = self.create_service(Trigger, "~/reset", self._srv_reset)
@@ -286,6 +326,8 @@ class WingNode(Node):
             f"elements, {model.n_nodes} nodes, stations {', '.join(model.stations) or '-'}, "
             f"gauges {len(core.gauges)}; {p['rate_hz']:g} Hz, dt {p['dt']:g} s"
             + (f", /clock lockstep x{p['realtime_factor']:g}" if p["publish_clock"] else "")
+            + (f", lockstep on {p['lockstep_topic']} (one tick per sample)" if lockstep
+               else "")
             + (f"; rerun {p['rerun_mode']}: {self.mirror.target}" if self.mirror else ""))
 
     def make_core(self, params: dict) -> WingSim:
@@ -312,6 +354,9 @@ class WingNode(Node):
     def _make_timer(self):
         if self.timer is not None:
             self.destroy_timer(self.timer)
+            self.timer = None
+        if self.core.lockstep:       # the samples drive the ticks
+            return
         clock = self.get_clock() if self.p["use_sim_time"] else self.steady
         self.timer = self.create_timer(self.core.timer_period(), self._on_timer, clock=clock)
         self.core.retimed()
@@ -331,9 +376,66 @@ class WingNode(Node):
 
     def _on_body_imu(self, msg):
         w, f, q = ros_msgs.imu_to_numpy(msg)
-        stamp = ros_msgs.stamp_seconds(msg.header.stamp)
+        st = msg.header.stamp
+        stamp = ros_msgs.stamp_seconds(st)
         self._warn_rejected("body_imu", self.core.receive_body_imu(
-            w, f, msg.header.frame_id, orientation=q, stamp=stamp))
+            w, f, msg.header.frame_id, orientation=q, stamp=stamp,
+            stamp_ns=(st.sec * 1_000_000_000 + st.nanosec) or None))
+
+    def _on_lockstep_imu(self, msg):
+        # one tick per sample, run here: the callback computes, it never
+        # waits (the next sample is queued by the middleware meanwhile)
+        if not self.context.ok():
+            return
+        w, f, q = ros_msgs.imu_to_numpy(msg)
+        st = msg.header.stamp
+        self._warn_rejected("body_imu", self.core.lockstep_sample(
+            w, f, msg.header.frame_id, orientation=q,
+            stamp_ns=st.sec * 1_000_000_000 + st.nanosec, publish=self._publish))
+
+    def _on_lockstep_accel(self, msg):
+        if not self.context.ok():
+            return
+        a, st = msg.accel.angular, msg.header.stamp
+        self._warn_rejected("body_accel", self.core.lockstep_accel(
+            [a.x, a.y, a.z], msg.header.frame_id,
+            stamp_ns=st.sec * 1_000_000_000 + st.nanosec, publish=self._publish))
+
+    def _on_tentative_imu(self, msg):
+        if not self.context.ok():
+            return
+        w, f, q = ros_msgs.imu_to_numpy(msg)
+        st = msg.header.stamp
+        self._publish_try("tentative/body_imu", *self.core.tentative_sample(
+            w, f, msg.header.frame_id, orientation=q,
+            stamp_ns=st.sec * 1_000_000_000 + st.nanosec))
+
+    def _on_tentative_accel(self, msg):
+        if not self.context.ok():
+            return
+        a, st = msg.accel.angular, msg.header.stamp
+        self._publish_try("tentative/body_accel", *self.core.tentative_accel(
+            [a.x, a.y, a.z], msg.header.frame_id,
+            stamp_ns=st.sec * 1_000_000_000 + st.nanosec))
+
+    def _publish_try(self, topic, r, stamp_ns, reason):
+        """A try's outputs on tentative/* (nothing: rejected, failed, or
+        waiting for its other part)."""
+        if reason:
+            self._warn_rejected(topic, reason)
+            return
+        if r is None:
+            return
+        stamp = ros_msgs.time_from_ns(stamp_ns)
+        for i, name in enumerate(r.root_members):
+            pub = self.pub_try_root.get(name)
+            if pub is not None:
+                pub.publish(ros_msgs.wrench_stamped(r.root_force[i], r.root_moment[i],
+                                                    self.frame_id, stamp))
+        for i, name in enumerate(r.imus):
+            self.pub_try_imu[name].publish(ros_msgs.imu_message(
+                r.imu_specific_force[i], r.imu_angular_velocity[i], None,
+                f"{self.frame_id}/{name}", stamp))
 
     def _on_body_accel(self, msg):
         a = msg.accel.angular
@@ -432,6 +534,13 @@ class WingNode(Node):
         stamp = ros_msgs.time_from_ns(out.stamp_ns)
         if self.pub_clock is not None:
             self.pub_clock.publish(ClockMsg(clock=stamp))
+        if self.pub_input_stamp.get_subscription_count():
+            ref = TimeReference(source="body_imu" if out.input_stamp_ns is not None else "")
+            ref.header.stamp = stamp
+            ref.header.frame_id = self.frame_id
+            if out.input_stamp_ns is not None:
+                ref.time_ref = ros_msgs.time_from_ns(out.input_stamp_ns)
+            self.pub_input_stamp.publish(ref)
         if self.pub_poses.get_subscription_count():
             self._poses_msg = ros_msgs.pose_array(out.H, self.frame_id, stamp,
                                                   reuse=self._poses_msg)

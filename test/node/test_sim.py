@@ -487,6 +487,10 @@ def test_diagnostics_values(model):
                        "active_distributed_loads", "solver_error", "rerun_dropped",
                        "model_file", "body_motion_held", "body_motion_timeouts",
                        "active_nodal_loads", "air_velocity_held", "active_flaps",
+                       "lag_s", "lag_max_s", "input_stamp", "input_age_s", "lockstep",
+                       "lockstep_samples", "lockstep_silence_s", "lockstep_stamp_gaps",
+                       "lockstep_waiting",
+                       "tentative_steps", "tentative_failures",
                        "flight_mode", "flight_hold", "flight_holds", "active_thrusts"]
     assert v["tick_rate_hz"] == pytest.approx(100.0, rel=1e-9)
     assert v["real_time_factor"] == pytest.approx(1.0, rel=1e-9)

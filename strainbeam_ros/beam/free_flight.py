@@ -29,10 +29,9 @@ states (first-order variable with its auxiliary rate b, the same
 alpha_m, alpha_f, gamma), the attitude by the midpoint rotation
 ``zeta_{n+1} = zeta_n * exp(h (w_n + w_{n+1}) / 4)`` (renormalised) and
 the position by the trapezoidal rule on ``R v``; both second order.  The
-Newton iteration is monolithic (Sec. 5): unknowns the strain increment
-and the body-velocity increment, the iteration matrix the exact strain
-block of the stepper plus finite-difference columns and rows of the body
-coupling (documented there).
+Newton iteration is monolithic (Sec. 5; beam/free_step.py): unknowns the
+strain increment and the body-velocity increment, the iteration matrix the
+strain block of the structural step plus the body coupling blocks.
 """
 
 from __future__ import annotations
@@ -191,13 +190,16 @@ class FlightState:
 class BodyStep:
     """The body part of the integrator state (StepState.flight): p (3,)
     [m, world], zeta (4,) wxyz, beta (6,) [v, w] (B), betad (6,) their
-    rates, b (6,) the generalized-alpha auxiliary rate (Sec. 4)."""
+    rates, b (6,) the generalized-alpha auxiliary rate (Sec. 4), betad_prev
+    the previous step's rates."""
 
     p: np.ndarray
     zeta: np.ndarray
     beta: np.ndarray
     betad: np.ndarray
     b: np.ndarray
+    #: the previous step's rates (the predictor's extrapolation; None after a reset)
+    betad_prev: np.ndarray = None
 
     def flight_state(self) -> FlightState:
         v, w = self.beta[:3], self.beta[3:]

@@ -290,3 +290,53 @@ def test_singular_rigid_body_inertia_is_refused():
     with pytest.raises(ModelError) as exc:
         Transient(model)
     assert exc.value.key == "body"
+
+
+def test_free_free_axial_and_torsion_frequencies():
+    """The same free-free beam of length 2L in extension and twist: the
+    wave equation's omega_n = n pi / (2L) sqrt(EA/m), sqrt(GJ/I_xx)
+    (the free-free rod and shaft, e.g. Blevins, Formulas for Natural
+    Frequency and Mode Shape, Ch. 8), the
+    first of each, picked by the strain energy of the mode shape;
+    O(ds^2): error ratio > 3.5 per halving and < 5e-4 at 20 elements."""
+    m, L, EA, GJ, Ixx = 0.5, 1.0, 4560.0, 8.1e-3, 2e-6
+    sec = section(m=m, EA=EA, GJ=GJ, EIy=2.0, EIz=200.0, rot=(Ixx, 1e-6, 1e-6))
+    ref = {0: np.pi / (2 * L) * np.sqrt(EA / m), 1: np.pi / (2 * L) * np.sqrt(GJ / Ixx)}
+    k = np.array([EA, GJ, 2.0, 200.0])
+    errs = []
+    for n in (5, 10, 20):
+        res = solve_modes(free_model(n=n, sec=sec, L=L), count=10)
+        E = (res.strain_shapes ** 2 * k).sum(axis=1)
+        dom = E.argmax(axis=1)
+        errs.append([abs(res.omega[dom == j][0] / ref[j] - 1) for j in (0, 1)])
+    errs = np.array(errs)
+    assert np.all(errs[-1] < 5e-4)
+    assert np.all(errs[:-1] / errs[1:] > 3.5)
+
+
+def test_energy_with_world_gravity():
+    """A tumbling flexible body falling under a world gravity (tilted start,
+    gravity with a horizontal part): kinetic + strain + world gravity
+    potential (docs/theory/free-flight.md Sec. 6) is conserved at rho_inf
+    = 1 while ~120 J pass from potential to kinetic in 1 s; second order
+    (measured ratio 3.8 per halving, > 3 asserted; error < 1e-3 J at 5 ms)."""
+    model = free_model(n=2, sec=section(EA=300.0, GJ=20.0, EIy=20.0, EIz=40.0),
+                       body=dict(mass=1.0, cg=[0.1, 0.0, 0.05],
+                                 inertia=dict(xx=0.1, yy=0.2, zz=0.25, xy=0.01)),
+                       gravity=[0, 1.0, -9.81],
+                       free=dict(initial=dict(angular_velocity=[0.3, 0.2, 2.0],
+                                              velocity=[0.5, 0.0, 0.1],
+                                              attitude=dict(roll=0.4))))
+    errs = []
+    for dt in (0.01, 0.005):
+        eps = model.eps0.copy()
+        eps[:, 2] = 0.05
+        sim = Transient(model, rho_inf=1.0, eps=eps, tol=1e-11)
+        E0 = sim.energy()["total"]
+        err = 0.0
+        for _ in range(int(round(1.0 / dt))):
+            sim.step(dt)
+            err = max(err, abs(sim.energy()["total"] - E0))
+        assert sim.energy()["kinetic"] > 100.0
+        errs.append(err)
+    assert errs[1] < 1e-3 and errs[0] / errs[1] > 3.0

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 from typing import Optional
 
 import numpy as np
@@ -215,6 +216,9 @@ class FreeFlightCore:
         # wind and gust: flight data, like air_velocity (body_motion_timeout)
         self.inputs["wind"] = HeldInputs("wind", timeout_param="body_motion_timeout")
         self._take_flight()
+        # the stepper is at the model file's initial state: its speed is the
+        # default trim speed
+        self._initial_speed = float(np.linalg.norm(self.flight.velocity))
 
     # ------------------------------------------------------------ state
     def _take_flight(self):
@@ -327,6 +331,8 @@ class FreeFlightCore:
         try:
             if not self.free:
                 raise Rejected("unknown_target", f"{key} in the world frame needs flight_mode free")
+            if self.aero is None:
+                raise Rejected("unknown_target", "the model has no 'aero' block")
             v = check_world_vector(velocity, frame, key, self.p["max_airspeed"])
         except Rejected as exc:
             return self._reject(exc)
@@ -365,7 +371,9 @@ class FreeFlightCore:
         self._free_version = ver
         kw = {}
         wind = self.current_wind()
-        if self._stepper_takes("wind"):
+        if self.aero is None:
+            pass                          # no air: wind messages are refused
+        elif self._stepper_takes("wind"):
             kw["wind"] = wind
         elif np.any(wind):
             self.log("error", "wind and gust: this stepper takes no wind input; ignored",
@@ -391,7 +399,7 @@ class FreeFlightCore:
         if V > 0.0:
             return float(V)
         # the speed of the model's initial state (its freestream)
-        return float(np.linalg.norm(self.transient.flight.velocity))
+        return self._initial_speed
 
     def _solve_trim(self):
         trim = _trim_function()
@@ -403,12 +411,27 @@ class FreeFlightCore:
             kw["wind"] = wind
         return trim(self.model, self._trim_speed(), **kw)
 
+    def _placed(self, flight):
+        """The trim's body state placed where the model file starts: its
+        ``free_flight.initial`` position and heading (a trim is at position 0,
+        heading 0; its attitude is pitch and bank), the trim's velocities."""
+        from ..beam.free_flight import quat_from_euler, quat_multiply as qmul_wxyz
+        spec = self.model.free_flight
+        w, x, y, z = np.asarray(spec.quaternion, float)
+        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        q = qmul_wxyz(quat_from_euler(0.0, 0.0, yaw), np.asarray(flight.quaternion, float))
+        return SimpleNamespace(position=np.asarray(spec.position, float).copy(),
+                               quaternion=q / np.linalg.norm(q),
+                               velocity=np.asarray(flight.velocity, float),
+                               angular_velocity=np.asarray(flight.angular_velocity, float))
+
     def _apply_trim(self, res):
-        """Put the stepper into the trimmed state ``res`` (a TrimResult) at
-        t = 0 and make its controls and thrust the held baseline."""
+        """Put the stepper into the trimmed state ``res`` (a TrimResult or
+        TrimState) at t = 0, at the model file's initial position and
+        heading, and make its controls and thrust the held baseline."""
         tr = self.transient
         tr.reset(eps=np.asarray(res.eps, float))
-        tr.set_flight(res.flight)
+        tr.set_flight(self._placed(res.flight))
         self._trim_flaps = {k: float(v) for k, v in dict(res.controls or {}).items()}
         self._trim_thrust = {k: float(v) for k, v in dict(res.thrust or {}).items()}
         self._trim_version += 1

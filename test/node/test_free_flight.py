@@ -61,9 +61,11 @@ class FakeFree:
     """A point mass in free flight (the Stepper protocol plus ``flight``,
     ``set_flight``, ``reset(eps=)`` and the thrust / wind inputs)."""
 
-    aero = None
-
-    def __init__(self, model):
+    def __init__(self, model, aero=True):
+        from strainbeam_ros.aero.strips import AirData
+        # the air's half of the stepper the core talks to (no air loads here)
+        self.aero = SimpleNamespace(air=AirData(np.array([-20.0, 0.0, 0.0]), 0.09),
+                                    flap_names=["elevator"]) if aero else None
         self.model = model
         spec = model.free_flight
         self.spec = spec
@@ -139,14 +141,17 @@ class FakeFree:
     def solve_static(self):
         raise AssertionError("no static solution in free flight")
 
+    def lift_distribution(self):
+        return None
 
-def make_sim(model, **params):
+
+def make_sim(model, aero=True, **params):
     p = defaults()
     p.update(flight_mode="free", dt=0.01, rate_hz=100.0)
     p.update(params)
     assert validate(p) == []
     clock = FakeClock()
-    tr = FakeFree(model)
+    tr = FakeFree(model, aero)
     logs = []
     sim = WingSim(model, p, transient=tr, clock=clock, stamp_clock=lambda: 10**18,
                   log=lambda lvl, text, throttle=False: logs.append((lvl, text)))
@@ -183,7 +188,7 @@ def test_free_needs_a_free_flight_model(tmp_path):
     p = defaults()
     p["flight_mode"] = "free"
     with pytest.raises(StartupError, match="no 'free_flight' block"):
-        WingSim(model, p, model_file="w.yaml", transient=FakeFree.__new__(FakeFree))
+        WingSim(model, p, model_file="w.yaml", transient=FakeFree(free_model(tmp_path)))
 
 
 # ---------------------------------------------------------------- inputs
@@ -226,6 +231,14 @@ def test_bad_free_flight_messages_are_rejected_and_counted(tmp_path):
     assert tr.thrust == {"prop": 0.0}                    # nothing accepted
     d = sim.diagnostics()
     assert d["flight_mode"] == "free" and d["active_thrusts"] == 0
+
+
+def test_wind_needs_aero(tmp_path):
+    model = free_model(tmp_path)
+    sim, tr, clock, _ = make_sim(model, aero=False)
+    assert "no 'aero' block" in sim.receive_wind([1.0, 0.0, 0.0])
+    sim.tick()
+    assert not any("wind" in kw for kw in tr.inputs)
 
 
 def test_thrust_in_prescribed_mode_is_refused(tmp_path):
@@ -396,6 +409,11 @@ def test_start_trimmed_trim_service_and_reset(tmp_path, monkeypatch):
     assert tr.thrust == {"prop": 12.5}
     np.testing.assert_array_equal(tr.eps, 1e-4)
     assert sim.current_flaps() == {"elevator": -0.02}
+    flaps = [kw["flaps"] for kw in tr.inputs if "flaps" in kw]
+    assert flaps[-1] == {"elevator": -0.02}               # the trim's, into the stepper
+    sim.receive_flap("elevator", 0.05)
+    sim.tick()
+    assert [kw["flaps"] for kw in tr.inputs if "flaps" in kw][-1] == {"elevator": 0.05}
     out = sim.tick()
     np.testing.assert_allclose(out.flight.velocity, [20.0, 0.0, 0.0], atol=0.2)
     # a thrust message overrides the trim's; reset keeps it and returns to the trim
@@ -404,12 +422,38 @@ def test_start_trimmed_trim_service_and_reset(tmp_path, monkeypatch):
     assert tr.thrust == {"prop": 30.0}
     ok, msg = sim.reset()
     assert ok and "trimmed start state" in msg and sim.t == 0.0
-    assert tr.p[2] == 500.0 and len(calls) == 1          # the start trim is not solved again
+    # at the file's initial position (100 m), not the trim's (500 m); solved once
+    assert tr.p[2] == 100.0 and len(calls) == 1
     # ~/trim at a new trim_speed: solved again, t = 0
     sim.set_params({"trim_speed": 30.0})
     ok, msg = sim.trim()
     assert ok and "trimmed at 30 m/s" in msg and "prop 12.5 N" in msg
     assert calls[-1]["speed"] == 30.0
+
+
+def test_trim_is_placed_at_the_initial_position_and_heading(tmp_path):
+    """A trim (position 0, heading 0, pitch 0.05 rad) flown from a file
+    starting at (10, 20, 100) m heading 60 deg: the attitude must be
+    Rz(60 deg) Ry(0.05) (rotation matrices written out here)."""
+    path = write_cantilever(tmp_path / "h.yaml", n=4)
+    data = yaml.safe_load(path.read_text())
+    del data["gravity"]
+    data["body"] = {"mass": MASS}
+    data["free_flight"] = {"initial": {"position": [10.0, 20.0, 100.0],
+                                       "attitude": {"yaw": math.radians(60.0)}}}
+    path.write_text(yaml.safe_dump(data))
+    model = load_model(path)
+    sim, tr, clock, _ = make_sim(model)
+    res = fake_trim([])(model, 25.0)
+    sim._apply_trim(res)
+    np.testing.assert_array_equal(tr.p, [10.0, 20.0, 100.0])
+    np.testing.assert_array_equal(tr.v, [25.0, 0.0, 0.0])
+    c, s_ = math.cos(math.radians(60.0)), math.sin(math.radians(60.0))
+    cp, sp = math.cos(0.05), math.sin(0.05)
+    R = np.array([[c, -s_, 0], [s_, c, 0], [0, 0, 1]]) @ np.array([[cp, 0, sp], [0, 1, 0],
+                                                                   [-sp, 0, cp]])
+    from strainbeam_ros.beam.free_flight import quat_to_matrix as q2m_wxyz
+    np.testing.assert_allclose(q2m_wxyz(tr.q), R, atol=1e-12)
 
 
 def test_failed_trim_leaves_the_state(tmp_path, monkeypatch):
@@ -493,9 +537,9 @@ def test_start_state_file_and_reset(tmp_path):
     sim.start_trimmed()                        # what from_params does
     assert tr.thrust == {"prop": 7.5} and sim.current_flaps() == {"elevator": 0.01}
     np.testing.assert_array_equal(tr.eps, 2e-4)
-    assert tr.p[2] == 300.0 and tr.v[0] == 22.0
+    assert tr.p[2] == 100.0 and tr.v[0] == 22.0          # placed at the file's start
     run(sim, clock, 10)
-    assert sim.reset()[0] and tr.p[2] == 300.0 and sim.t == 0.0
+    assert sim.reset()[0] and tr.p[2] == 100.0 and sim.t == 0.0
     for bad, match in (({"world": "NED"}, "world NED"), ({"eps": [[0.0] * 4]}, "elements"),
                        ({"thrust": {"jet": 1.0}}, "unknown thruster")):
         g = _state_file(tmp_path / "bad.json", model, **bad)

@@ -89,7 +89,8 @@ def test_ground_hold_reset_and_trim(probe, inproc_node, tmp_path, monkeypatch):
     calls = []
     monkeypatch.setattr(ff, "_trim_function", lambda: fake_trim(calls))
     diag = probe.diagnostics()
-    node = inproc_node(cls=FakeFreeNode, model_file=_model_file(tmp_path, z0=0.3),
+    node = inproc_node(cls=FakeFreeNode, model_file=_model_file(tmp_path, z0=0.3,
+                                                                 v0=(20.0, 0.0, 0.0)),
                        flight_mode="free")
     odom = probe.collect("odom", Odometry)
     # from 0.3 m in free fall: below ground after sqrt(0.6/g) = 0.25 s
@@ -109,9 +110,10 @@ def test_ground_hold_reset_and_trim(probe, inproc_node, tmp_path, monkeypatch):
     assert r.success and "initial state" in r.message, r.message
     r = probe.call(Trigger, "wing_node/trim")
     assert r.success and "trimmed at" in r.message, r.message
-    probe.spin_until(lambda: ros_msgs.odometry_to_numpy(odom[-1][1])[0][2] > 400.0, 10,
-                     "the trimmed state at 500 m on odom")
-    assert node.core.flight_hold == "" and calls
+    # the trim's forward speed (20 m/s, the model's initial speed) on odom
+    probe.spin_until(lambda: abs(ros_msgs.odometry_to_numpy(odom[-1][1])[2][0] - 20.0) < 1e-9,
+                     10, "the trimmed velocity on odom")
+    assert calls and calls[-1]["speed"] == 20.0
 
 
 def test_free_without_free_flight_block_refuses_to_start(probe, inproc_node, tiny_model):

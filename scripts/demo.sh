@@ -1,29 +1,33 @@
 #!/usr/bin/env bash
-# The main job on a fresh machine: install into the project-local .venv/
-# (CPython 3.11, made if missing), then FLY the default wing: wing_node
-# on config/hale_wing_flight.yaml (the default wing with its air loads at
-# 20 km, 25 m/s, trimmed root incidence: lift carries its weight), from
-# its static aeroelastic equilibrium, for 10 s of simulated time, with the
-# inputs of config/flight_demo.csv (a 1-cosine gust, then an aileron input)
-# played by motion_player, mirrored into rerun, and print a summary.
+# The main job on a fresh machine: FLY the HALE aircraft (config/hale_aircraft_free.yaml: the Patil, Hodges &
+# Cesnik 2001 HALE aircraft, flexible wing and tail, fuselage, one
+# propeller) in free flight: install into the project-local .venv/ (made if
+# missing), trim it in level flight at 25 m/s (scripts/free_flight_demo.py:
+# one trim, saved as a state file), run wing_node with flight_mode free from
+# that state for DURATION s of simulated time in /clock lockstep while
+# motion_player plays a vertical 1-cosine gust (world frame), an elevator
+# doublet and an aileron pulse about the trim, mirrored into rerun (the
+# aircraft in the world frame, its trail, a ground grid), and print a summary.
 #   bash scripts/demo.sh                    # records out/demo.rrd
-#   RERUN_MODE=spawn bash scripts/demo.sh   # live viewer instead (needs a display)
+#   RERUN_MODE=spawn bash scripts/demo.sh   # live viewer (needs a display)
 #   RERUN_MODE=serve bash scripts/demo.sh   # gRPC server on 127.0.0.1:9876
+# The flying wing with B prescribed (the former demo): scripts/demo_wing.sh.
 # View a recording with:  rerun out/demo.rrd
 set -euo pipefail
 cd "$(dirname "$0")/.."
-# a project-local .venv/ with CPython 3.11 (scripts/venv.sh sets PY and PATH)
 # shellcheck source=scripts/venv.sh
 . scripts/venv.sh
-DURATION="${DURATION:-10.0}"
-MODEL="${MODEL:-config/hale_wing_flight.yaml}"
-INPUTS="${INPUTS:-config/flight_demo.csv}"
-# 2 solver steps per 100 Hz tick: the air loads about double the cost of a
-# step, and 5 ms resolves the flap, torsion and inflow time scales of the
-# flying wing (b / V = 0.02 s; flutter would be 3.6 Hz)
+DURATION="${DURATION:-14.0}"
+MODEL="${MODEL:-config/hale_aircraft_free.yaml}"
+SPEED="${SPEED:-25.0}"
+# 5 ms steps: the flap, torsion and inflow time scales of the wing (b / V =
+# 0.02 s) and the short-period mode are resolved
 DT="${DT:-0.005}"
 RERUN_MODE="${RERUN_MODE:-save}"
 RRD="${RRD:-out/demo.rrd}"
+# the "ground" of the hold check and of the viewer's grid: 200 m below the
+# start at 20 km (the grid is then in view; a real terrain height works too)
+GROUND="${GROUND:-19800.0}"
 
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 1 ))}"
@@ -42,28 +46,32 @@ cleanup() {
 }
 trap cleanup EXIT
 
-# the solver's compiled kernels are built on the first run after an install
-# (~15 s) and cached: build them here, so that the node starts within the
-# player's wait and the played inputs meet a running node
-echo "demo: loading the solver (compiles its kernels on the first run)"
-"$PY" -m strainbeam_ros static "${MODEL}" >/dev/null
-echo "demo: wing_node on ${MODEL}, ${DURATION} s simulated, inputs ${INPUTS}, rerun ${RERUN_MODE}" \
-     "(ROS_DOMAIN_ID=${ROS_DOMAIN_ID})"
-# lockstep: the node publishes /clock and motion_player follows it, so the
-# gust and the aileron are in simulated time whatever the machine's speed;
-# the player starts after discovery, so the node runs 3 s longer than it
+# the trim builds the solver's compiled kernels on the first run (cached
+# afterwards), so the node then starts within the player's wait
+echo "demo: trimming ${MODEL} at ${SPEED} m/s (compiles the solver's kernels on the first run)"
+STATE=out/demo_trim.json
+INPUTS=out/demo_inputs.csv
+"$PY" scripts/free_flight_demo.py "${MODEL}" --speed "${SPEED}" --state "${STATE}" \
+    --csv "${INPUTS}" --duration "${DURATION}"
+echo "demo: wing_node (flight_mode free) on ${MODEL}, ${DURATION} s simulated, inputs" \
+     "${INPUTS}, rerun ${RERUN_MODE} (ROS_DOMAIN_ID=${ROS_DOMAIN_ID})"
+# lockstep: the node publishes /clock and motion_player follows it; the
+# player starts after discovery, so the node runs 3 s longer than it
 "$PY" -m strainbeam_ros.node.wing_node --ros-args \
     -p model_file:="${MODEL}" \
+    -p flight_mode:=free \
+    -p start_state:="${STATE}" \
+    -p ground_altitude:="${GROUND}" \
     -p dt:="${DT}" \
     -p publish_clock:=true \
     -p stop_after:="$("$PY" -c "print(float('${DURATION}') + 3.0)")" \
-    -p start_static:=true \
     -p rerun_mode:="${RERUN_MODE}" \
     -p rerun_path:="${RRD}" >"$LOG" 2>&1 &
 NODE_PID=$!
 
-"$PY" -m strainbeam_ros.node.motion_player --csv "${INPUTS}" \
-    --duration "${DURATION}" --wait 20 --use-sim-time
+# absolute deflections about the trim: --hold-end keeps the trim's at the end
+"$PY" -m strainbeam_ros.node.motion_player --csv "${INPUTS}" --frame-id odom --hold-end \
+    --duration "${DURATION}" --wait 60 --use-sim-time
 
 rc=0
 wait "$NODE_PID" || rc=$?
@@ -73,31 +81,42 @@ if [ "$rc" -ne 0 ]; then
     echo "demo: wing_node exited with $rc" >&2
     exit "$rc"
 fi
+if grep -q "below ground\|diverged" "$LOG"; then
+    echo "demo: the flight was held (see the log above)" >&2
+    exit 1
+fi
 if [ "$RERUN_MODE" = "save" ]; then
     "$PY" - "$RRD" <<'PYEOF'
+import math
 import sys
 import numpy as np
 import rerun as rr
 path = sys.argv[1]
 store = rr.chunk.RrdReader(path).stream().collect()
-tips, gauges, fz = [], [], []
+pos, quat = [], []
 for chunk in store.stream():
     rb = chunk.to_record_batch()
     entity = (rb.schema.metadata or {}).get(b"rerun:entity_path", b"").decode()
+    if entity != "/world/aircraft":
+        continue
     for i, name in enumerate(rb.schema.names):
-        if entity == "/world/beam" and name.endswith("LineStrips3D:strips"):
-            tips += [strips[0][-1] for strips in rb.column(i).to_pylist() if strips]
-        if entity == "/gauges" and name.endswith("Scalars:scalars"):
-            gauges += [g for g in rb.column(i).to_pylist() if g]
-        if entity.startswith("/flight/root_wrench/") and name.endswith("Scalars:scalars"):
-            fz += [r[2] for r in rb.column(i).to_pylist() if r]
-tips = np.array(tips)
-print(f"demo: {path}: {len(tips)} frames; tip z from {tips[:, 2].min():+.3f} m to "
-      f"{tips[:, 2].max():+.3f} m; root_upper gauge from "
-      f"{np.min(np.array(gauges)[:, 0]):+.0f} to {np.max(np.array(gauges)[:, 0]):+.0f} microstrain")
-if fz:
-    print(f"demo: root force fz (wing on body, root_wrench/wing) from {min(fz):+.1f} N to "
-          f"{max(fz):+.1f} N")
+        if name.endswith("Transform3D:translation"):
+            pos += [np.ravel(v) for v in rb.column(i).to_pylist() if v]
+        if name.endswith("Transform3D:quaternion"):
+            quat += [np.ravel(v) for v in rb.column(i).to_pylist() if v]
+pos, quat = np.array(pos), np.array(quat)
+if not len(pos):
+    sys.exit(f"demo: {path}: no aircraft pose recorded")
+x, y, z, w = quat.T
+# base_link is FLU (REP-103): a rotation about +y lowers the nose, about +x
+# lowers the right wing; printed as nose-up pitch and right-wing-down roll
+pitch = -np.degrees(np.arcsin(np.clip(2 * (w * y - z * x), -1, 1)))
+roll = np.degrees(np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)))
+dist = float(np.hypot(np.ptp(pos[:, 0]), np.ptp(pos[:, 1])))
+print(f"demo: {path}: {len(pos)} frames; flew {dist:.0f} m; altitude from "
+      f"{pos[:, 2].min():.1f} to {pos[:, 2].max():.1f} m; pitch (nose up) from "
+      f"{pitch.min():+.2f} to {pitch.max():+.2f} deg; roll (right wing down) from "
+      f"{roll.min():+.2f} to {roll.max():+.2f} deg")
 print(f"demo: view it with:  rerun {path}")
 PYEOF
 fi

@@ -61,7 +61,7 @@ def main():
     ap.add_argument("--duration", type=float, default=14.0)
     ap.add_argument("--gust", type=float, default=2.0)
     ap.add_argument("--elevator", type=float, default=0.03)
-    ap.add_argument("--aileron", type=float, default=0.05)
+    ap.add_argument("--aileron", type=float, default=0.1)
     a = ap.parse_args()
     from strainbeam_ros.aero.trim import trim
     from strainbeam_ros.formats.model_file import load_model

@@ -4,6 +4,8 @@ forms).  Odometry frames (REP-105), imu/body, thrust/<name> and wind
 topics, refused body_imu, ~/trim and ~/reset, the hold below ground
 reported in /diagnostics.  The real stepper is F1's and F2's."""
 
+import sys
+
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -147,3 +149,23 @@ def test_save_mode_records_the_world_view(probe, inproc_node, tmp_path):
     trail = values["/world/trail:LineStrips3D:strips"]
     assert len(np.array(trail[-1][0])) >= 4
     assert "/world/ground:LineStrips3D:strips" in values
+
+
+@pytest.mark.parametrize("hold_end", [False, True])
+def test_motion_player_hold_end(probe, start_node, tmp_path, hold_end):
+    """motion_player ends with zero flaps (back to trim in prescribed mode)
+    unless --hold-end: then the last value stays (absolute deflections about
+    a free-flight trim)."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    csv = tmp_path / "m.csv"
+    csv.write_text("t,flap.elevator\n0.0,0.2\n0.3,0.2\n")
+    flaps = probe.collect("flaps/elevator", Float64,
+                          qos=QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    player = start_node(cmd=[sys.executable, "-m", "strainbeam_ros.node.motion_player",
+                             "--csv", str(csv), "--wait", "20"]
+                        + (["--hold-end"] if hold_end else []), params={}, name="player")
+    probe.spin_until(lambda: player.proc.poll() is not None, 30, "the player to finish")
+    probe.spin(0.3)
+    assert player.proc.returncode == 0, player.log()
+    assert flaps and flaps[0][1].data == 0.2
+    assert flaps[-1][1].data == (0.2 if hold_end else 0.0)

@@ -14,11 +14,11 @@ Subcommands::
     strainbeam flutter   MODEL [--loads LOADS] --speeds V0:V1:dV [--json]
     strainbeam linearize MODEL [--loads LOADS] [--speed V] [--inputs ...] [--outputs ...]
                          --out ss.npz|ss.mat
+    strainbeam trim      MODEL --speed V [--climb-angle G] [--bank B] [--controls A,B]
+                         [--thrusters T,...] [--json] [--out STATE]
     strainbeam campaign  CAMPAIGN --out DIR [--scheduler ADDR | --workers N | --serial]
                          [--resume] [--keep-going]      (docs/campaigns.md)
     strainbeam envelope  DIR [--station S] [--pairs My:Mx,...]
-    strainbeam trim      MODEL --speed V [--climb-angle G] [--bank B] [--controls A,B]
-                         [--thrusters T,...] [--json] [--out STATE]
 
 All positions and axes are in the model's body frame B [m]; strains are per
 element ``[eps_x, k_x, k_y, k_z]`` [-, 1/m, 1/m, 1/m].  A load file's ``body_motion``

@@ -549,3 +549,29 @@ def test_start_state_file_and_reset(tmp_path):
     p = defaults()
     p.update(start_state=f)
     assert any(e.startswith("start_state:") for e in validate(p))
+
+
+def test_hale_aircraft_starts_trimmed_and_holds_level_flight():
+    """config/hale_aircraft_free.yaml through the core with F2's trim and
+    the real stepper: start_trimmed at 25 m/s places it at its 20 km start
+    with the trim's elevator and thrust held, and 0.3 s later it still flies
+    level: pitch rate below 2e-3 rad/s and climb rate below 0.02 m/s (measured
+    here 1.8e-4 rad/s and 2.1e-3 m/s: the start of the discrete integration
+    from a trim converged to 1e-11; without the trim's elevator the pitch
+    rate is 0.047 rad/s and the climb rate 0.075 m/s at that time)."""
+    from strainbeam_ros.beam.quaternion import quat_to_matrix
+    p = defaults()
+    p.update(flight_mode="free", model_file="hale_aircraft_free.yaml", dt=0.005,
+             start_trimmed=True, trim_speed=25.0, trim_controls=["elevator"])
+    clock = FakeClock()
+    sim = WingSim.from_params(p, clock=clock)
+    assert sim.current_flaps()["elevator"] == pytest.approx(sim.trim_result.controls["elevator"])
+    assert set(sim.current_thrust()) == {"prop"} and sim.current_thrust()["prop"] > 0.0
+    f0 = sim.tick().flight
+    np.testing.assert_allclose(f0.position[2], 20000.0, atol=0.01)
+    o = run(sim, clock, 30)[-1]
+    assert sim.flight_hold == "" and sim.solver_error == ""
+    f = o.flight
+    assert abs(f.angular_velocity[1]) < 2e-3
+    assert abs((quat_to_matrix(f.orientation) @ f.velocity)[2]) < 0.02
+    assert np.linalg.norm(f.velocity) == pytest.approx(25.0, rel=1e-3)

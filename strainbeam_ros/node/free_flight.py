@@ -219,6 +219,16 @@ class FreeFlightCore:
         # the stepper is at the model file's initial state: its speed is the
         # default trim speed
         self._initial_speed = float(np.linalg.norm(self.flight.velocity))
+        self._check_start("the model file's initial state")
+
+    def _check_start(self, what: str):
+        """StartupError when the start state is not flyable (below
+        ``ground_altitude``, diverged)."""
+        problem = self._flight_problem(self.transient)
+        if problem:
+            hint = (" (raise free_flight.initial.position or lower ground_altitude)"
+                    if problem.startswith("below") else "")
+            raise StartupError(f"flight_mode free: {what} is {problem}{hint}")
 
     # ------------------------------------------------------------ state
     def _take_flight(self):
@@ -499,6 +509,7 @@ class FreeFlightCore:
         ok, msg = self.trim()
         if not ok:
             raise StartupError(f"start_trimmed: {msg}")
+        self._check_start("the trimmed start state")
         self._start_trim = self.trim_result
         self.log("info", msg)
 
@@ -523,6 +534,7 @@ class FreeFlightCore:
         except SOLVER_ERRORS as exc:
             raise StartupError(f"start_state: {path}: not applied: {exc}") from exc
         self._after_jump()
+        self._check_start(f"the state of {path}")
         self._start_trim = st
         self.log("info", f"started from the trim state {path} ({st.speed:g} m/s)")
 

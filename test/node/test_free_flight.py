@@ -352,6 +352,13 @@ def test_below_ground_holds_and_reports_until_reset(tmp_path):
     assert sim.report().level == "OK"
 
 
+def test_a_start_below_ground_refuses_to_start(tmp_path):
+    model = free_model(tmp_path, z0=5.0)
+    with pytest.raises(StartupError, match="initial state is below ground: B's origin at "
+                                           "altitude 5 m < ground_altitude 10 m"):
+        make_sim(model, ground_altitude=10.0)
+
+
 def test_ground_altitude_counts_every_node(tmp_path):
     model = free_model(tmp_path, z0=10.0)
     sim, tr, clock, _ = make_sim(model, ground_altitude=9.0)
@@ -380,8 +387,11 @@ def test_diverged_state_holds_and_never_publishes_nan(tmp_path):
 
 
 def test_faster_than_max_airspeed_is_diverged(tmp_path):
-    model = free_model(tmp_path, v0=(250.0, 0.0, 0.0))
+    model = free_model(tmp_path, v0=(150.0, 0.0, 0.0))
     sim, tr, clock, _ = make_sim(model)
+    sim.tick()
+    assert sim.flight_hold == ""
+    sim.set_params({"max_airspeed": 100.0})
     sim.tick()
     assert "exceeds max_airspeed" in sim.flight_hold
     assert sim.solve_static()[0] is False

@@ -326,6 +326,7 @@ class WingNode(Node):
             f"elements, {model.n_nodes} nodes, stations {', '.join(model.stations) or '-'}, "
             f"gauges {len(core.gauges)}; {p['rate_hz']:g} Hz, dt {p['dt']:g} s"
             + (f", /clock lockstep x{p['realtime_factor']:g}" if p["publish_clock"] else "")
+            + (f"; free flight ({len(core.thruster_names)} thruster(s))" if core.free else "")
             + (f", lockstep on {p['lockstep_topic']} (one tick per sample)" if lockstep
                else "")
             + (f"; rerun {p['rerun_mode']}: {self.mirror.target}" if self.mirror else ""))

@@ -49,7 +49,6 @@ from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E402
                        ReliabilityPolicy, qos_profile_sensor_data)
-from nav_msgs.msg import Odometry  # noqa: E402
 from rosgraph_msgs.msg import Clock as ClockMsg  # noqa: E402
 from sensor_msgs.msg import Imu, TimeReference  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray, String  # noqa: E402
@@ -63,6 +62,7 @@ from .common import first_line, topic_token  # noqa: E402
 from .params import (DOUBLES, NODE_NAME, RUNTIME, TABLE, StartupError,  # noqa: E402
                      check_change, coerce, unknown_parameters)
 from .aircraft import ON_DEMAND  # noqa: E402
+from .free_flight_node import FreeFlightTopics  # noqa: E402
 from .sim import WingSim  # noqa: E402
 
 # QoS (documented in docs/node.md)
@@ -112,7 +112,7 @@ def descriptor(prm) -> ParameterDescriptor:
     return d
 
 
-class WingNode(Node):
+class WingNode(FreeFlightTopics, Node):
     """The node (rclpy must be initialised); raises StartupError.  ``core``:
     its :class:`WingSim`; ``p``: the parameter dict it shares with the core."""
 
@@ -293,7 +293,7 @@ class WingNode(Node):
             self.subs += [self.create_subscription(
                 Float64, topic, lambda msg, n=name, tp=topic: self._on_flap(n, tp, msg),
                 QOS_LOADS) for name, topic in self.flap_topics.items()]
-        self._setup_free_flight(core)
+        self._setup_free_flight(core, QOS_LOADS, QOS_STREAM)
         self.lift_scale = None
         self.pub_imu = {u.name: self.create_publisher(Imu, "imu/" + topic_token(u.name),
                                                       qos_flight) for u in model.imus}
@@ -456,44 +456,6 @@ class WingNode(Node):
         v = msg.vector
         self._warn_rejected("gust", self.core.receive_gust([v.x, v.y, v.z],
                                                            msg.header.frame_id))
-
-    # ------------------------------------------------------------------ free flight
-    def _setup_free_flight(self, core):
-        """flight_mode free (node/free_flight.py, docs/node.md "Free flight"):
-        thrust/<name> (a held input like a load), wind (flight data);
-        outputs odom and imu/body."""
-        self.pub_odom = self.pub_imu_body = None
-        self.thrust_topics = {}
-        if not core.free:
-            return
-        if any(u.name == "body" for u in core.model.imus):
-            raise StartupError("flight_mode free publishes imu/body: rename the model's IMU "
-                               "'body'")
-        self.thrust_topics = {n: "thrust/" + topic_token(n) for n in core.thruster_names}
-        self.subs += [self.create_subscription(
-            Float64, topic, lambda msg, n=name, tp=topic: self._warn_rejected(
-                tp, self.core.receive_thrust(n, msg.data)), QOS_LOADS)
-            for name, topic in self.thrust_topics.items()]
-        self.subs.append(self.create_subscription(Vector3Stamped, "wind", self._on_wind,
-                                                  QOS_STREAM))
-        self.pub_odom = self.create_publisher(Odometry, "odom", QOS_STREAM)
-        self.pub_imu_body = self.create_publisher(Imu, "imu/body", QOS_STREAM)
-
-    def _on_wind(self, msg):
-        v = msg.vector
-        self._warn_rejected("wind", self.core.receive_wind([v.x, v.y, v.z],
-                                                           msg.header.frame_id))
-
-    def _publish_flight(self, fl, stamp):
-        if self.pub_odom.get_subscription_count():
-            self.pub_odom.publish(ros_msgs.odometry(fl, stamp, "odom", self.frame_id))
-        if self.pub_imu_body.get_subscription_count():
-            self.pub_imu_body.publish(ros_msgs.imu_message(
-                fl.specific_force, fl.angular_velocity, fl.orientation, self.frame_id, stamp))
-
-    def _srv_trim(self, request, response):
-        response.success, response.message = self.core.trim()
-        return response
 
     def _on_flap(self, name, topic, msg):
         self._warn_rejected(topic, self.core.receive_flap(name, msg.data))

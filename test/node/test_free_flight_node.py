@@ -93,7 +93,7 @@ def test_ground_hold_reset_and_trim(probe, inproc_node, tmp_path, monkeypatch):
     diag = probe.diagnostics()
     node = inproc_node(cls=FakeFreeNode, model_file=_model_file(tmp_path, z0=0.3,
                                                                  v0=(20.0, 0.0, 0.0)),
-                       flight_mode="free")
+                       flight_mode="free", trim_controls=["elevator"])
     odom = probe.collect("odom", Odometry)
     # from 0.3 m in free fall: below ground after sqrt(0.6/g) = 0.25 s
     probe.spin_until(lambda: node.core.flight_hold, 20, "the ground hold")
@@ -115,7 +115,7 @@ def test_ground_hold_reset_and_trim(probe, inproc_node, tmp_path, monkeypatch):
     # the trim's forward speed (20 m/s, the model's initial speed) on odom
     probe.spin_until(lambda: abs(ros_msgs.odometry_to_numpy(odom[-1][1])[2][0] - 20.0) < 1e-9,
                      10, "the trimmed velocity on odom")
-    assert calls and calls[-1]["speed"] == 20.0
+    assert calls and calls[-1]["speed"] == 20.0 and calls[-1]["controls"] == ("elevator",)
 
 
 def test_free_without_free_flight_block_refuses_to_start(probe, inproc_node, tiny_model):
@@ -169,3 +169,25 @@ def test_motion_player_hold_end(probe, start_node, tmp_path, hold_end):
     assert player.proc.returncode == 0, player.log()
     assert flaps and flaps[0][1].data == 0.2
     assert flaps[-1][1].data == (0.2 if hold_end else 0.0)
+
+
+def test_wing_node_process_flies_free(probe, start_node, tmp_path):
+    """python -m strainbeam_ros.node.wing_node with flight_mode free on a
+    small free model and F1's stepper: odom falls freely from 100 m
+    (z <= 100, vz < 0 in base_link) and body_imu is refused."""
+    import yaml
+    from test_free_flight import real_free_model
+    model_file = real_free_model(tmp_path)
+    assert yaml.safe_load(open(model_file))["free_flight"]
+    node = start_node({"model_file": model_file, "flight_mode": "free",
+                       "trim_controls": ["elevator"]})
+    odom = probe.collect("odom", Odometry)
+    from conftest import wait_first
+    wait_first(probe, odom, node, what="odom from wing_node")
+    probe.spin_until(lambda: ros_msgs.odometry_to_numpy(odom[-1][1])[2][2] < -0.5, 20,
+                     "the free fall on odom")
+    p, q, v, w = ros_msgs.odometry_to_numpy(odom[-1][1])
+    assert odom[-1][1].header.frame_id == "odom" and odom[-1][1].child_frame_id == "base_link"
+    assert p[2] < 100.0 and np.all(np.isfinite(p))
+    assert node.stop() == 0
+    assert "free flight (1 thruster(s))" in node.log()

@@ -316,6 +316,11 @@ class RerunMirror:
             f"**Plots**: gauges and extension in microstrain (µε), curvatures in 1/m; one "
             f"series per element by arc length s from the member root, purple (root) to "
             f"yellow (tip); click a legend entry to show or hide it.")
+        if self.world is not None:
+            text += ("\n\n**Free flight**: the world frame odom (ENU, m); the aircraft "
+                     "moves with /world/aircraft, orange: its trail, green: the ground grid "
+                     f"every {self.world.spacing:g} m at {self.world.ground:g} m; the camera "
+                     "follows the aircraft.")
         if self.notes:
             text += "\n\n" + self.notes
         return text

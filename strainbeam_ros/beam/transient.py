@@ -169,11 +169,6 @@ class Transient(StepperInputs):
         self.free = None
         if getattr(model, "free_flight", None) is not None:
             from .free_flight import FreeBody
-            if self.aero is not None and self.aero.n_states:
-                # (F2) the free step integrates no inflow states yet
-                raise ModelError(model.source, "free_flight",
-                                 "free flight with Peters inflow states is not implemented "
-                                 "yet: give the surfaces 'model: quasi_steady'")
             if model.constraints:
                 raise ModelError(model.source, "free_flight",
                                  "constraints in free flight are not supported")
@@ -307,6 +302,8 @@ class Transient(StepperInputs):
         if self.free is not None:
             from . import free_step
             fl = self._flight_reset or free_step.initial_body(self)
+            # load-file gusts placed anew from this body state (step_inputs.py)
+            self._world_gusts, self._gust_anchor = None, (fl, t)
             free_step.set_state(self, t, q, np.array(eps_dot, float).ravel(),
                                 np.array(lam, float), fl)
             self._st = self.sys.kin.evaluate(q.reshape(-1, 4), order=1)

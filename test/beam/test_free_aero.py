@@ -15,8 +15,7 @@ import pathlib
 import numpy as np
 import pytest
 
-from strainbeam_ros.aero.strips import AeroModel, Flap
-from strainbeam_ros.beam.static import solve_static
+from strainbeam_ros.aero.strips import AeroModel
 from strainbeam_ros.beam.system import BeamSystem
 from strainbeam_ros.formats.model_file import load_model
 
@@ -125,12 +124,28 @@ def test_shared_flap_is_one_linear_input():
 # ---------------------------------------------------------------- free flight
 
 FREE = CONFIG / "hale_aircraft_free.yaml"
+_PEAK = {}
 
 
-def trimmed_sim(wind=None):
+def quasi(m):
+    """The aircraft with quasi-steady strips on every surface."""
+    m.aero = dataclasses.replace(m.aero, surfaces=tuple(
+        dataclasses.replace(s, model="quasi_steady") for s in m.aero.surfaces))
+    return m
+
+
+def unsteady(m):
+    """The aircraft with Peters inflow (8 states per strip) on every surface."""
+    m.aero = dataclasses.replace(m.aero, surfaces=tuple(
+        dataclasses.replace(s, model="unsteady") for s in m.aero.surfaces))
+    return m
+
+
+def trimmed_sim(wind=None, inflow=False):
     from strainbeam_ros.aero.trim import trim
     from strainbeam_ros.beam.transient import Transient
     m = load_model(FREE)
+    m = unsteady(m) if inflow else quasi(m)
     r = trim(m, 25.0, controls=["elevator"], wind=wind)
     sim = Transient(m)
     if wind is not None:
@@ -138,14 +153,16 @@ def trimmed_sim(wind=None):
     return m, r, r.apply(sim)
 
 
-def test_trimmed_aircraft_flies_straight_and_level():
+@pytest.mark.parametrize("inflow", [False, True])
+def test_trimmed_aircraft_flies_straight_and_level(inflow):
     """The trim (a static solution balanced through the root wrenches) is
     an equilibrium of the free-flight dynamics (the monolithic step with
-    the strips seeing the body state): the consistent accelerations at the
-    start vanish (1e-8 m/s^2; the trim's balances close to 1e-12 of the
-    weight) and after 1 s at dt 5 ms the body velocity and attitude are
+    the strips seeing the body state; quasi-steady strips, and Peters
+    inflow starting from its steady states): the consistent accelerations
+    at the start vanish (1e-8 m/s^2; the trim's balances close to 1e-12 of
+    the weight) and after 1 s at dt 5 ms the body velocity and attitude are
     unchanged (1e-8) while B moved 25 m along the flight path."""
-    m, r, sim = trimmed_sim()
+    m, r, sim = trimmed_sim(inflow=inflow)
     f0 = sim.flight
     assert np.abs(f0.acceleration).max() < 1e-8 and np.abs(f0.angular_acceleration).max() < 1e-8
     for _ in range(200):
@@ -154,7 +171,7 @@ def test_trimmed_aircraft_flies_straight_and_level():
     np.testing.assert_allclose(f.velocity, f0.velocity, atol=1e-8)
     np.testing.assert_allclose(f.angular_velocity, 0.0, atol=1e-8)
     np.testing.assert_allclose(f.quaternion, f0.quaternion, atol=1e-8)
-    np.testing.assert_allclose(f.position, [25.0, 0.0, 0.0], atol=1e-7)
+    np.testing.assert_allclose(f.position, [25.0, 0.0, 20000.0], atol=1e-7)
 
 
 def test_steady_wind_is_galilean():
@@ -229,14 +246,17 @@ def test_world_gust_is_convected_past_the_aircraft():
     assert abs((vg @ R.T)[tail][0, 2] - 1.0) < 1e-2 and np.all((vg @ R.T)[wing] == 0.0)
 
 
-def test_symmetric_aircraft_stays_symmetric_in_a_symmetric_gust():
+@pytest.mark.parametrize("inflow", [False, True])
+def test_symmetric_aircraft_stays_symmetric_in_a_symmetric_gust(inflow):
     """The mirror-symmetric aircraft (x-z plane) flying into a vertical
     1-cosine gust: the lateral motion (side velocity, roll and yaw rates,
     the quaternion's x and z parts) stays zero to round-off (1e-12 of the
     longitudinal response) and the tips stay mirror images, while the gust
-    moves the aircraft (heave and pitch rates of order 0.1)."""
+    moves the aircraft (heave and pitch rates of order 0.1); with Peters
+    inflow the lag of the circulatory lift (Wagner, Kuessner) makes the
+    heave response smaller than the quasi-steady strips'."""
     from strainbeam_ros.aero.gust import WorldOneMinusCosine
-    m, r, sim = trimmed_sim()
+    m, r, sim = trimmed_sim(inflow=inflow)
     sim.set_inputs(gust=WorldOneMinusCosine(10.0, 1.0, origin=(5.0, 0, 0)))
     lat, lon = 0.0, 0.0
     for _ in range(160):
@@ -247,7 +267,66 @@ def test_symmetric_aircraft_stays_symmetric_in_a_symmetric_gust():
         lon = max(lon, abs(f.velocity[2] - r.flight.velocity[2]), abs(f.angular_velocity[1]))
     assert lon > 0.01
     assert lat < 1e-12 * max(lon, 1.0)
+    _PEAK[inflow] = lon
+    if len(_PEAK) == 2:
+        assert _PEAK[True] < 0.9 * _PEAK[False]
     H = sim.H
     pr = H[m.stations["right_tip"].node, 0]
     pl = H[m.stations["left_tip"].node, 0]
     np.testing.assert_allclose(pl, pr * [1, -1, 1], rtol=0, atol=1e-12 * np.abs(pr).max())
+
+
+def test_load_file_gust_is_frozen_in_the_air_in_free_flight():
+    """A load set's 1-cosine gust in free flight becomes a field frozen in
+    the air, placed so that its front meets the reference point at
+    ``start`` on the straight path from the last reset: the same strip
+    gusts (to round-off) as the explicit world gust of that placement;
+    the transient runs from it (the load file's route)."""
+    from strainbeam_ros.aero.gust import OneMinusCosine, WorldOneMinusCosine
+    from strainbeam_ros.beam.loads import LoadSet
+    m, r, sim = trimmed_sim()
+    sim.set_inputs(loads=LoadSet(gusts=[OneMinusCosine(10.0, 1.0, start=0.2)]))
+    sim.step(0.005)
+    f = sim.flight
+    R = f.rotation
+    va = R @ r.flight.velocity                       # world velocity of the trim
+    ref = WorldOneMinusCosine(10.0, 1.0, origin=r.flight.position + va * 0.2,
+                              axis=va / np.linalg.norm(va),
+                              direction=R @ np.array([0.0, 0.0, 1.0]))
+    other = Transient_like(m, r, ref)
+    for t in (0.19, 0.25, 0.4, 0.6):
+        va_, _ = sim._gust(t, sim.H)
+        vb_, _ = other._gust(t, sim.H)
+        np.testing.assert_allclose(va_, vb_, rtol=0, atol=1e-13)
+    assert np.abs(sim._gust(0.4, sim.H)[0]).max() > 0.5
+
+
+def Transient_like(m, r, field):
+    from strainbeam_ros.beam.transient import Transient
+    sim = Transient(m)
+    r.apply(sim)
+    sim.set_inputs(gust=field)
+    sim.step(0.005)
+    return sim
+
+
+def test_load_file_thrust_schedule(tmp_path):
+    """A load file's ``thrust`` schedule adds to the held thrust: a step
+    of +5 N from t = 0 flies the same (to round-off) as the held input
+    raised by 5 N, and the aircraft speeds up; a thruster the body does not
+    have is refused by key."""
+    from strainbeam_ros.formats.load_file import load_loads
+    p = tmp_path / "thrust.yaml"
+    p.write_text("thrust: [{name: prop, force: 5.0, signal: {type: step, t0: 0.0}}]\n")
+    m, r, a = trimmed_sim()
+    a.set_inputs(loads=load_loads(p, m))
+    _, _, b = trimmed_sim()
+    b.set_inputs(thrust={"prop": r.thrust["prop"] + 5.0})
+    for _ in range(40):
+        a.step(0.005)
+        b.step(0.005)
+    np.testing.assert_allclose(a.flight.velocity, b.flight.velocity, rtol=0, atol=1e-12)
+    assert a.flight.velocity[0] > r.flight.velocity[0] + 1e-3
+    p.write_text("thrust: [{name: jet, force: 5.0}]\n")
+    with pytest.raises(Exception, match=r"thrust\[0\]\.name.*jet"):
+        load_loads(p, m)

@@ -122,6 +122,11 @@ def diagnostics_values(sim, now: float, rerun_dropped: int = 0) -> dict:
         "lockstep_waiting": sim.lockstep_waiting,
         "tentative_steps": sim.tentative_steps,
         "tentative_failures": sim.tentative_failures,
+        # free flight (node/free_flight.py)
+        "flight_mode": sim.p.get("flight_mode", "prescribed"),
+        "flight_hold": sim.flight_hold,
+        "flight_holds": sim.flight_holds,
+        "active_thrusts": len(sim.inputs["thrust"]) if "thrust" in sim.inputs else 0,
     }
 
 

@@ -40,7 +40,10 @@ class TickOutput:
     ``{"members": {root member: (6, 6)}, "total": (6, 6)}`` else None.
     input_stamp_ns: the stamp [ns] of the body_imu
     sample the tick held (its motion gave these outputs), None when none
-    was held (docs/node.md "Output stamps")."""
+    was held (docs/node.md "Output stamps").
+    flight: in ``flight_mode: free`` B's motion of the last good state
+    (:class:`~strainbeam_ros.node.free_flight.FlightOutput`: odom pose,
+    base_link twist and specific force), else None."""
 
     t: float
     H: np.ndarray
@@ -65,3 +68,4 @@ class TickOutput:
     mass_properties: Optional[dict] = None
     added_mass: Optional[dict] = None
     input_stamp_ns: Optional[int] = None
+    flight: Optional[object] = None

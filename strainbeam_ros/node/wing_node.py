@@ -62,6 +62,7 @@ from .common import first_line, topic_token  # noqa: E402
 from .params import (DOUBLES, NODE_NAME, RUNTIME, TABLE, StartupError,  # noqa: E402
                      check_change, coerce, unknown_parameters)
 from .aircraft import ON_DEMAND  # noqa: E402
+from .free_flight_node import FreeFlightTopics  # noqa: E402
 from .sim import WingSim  # noqa: E402
 
 # QoS (documented in docs/node.md)
@@ -111,7 +112,7 @@ def descriptor(prm) -> ParameterDescriptor:
     return d
 
 
-class WingNode(Node):
+class WingNode(FreeFlightTopics, Node):
     """The node (rclpy must be initialised); raises StartupError.  ``core``:
     its :class:`WingSim`; ``p``: the parameter dict it shares with the core."""
 
@@ -189,7 +190,10 @@ class WingNode(Node):
                     root_members=[m.name for m in model.members if m.parent is None]
                     if core.has_flight_outputs else (),
                     imu_names=[u.name for u in model.imus] if core.has_flight_outputs
-                    else ())
+                    else (),
+                    # free flight: the aircraft in the odom frame, its trail, the ground
+                    world_view=core.free, ground_altitude=p["ground_altitude"],
+                    start_position=core.flight_output().position if core.free else None)
             except (RerunUnavailable, ValueError, OSError) as exc:
                 raise StartupError(f"rerun_mode {p['rerun_mode']}: {exc}") from exc
             except Exception as exc:  # rerun raises its own error types
@@ -289,6 +293,7 @@ class WingNode(Node):
             self.subs += [self.create_subscription(
                 Float64, topic, lambda msg, n=name, tp=topic: self._on_flap(n, tp, msg),
                 QOS_LOADS) for name, topic in self.flap_topics.items()]
+        self._setup_free_flight(core, QOS_LOADS, QOS_STREAM)
         self.lift_scale = None
         self.pub_imu = {u.name: self.create_publisher(Imu, "imu/" + topic_token(u.name),
                                                       qos_flight) for u in model.imus}
@@ -297,6 +302,7 @@ class WingNode(Node):
         self.srv_reset = self.create_service(Trigger, "~/reset", self._srv_reset)
         self.srv_pause = self.create_service(SetBool, "~/pause", self._srv_pause)
         self.srv_static = self.create_service(Trigger, "~/solve_static", self._srv_static)
+        self.srv_trim = self.create_service(Trigger, "~/trim", self._srv_trim)
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.timer = None
         self._make_timer()
@@ -320,6 +326,7 @@ class WingNode(Node):
             f"elements, {model.n_nodes} nodes, stations {', '.join(model.stations) or '-'}, "
             f"gauges {len(core.gauges)}; {p['rate_hz']:g} Hz, dt {p['dt']:g} s"
             + (f", /clock lockstep x{p['realtime_factor']:g}" if p["publish_clock"] else "")
+            + (f"; free flight ({len(core.thruster_names)} thruster(s))" if core.free else "")
             + (f", lockstep on {p['lockstep_topic']} (one tick per sample)" if lockstep
                else "")
             + (f"; rerun {p['rerun_mode']}: {self.mirror.target}" if self.mirror else ""))
@@ -519,6 +526,8 @@ class WingNode(Node):
                 pub.publish(ros_msgs.imu_message(
                     out.imu_specific_force[i], out.imu_angular_velocity[i], q,
                     f"{self.frame_id}/{name}", stamp))
+        if out.flight is not None:
+            self._publish_flight(out.flight, stamp)
         if out.body_force is not None and self.pub_body.get_subscription_count():
             self.pub_body.publish(ros_msgs.wrench_stamped(out.body_force, out.body_moment,
                                                           self.frame_id, stamp))
@@ -558,7 +567,9 @@ class WingNode(Node):
                     out.t, out.H, out.eps, out.gauges if self.core.gauges else None,
                     out.point_loads, out.distributed_loads, root_force=out.root_force,
                     root_moment=out.root_moment, imu_specific_force=out.imu_specific_force,
-                    imu_angular_velocity=out.imu_angular_velocity, lift=out.lift))
+                    imu_angular_velocity=out.imu_angular_velocity, lift=out.lift,
+                    body_position=None if out.flight is None else out.flight.position,
+                    body_orientation=None if out.flight is None else out.flight.orientation))
 
     def _publish_diagnostics(self):
         if not self.context.ok():

@@ -117,30 +117,58 @@ class Turbulence(_Convected):
     def __init__(self, kind, sigma, length_scale, seed, airspeed, duration, dt=0.01,
                  start=0.0, direction=(0, 0, 1), reference=(0, 0, 0)):
         super().__init__(direction, reference, start)
-        from scipy.linalg import expm
         self.kind = kind
-        T = float(length_scale) / float(airspeed)
-        A, B, C = turbulence_filter(kind, float(sigma), T)
+        self.sigma, self.length_scale, self.seed = float(sigma), float(length_scale), int(seed)
+        self.airspeed, self.duration, self.dt = float(airspeed), float(duration), float(dt)
+        self.t, self.w = self._record(self.airspeed)
+
+    def _record(self, airspeed):
+        """(t, w) of the seeded record for T = L / airspeed (module docstring)."""
+        from scipy.linalg import expm
+        dt = self.dt
+        T = self.length_scale / float(airspeed)
+        A, B, C = turbulence_filter(self.kind, self.sigma, T)
         n = A.shape[0]
         Z = np.zeros((n + 1, n + 1))
         Z[:n, :n] = A * dt
         Z[:n, n] = B * dt
         E = expm(Z)
         Ad, Bd = E[:n, :n], E[:n, n]
-        steps = int(math.ceil(duration / dt)) + 1
-        noise = np.random.default_rng(int(seed)).standard_normal(steps) / math.sqrt(dt)
+        steps = int(math.ceil(self.duration / dt)) + 1
+        noise = np.random.default_rng(self.seed).standard_normal(steps) / math.sqrt(dt)
         x = np.zeros(n)
         w = np.empty(steps)
         for k in range(steps):
             w[k] = C @ x
             x = Ad @ x + Bd * noise[k]
-        self.t = np.arange(steps) * dt
-        self.w = w
+        return np.arange(steps) * dt, w
 
     def __call__(self, t, p, V_inf):
         ti, _ = self.delays(p, V_inf)
         w = np.interp(t - ti, self.t, self.w, left=0.0, right=0.0)
         return w[:, None] * self.n, np.zeros((len(w), 3))
+
+    def in_world(self, p_B, R, v_air, t_now):
+        """The same record frozen in the air, fixed in the world
+        (:class:`WorldTurbulence`; Taylor's frozen turbulence, x = V t,
+        docs/theory/gusts.md Sec. 4) for an aircraft whose B origin is at
+        air-frame position ``p_B`` (3,) [m] at ``t_now`` [s], attitude R
+        (B -> world) and air-relative velocity ``v_air`` (3,) [m/s,
+        world]: on the straight path the reference point meets the record's
+        sample of time tau at ``start + tau``, as in prescribed motion.  The
+        record is the one of the airspeed |v_air| (regenerated with the same
+        seed when it differs from the file's freestream, so that its spatial
+        scale stays ``length_scale``)."""
+        V = float(np.linalg.norm(v_air))
+        if not V > 0:
+            raise ValueError("turbulence frozen in the world needs a nonzero airspeed")
+        e = np.asarray(v_air, float) / V
+        origin = (np.asarray(p_B, float) + R @ self.p0
+                  + np.asarray(v_air, float) * (self.start - t_now))
+        # the record of this airspeed (T = L / V: same seed, same spatial scale L)
+        t, w = ((self.t, self.w) if abs(V - self.airspeed) <= 1e-12 * V
+                else self._record(V))
+        return WorldTurbulence(t * V, w, origin, e, R @ self.n)
 
 
 class WorldOneMinusCosine:
@@ -181,6 +209,33 @@ class WorldOneMinusCosine:
             wd = np.where(inside, 0.5 * self.amplitude * np.sin(ph) * 2.0 * np.pi
                           / self.length * ds, 0.0)
         return w[:, None] * self.n, wd[:, None] * self.n
+
+
+class WorldTurbulence:
+    """A turbulence record frozen in the air, fixed in the world frame
+    (docs/theory/gusts.md Sec. 4): the spatial series ``w(s)`` sampled at
+    ``x`` [m] (the record's times times the airspeed, x = V t) along
+    ``s = (p - origin) . axis`` [m] (p in the air frame; ``axis`` unit,
+    along the flight direction) carries the velocity ``w(s) direction``
+    [m/s, world]; zero outside the record.  Its rate is not modelled (zero,
+    as the convected record's: module docstring).  ``frame = "world"``
+    (beam/step_inputs.py)."""
+
+    frame = "world"
+
+    def __init__(self, x, w, origin, axis, direction):
+        self.x = np.asarray(x, float)
+        self.w = np.asarray(w, float)
+        self.origin = np.asarray(origin, float)
+        self.axis = _unit(axis)
+        self.n = _unit(direction)
+
+    def __call__(self, t, p, u=None):
+        """(v_gust, vdot_gust) (n, 3) [m/s, m/s^2, world] at air-frame
+        points p (n, 3) [m] (u unused: the rate is zero)."""
+        s = (np.asarray(p, float) - self.origin) @ self.axis
+        w = np.interp(s, self.x, self.w, left=0.0, right=0.0)
+        return w[:, None] * self.n, np.zeros((len(w), 3))
 
 
 @dataclass
@@ -232,7 +287,7 @@ def world_gust_field(loads, p_B, R, v_air, t_now):
         conv = getattr(g, "in_world", None)
         if conv is None:
             raise ValueError(f"a {type(g).__name__} gust has no world-fixed form in free "
-                             f"flight yet (use a 1-cosine gust or a gust input)")
+                             f"flight (use a 1-cosine gust, turbulence or a gust input)")
         world.append(conv(p_B, R, v_air, t_now))
 
     class _Sum:

@@ -147,3 +147,25 @@ def test_linearize_trim_writes_the_free_model(tmp_path, capsys):
     p = run("linearize", FREE, "--trim", "--speed", "25", "--inputs", "flap:nose",
             "--out", tmp_path / "x.npz")
     assert p.returncode == 2 and "unknown input 'flap:nose'" in p.stderr, p.stderr
+
+
+def test_linearize_trim_sensor_outputs(tmp_path, capsys):
+    """``linearize --trim`` takes the sensor names (root wrench, IMUs, B's
+    IMU, odometry) with Peters inflow (the file's unsteady strips); the
+    position states are named odom:x|y|z and odom:z reads its own state;
+    an unknown root member is refused by name."""
+    import numpy as np
+    out = tmp_path / "ss.npz"
+    outs = "root_force:wing_right:z,root_moment:wing_right:x,imu:right_tip:fz,imu:body:fz,odom:z,odom:pitch"
+    code = main(["linearize", str(FREE), "--trim", "--speed", "25", "--controls", "elevator",
+                 "--inputs", "flap:elevator,gust:z", "--outputs", outs, "--out", str(out)])
+    text, err = capsys.readouterr()
+    assert code == 0, err
+    d = np.load(out)
+    names = list(d["state_names"])
+    assert names[-3:] == ["odom:x", "odom:y", "odom:z"] and len(names) == d["A"].shape[0]
+    assert any(n.startswith("inflow:") for n in names)
+    assert d["C"][4, -1] == 1.0 and abs(d["D"][0, 1]) > 0 and abs(d["D"][3, 1]) > 0
+    p = run("linearize", FREE, "--trim", "--speed", "25", "--outputs", "root_force:nose:z",
+            "--out", tmp_path / "x.npz")
+    assert p.returncode == 2 and "root_force:nose:z" in p.stderr, p.stderr

@@ -315,20 +315,31 @@ _ATT = {"roll": 0, "pitch": 1, "yaw": 2}
 def free_state_space(model, trim_result, inputs=None, outputs=None, h=FD_STEP):
     """Linear model ``x' = A x + B u``, ``y = C x + D u`` of the free
     aircraft about a wings-level trim (Sec. 5), x = [dq, dq', dbeta,
-    theta, dmu] (strains, their rates, B's velocities [m/s, rad/s, B], the
-    attitude perturbation [rad, B axes], Peters inflow states [m/s]).
+    theta, dmu, dp] (strains, their rates, B's velocities [m/s, rad/s, B],
+    the attitude perturbation [rad, B axes], Peters inflow states [m/s],
+    the world position of B's origin [m], ``dp' = R0 (dv - v0 x theta)``:
+    three neutral roots).
 
     inputs (names): ``flap:<name>`` [rad], ``thrust:<name>`` [N],
     ``gust:<x|y|z>`` a uniform gust velocity [m/s, world] (default: every
     flap and thruster and gust:z).  outputs: ``body:<vx|vy|vz|wx|wy|wz>``
     (odometry twist, B), ``attitude:<roll|pitch|yaw>`` (small rotation
     about B's axes), ``gauge:<name>``, ``station:<name>:<x|y|z>`` (node
-    displacement relative to B [m]) (default: body rates and attitude and
-    every gauge).  Returns dict(A, B, C, D, inputs, outputs, E, A_pencil).
-    ValueError for an unknown name."""
+    displacement relative to B [m]), and the sensors of
+    aero/free_outputs.py: ``root_force:<member>:<x|y|z>`` [N],
+    ``root_moment:<member>:<x|y|z>`` [N m] (wing on body, B frame, about
+    the root point), ``imu:<name>:<fx|fy|fz|wx|wy|wz>`` (the model's
+    IMUs, their local frames), ``imu:body:<...>`` (B's origin, B frame:
+    the node's imu/body), ``odom:<x|y|z|roll|pitch|yaw|vx|vy|vz|wx|wy|wz>``
+    (world position [m], world Z-Y-X Euler angles [rad], B twist) (default:
+    body rates and attitude and every gauge).  Returns dict(A, B, C, D,
+    inputs, outputs, E, A_pencil, n_position=3).  ValueError for an
+    unknown name."""
+    from ..beam.free_flight import quat_to_matrix
     from ..beam.outputs import gauge_matrix
     from ..beam.step_inputs import UniformGust
     from ..beam.transient import Transient
+    from . import free_outputs
     if trim_result.bank != 0.0:
         raise ValueError("the linear model about a turn is not supported (wings-level trims)")
     sim = Transient(model)
@@ -344,44 +355,40 @@ def free_state_space(model, trim_result, inputs=None, outputs=None, h=FD_STEP):
                    + [f"gauge:{g.name}" for g in model.gauges])
     R = info["rext"]
     rows = info["rows"]
-
+    setters = [_input_setter(sim, name, UniformGust) for name in inputs]
     Bu = np.zeros((A.shape[0], len(inputs)))
-    for j, name in enumerate(inputs):
-        kind, _, arg = name.partition(":")
-        if kind == "flap" and arg in aero.flap_names:
-            k = aero.flap_names.index(arg)
-            d0 = aero.delta.copy()
-            rr = []
-            for sg in (1.0, -1.0):
-                aero.delta = d0.copy()
-                aero.delta[k] += sg * h
-                rr.append(R())
-            aero.delta = d0
-        elif kind == "thrust" and arg in fb.thruster_names:
-            k = fb.thruster_names.index(arg)
-            t0 = fb.thrust.copy()
-            rr = []
-            for sg in (1.0, -1.0):
-                fb.thrust = t0.copy()
-                fb.thrust[k] += sg * h
-                rr.append(R())
-            fb.thrust = t0
-        elif kind == "gust" and arg in _AX:
-            g0 = sim._gust_field
-            rr = []
-            for sg in (1.0, -1.0):
-                e = np.zeros(3)
-                e[_AX[arg]] = sg * h
-                sim._gust_field = UniformGust(e)
-                rr.append(R())
-            sim._gust_field = g0
-        else:
-            raise ValueError(f"unknown input {name!r} (flap:<name>, thrust:<name>, "
-                             f"gust:<x|y|z>)")
+    for j, setter in enumerate(setters):
+        rr = []
+        for sg in (1.0, -1.0):
+            setter(sg * h)
+            rr.append(R())
+        setter(0.0)
         Bu[rows, j] = -(rr[0] - rr[1]) / (2 * h)
     R()                                      # back to the trim's evaluation
     N = A.shape[0]
-    C = np.zeros((len(outputs), N))
+    As = np.linalg.solve(E, A)
+    Bs = np.linalg.solve(E, Bu)
+    sensors = [n for n in outputs if free_outputs.is_sensor(n)]
+    Cs, Ds = (free_outputs.sensor_rows(sim, model, sensors, ns, As, Bs, setters, h)
+              if sensors else (None, None))
+    # the position states (odometry): p' = R v, R = R0 exp(theta)
+    fl = sim.state.flight
+    R0 = quat_to_matrix(fl.zeta)
+    v0 = fl.beta[:3]
+    Nx = N + 3
+    Ax = np.zeros((Nx, Nx))
+    Ax[:N, :N] = As
+    Ax[N:, 2 * ns:2 * ns + 3] = R0
+    Ax[N:, 2 * ns + 6:2 * ns + 9] = -R0 @ _skew(v0)
+    Bx = np.zeros((Nx, len(inputs)))
+    Bx[:N] = Bs
+    Ap = np.zeros((Nx, Nx))
+    Ap[:N, :N] = A
+    Ap[N:] = Ax[N:]
+    Ex = np.eye(Nx)
+    Ex[:N, :N] = E
+    C = np.zeros((len(outputs), Nx))
+    D = np.zeros((len(outputs), len(inputs)))
     Gm = gauge_matrix(model)
     gnames = [g.name for g in model.gauges]
     st = sim.sys.kin.evaluate(sim.state.q.reshape(-1, 4), order=1)
@@ -399,10 +406,54 @@ def free_state_space(model, trim_result, inputs=None, outputs=None, h=FD_STEP):
                 raise ValueError(f"unknown output {name!r}")
             node = model.stations[st_name].node
             C[i, :ns] = st.J[node, 0, _AX[ax]].reshape(-1)
+        elif free_outputs.is_sensor(name):
+            k = sensors.index(name)
+            C[i, :N], D[i] = Cs[k, :N], Ds[k]
+            if kind == "odom" and arg in _AX:
+                C[i, N + _AX[arg]] = 1.0
         else:
             raise ValueError(f"unknown output {name!r} (body:<vx..wz>, attitude:<roll|pitch|"
-                             f"yaw>, gauge:<name>, station:<name>:<x|y|z>)")
-    As = np.linalg.solve(E, A)
-    Bs = np.linalg.solve(E, Bu)
-    return dict(A=As, B=Bs, C=C, D=np.zeros((len(outputs), len(inputs))),
-                inputs=list(inputs), outputs=list(outputs), E=E, A_pencil=A)
+                             f"yaw>, gauge:<name>, station:<name>:<x|y|z>, "
+                             f"root_force:<member>:<x|y|z>, root_moment:<member>:<x|y|z>, "
+                             f"imu:<name|body>:<fx..wz>, odom:<x|y|z|roll|pitch|yaw|vx..wz>)")
+    return dict(A=Ax, B=Bx, C=C, D=D, inputs=list(inputs), outputs=list(outputs), E=Ex,
+                A_pencil=Ap, n_position=3)
+
+
+def _skew(v):
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _input_setter(sim, name, UniformGust):
+    """A callable ``set(d)`` that perturbs the input ``name`` by d from its
+    trim value (d = 0 restores it); ValueError for an unknown name."""
+    aero, fb = sim.aero, sim.free
+    kind, _, arg = name.partition(":")
+    if kind == "flap" and arg in aero.flap_names:
+        k = aero.flap_names.index(arg)
+        d0 = aero.delta.copy()
+
+        def set_flap(d):
+            aero.delta = d0.copy()
+            aero.delta[k] += d
+        return set_flap
+    if kind == "thrust" and arg in fb.thruster_names:
+        k = fb.thruster_names.index(arg)
+        t0 = fb.thrust.copy()
+
+        def set_thrust(d):
+            fb.thrust = t0.copy()
+            fb.thrust[k] += d
+        return set_thrust
+    if kind == "gust" and arg in _AX:
+        g0 = sim._gust_field
+
+        def set_gust(d):
+            if d == 0.0:
+                sim._gust_field = g0
+            else:
+                e = np.zeros(3)
+                e[_AX[arg]] = d
+                sim._gust_field = UniformGust(e)
+        return set_gust
+    raise ValueError(f"unknown input {name!r} (flap:<name>, thrust:<name>, gust:<x|y|z>)")

@@ -141,8 +141,9 @@ def cmd_modes_trim(args, out) -> int:
 def cmd_linearize_trim(args, out) -> int:
     """``strainbeam linearize MODEL --trim --speed V ... --out ss.npz``: the
     free aircraft's flight-control design model about its trim
-    (aero/flight_modes.py free_state_space): states [dq, dq', dbeta, theta],
-    inputs flap:/thrust:/gust:, outputs body:/attitude:/gauge:/station:."""
+    (aero/flight_modes.py free_state_space): states [dq, dq', dbeta, theta,
+    dmu, dp], inputs flap:/thrust:/gust:, outputs body:/attitude:/gauge:/
+    station:/root_force:/root_moment:/imu:/odom:."""
     if args.speed is None:
         raise UsageError("linearize --trim needs --speed V")
     if args.loads:
@@ -163,7 +164,9 @@ def cmd_linearize_trim(args, out) -> int:
     states = ([f"eps:{i}" for i in range(ns)] + [f"eps_dot:{i}" for i in range(ns)]
               + [f"body:{k}" for k in ("vx", "vy", "vz", "wx", "wy", "wz")]
               + [f"attitude:{k}" for k in ("roll", "pitch", "yaw")])
-    states += [f"inflow:{k}" for k in range(ss["A"].shape[0] - len(states))]   # Peters
+    n_mu = ss["A"].shape[0] - len(states) - ss["n_position"]
+    states += [f"inflow:{k}" for k in range(n_mu)]                           # Peters
+    states += ["odom:x", "odom:y", "odom:z"]             # world position of B's origin
     d = dict(A=ss["A"], B=ss["B"], C=ss["C"], D=ss["D"], speed=np.array([[res.speed]]),
              state_names=np.array(states, dtype=str),
              input_names=np.array(ss["inputs"], dtype=str),

@@ -317,7 +317,8 @@ class _Trim:
 
 
 def trim(model, speed, climb_angle=0.0, bank=0.0, controls=(), thrusters=None,
-         wind=None, sideslip=None, alpha0=0.02, tol=TRIM_TOL, max_iter=30) -> TrimResult:
+         wind=None, sideslip=None, alpha0=0.02, tol=TRIM_TOL, max_iter=30,
+         start=None) -> TrimResult:
     """Trim ``model`` (module docstring): airspeed ``speed`` [m/s],
     ``climb_angle``, ``bank`` [rad]; ``controls`` flap names to solve for
     (others held at 0); ``thrusters`` thruster names to solve for (default
@@ -328,7 +329,10 @@ def trim(model, speed, climb_angle=0.0, bank=0.0, controls=(), thrusters=None,
     Raises ValueError for unknown names, SolverError when the structure
     does not converge or no outer step reduces the balances; a
     least-squares trim that stops short of zero balances is returned with
-    its ``residual``."""
+    its ``residual``.  ``start``: a TrimResult of the same model and
+    unknowns (e.g. the previous speed of a sweep) whose strains, alpha,
+    sideslip, controls and thrust start the iteration (default: the
+    undeformed shape at ``alpha0``)."""
     body = getattr(model, "body", None)
     if thrusters is None:
         thrusters = [t.name for t in body.thrusters] if body is not None else []
@@ -338,6 +342,17 @@ def trim(model, speed, climb_angle=0.0, bank=0.0, controls=(), thrusters=None,
     n = na + len(P.thrusters)
     x = np.zeros(n)
     x[0] = alpha0
+    if start is not None:
+        # continuation: the previous trim's unknowns and shape
+        P.eps = np.asarray(start.eps, float).ravel().copy()
+        x[0] = start.alpha
+        if P.lateral:
+            x[1] = start.sideslip
+        k0 = 2 if P.lateral else 1
+        for i, c in enumerate(P.controls):
+            x[k0 + i] = start.controls.get(c, 0.0)
+        for i, t in enumerate(P.thrusters):
+            x[na + i] = start.thrust.get(t, 0.0)
     scale = np.ones(n)
     scale[na:] = max(P.weight, 1.0)
     r, info = P.evaluate(x)

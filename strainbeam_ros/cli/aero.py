@@ -40,6 +40,12 @@ def add_parsers(sub) -> dict:
     f.add_argument("--speeds", metavar="V0:V1:dV", type=_speeds, required=True,
                    help="airspeeds [m/s]: from V0 to V1 in steps of dV")
     f.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    # the free aircraft, trimmed at every speed (cli/flight.py): rigid-body states included
+    from .flight import add_trim_arguments
+    f.add_argument("--trim", action="store_true",
+                   help="free model: trim at every speed and include the rigid-body states "
+                        "(flight modes per speed)")
+    add_trim_arguments(f, speed=False)
     li = sub.add_parser("linearize", help="linear state-space model A, B, C, D",
                         description="Linear model about the static equilibrium (strains, "
                                     "strain rates and, with 'aero', inflow states at the "
@@ -62,10 +68,11 @@ def add_parsers(sub) -> dict:
                          "root:<member>:<N|Mx|My|Mz>, root_force:<member>:<x|y|z> [N], "
                          "root_moment:<member>:<x|y|z> [N m] (wing on body, body frame, "
                          "about the root point), imu:<name>:<fx|fy|fz|wx|wy|wz> [m/s^2, "
-                         "rad/s] (local frame) (default: every gauge and station z)")
+                         "rad/s] (local frame) (default: every gauge and station z); with "
+                         "--trim also imu:body:<fx..wz>, odom:<x|y|z|roll|pitch|yaw|vx..wz>, "
+                         "body:<vx..wz>, attitude:<roll|pitch|yaw> (docs/cli.md)")
     li.add_argument("--out", metavar="FILE", required=True, help="output .npz or .mat")
     # free aircraft about a trim (cli/flight.py): rigid-body states included
-    from .flight import add_trim_arguments
     li.add_argument("--trim", action="store_true",
                     help="free model: the flight-control model about the trim at --speed")
     add_trim_arguments(li, speed=False)
@@ -94,6 +101,9 @@ def static_report(model, H, loads=None):
 
 def cmd_flutter(args, out) -> int:
     """``strainbeam flutter``: root locus over the speeds, flutter and divergence."""
+    if getattr(args, "trim", False):
+        from .flight import cmd_flutter_trim
+        return cmd_flutter_trim(args, out)
     model, loads = load_inputs(args)
     if getattr(model, "aero", None) is None:
         raise ModelError(args.model, "aero", "flutter needs a model with an 'aero' block")

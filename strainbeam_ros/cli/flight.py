@@ -185,5 +185,47 @@ def cmd_linearize_trim(args, out) -> int:
     return 0
 
 
-__all__ = ["add_parsers", "add_trim_arguments", "run_trim", "cmd_trim", "cmd_modes_trim",
+def cmd_flutter_trim(args, out) -> int:
+    """``strainbeam flutter MODEL --trim --speeds V0:V1:dV [--controls ...]``:
+    the free aircraft's sweep, trimmed and linearized with the rigid-body
+    states at every speed (aero/free_flutter.py)."""
+    if args.loads:
+        raise UsageError("flutter --trim takes no --loads (the trim is the state)")
+    if args.bank != 0.0:
+        raise UsageError("flutter --trim: wings-level trims only (no --bank)")
+    from ..formats.model_file import load_model
+    from ..aero.free_flutter import free_flutter_sweep, to_json
+    model = load_model(args.model)
+    if model.aero is None or model.free_flight is None:
+        raise UsageError(f"{args.model}: flutter --trim needs a model with 'aero' and "
+                         f"'free_flight' blocks")
+    if args.climb_angle != 0.0:
+        raise UsageError("flutter --trim: level trims only (no --climb-angle)")
+    th = None if args.thrusters is None else _names(args.thrusters)
+    try:
+        res, extra = free_flutter_sweep(model, args.speeds, controls=_names(args.controls),
+                                        thrusters=th)
+    except ValueError as exc:
+        raise UsageError(f"{args.model}: {exc}")
+    if args.json:
+        out.write(dump_json(to_json(res, extra)) + "\n")
+        return 0
+    rows = []
+    for p, e in zip(res.sweep, extra):
+        g = p["growth_oscillatory"]
+        named = {m["name"]: m for m in e["flight_modes"]}
+        ph = named.get("phugoid")
+        rows.append([f"{p['speed']:.6g}", f"{g:.4g}" if np.isfinite(g) else "-",
+                     f"{p['frequency'] / (2 * np.pi):.6g}",
+                     f"{ph['damping_ratio']:.4g}" if ph else "-"])
+    fl = (f"{res.flutter_speed:.6g} m/s at {res.flutter_frequency_hz:.6g} Hz"
+          if res.flutter_speed is not None else "none in the sweep")
+    lines = [f"{args.model}: free aircraft, trimmed at {len(res.sweep)} speeds",
+             table(["speed [m/s]", "largest sigma/|s| (aeroelastic)", "its frequency [Hz]",
+                    "phugoid damping ratio"], rows), "", f"flutter: {fl}"]
+    out.write("\n".join(lines) + "\n")
+    return 0
+
+
+__all__ = ["add_parsers", "cmd_flutter_trim", "add_trim_arguments", "run_trim", "cmd_trim", "cmd_modes_trim",
            "cmd_linearize_trim"]

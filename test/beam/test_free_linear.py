@@ -159,3 +159,30 @@ def test_unknown_sensor_names_are_refused(linear):
                       ("odom:altitude", "odom:"), ("root_moment:wing_right:q", "root_force")):
         with pytest.raises(ValueError, match=word):
             free_state_space(m, r, inputs=["flap:elevator"], outputs=[bad])
+
+
+def test_sensors_with_peters_inflow():
+    """The file's unsteady strips (Peters inflow states in the model, their
+    columns of C and D by the same differences): elevator and gust steps
+    within 2.5 % of each output's peak over 0.6 s at dt = 1.25 ms, as the
+    quasi-steady model (measured: below 1 % for the elevator, 2.1 % for
+    the gust, B's IMU fx the largest)."""
+    from strainbeam_ros.aero.flight_modes import free_state_space
+    from strainbeam_ros.aero.trim import trim
+    m = load_model(FREE)
+    assert any(s.model == "unsteady" for s in m.aero.surfaces)
+    r = trim(m, 25.0, controls=["elevator"])
+    ss = free_state_space(m, r, inputs=["flap:elevator", "gust:z"], outputs=OUTS)
+    assert ss["A"].shape[0] > 2 * m.n_strains + 12            # inflow states present
+    for j, du, apply in ((0, 2e-3, lambda s: s.set_inputs(
+            flaps={"elevator": r.controls["elevator"] + 2e-3})),
+            (1, 0.025, lambda s: s.set_inputs(gust=(0.0, 0.0, 0.025)))):
+        lin, non = _compare(m, r, ss, j, du, apply, dt=0.00125, every=16)
+        peak = np.abs(lin).max(axis=0)
+        assert np.all(peak[:N_LON] > 0)
+        rel = np.abs(lin - non).max(axis=0)[:N_LON] / peak[:N_LON]
+        assert np.all(rel < 0.025), dict(zip(OUTS, np.round(rel, 4)))
+        # lateral: zero up to the differences' round-off (measured 4e-9 in
+        # the linear model against longitudinal peaks of 1e-2 and more)
+        lat = 1e-6 * peak[:N_LON].max()
+        assert np.abs(non[:, N_LON:]).max() < lat and np.abs(lin[:, N_LON:]).max() < lat

@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..beam.flutter import NEUTRAL, FlutterResult
+from ..errors import SolverError
 
 #: the flight modes left out of the flutter search (module docstring)
 FLIGHT = ("phugoid", "dutch_roll", "roll", "spiral", "heading")
@@ -52,7 +53,6 @@ def _cross(at, V0, V1, g0, g1, w0, w1, which, refine):
     method on the crossing root (the one unstable at V1, followed as the
     nearest root at each trial speed); which 0 oscillatory, 2 real."""
     from scipy.optimize import brentq
-    from ..errors import SolverError
     Vl = V0 + (V1 - V0) * (-g0) / (g1 - g0)
     wl = w0 + (w1 - w0) * (Vl - V0) / (V1 - V0)
     if not refine:
@@ -117,6 +117,7 @@ def free_flutter_sweep(model, speeds, controls=(), thrusters=None, refine=True,
         raise ValueError("the free flutter sweep needs a model with a 'free_flight' block")
     speeds = np.asarray(speeds, float)
     res = FlutterResult()
+    res.trim_failed_at = None                 # (speed [m/s], reason) where the sweep ended
     extra = []
 
     last = [None]                             # continuation: the previous speed's trim
@@ -125,7 +126,6 @@ def free_flutter_sweep(model, speeds, controls=(), thrusters=None, refine=True,
         tr = trim(model, float(V), controls=tuple(controls), thrusters=thrusters,
                   start=last[0])
         if not tr.converged:
-            from ..errors import SolverError
             raise SolverError(f"trim at {float(V):g} m/s did not converge")
         fm = flight_modes(model, tr)
         return (tr, fm), aeroelastic_roots(fm, flight)
@@ -134,10 +134,8 @@ def free_flutter_sweep(model, speeds, controls=(), thrusters=None, refine=True,
     for V in speeds:
         try:
             (tr, fm), roots = at(V)
-        except Exception as exc:               # no trim: the sweep ends here
-            from ..errors import SolverError
-            if not isinstance(exc, (SolverError, ValueError)):
-                raise
+        except SolverError as exc:             # no trim: the sweep ends here
+            res.trim_failed_at = (float(V), str(exc))
             break
         last[0] = tr
         go, wo, gr = _growth(roots)
@@ -162,10 +160,13 @@ def free_flutter_sweep(model, speeds, controls=(), thrusters=None, refine=True,
 def to_json(res, extra) -> dict:
     """The flutter JSON of beam/flutter.py (flutter_speed, flutter_frequency_hz,
     divergence_speed, sweep, modes) with ``flight_modes`` and ``trim`` in
-    each sweep entry."""
+    each sweep entry, and ``trim_failed_at`` ({speed, reason} where the
+    sweep ended for want of a trim, or null)."""
     d = res.to_json()
     for p, e in zip(d["sweep"], extra):
         p["flight_modes"] = e["flight_modes"]
         p["trim"] = e["trim"]
     d["about"] = "trim"
+    failed = getattr(res, "trim_failed_at", None)
+    d["trim_failed_at"] = None if failed is None else {"speed": failed[0], "reason": failed[1]}
     return d

@@ -223,6 +223,9 @@ def cmd_flutter_trim(args, out) -> int:
     lines = [f"{args.model}: free aircraft, trimmed at {len(res.sweep)} speeds",
              table(["speed [m/s]", "largest sigma/|s| (aeroelastic)", "its frequency [Hz]",
                     "phugoid damping ratio"], rows), "", f"flutter: {fl}"]
+    failed = getattr(res, "trim_failed_at", None)
+    if failed is not None:
+        lines.append(f"sweep ended at {failed[0]:g} m/s: {failed[1]}")
     out.write("\n".join(lines) + "\n")
     return 0
 

@@ -78,6 +78,7 @@ def test_cli_flutter_trim_json(capsys):
         assert {"phugoid", "dutch_roll", "roll", "spiral", "heading"} <= names, names
         assert "elevator" in p["trim"]["controls"]
     assert d["flutter_speed"] is None and d["divergence_speed"] is None
+    assert d["trim_failed_at"] is None
     assert d["modes"] and all("crosses_at" in t for t in d["modes"])
     # the phugoid is in the sweep (unstable at 32 m/s: a flight-dynamic
     # instability, reported per speed, not flutter)
@@ -86,3 +87,19 @@ def test_cli_flutter_trim_json(capsys):
     bad = main(["flutter", str(CONFIG / "hale_wing_aero.yaml"), "--trim", "--speeds",
                 "30:32:2"])
     assert bad == 2
+
+
+def test_sweep_ends_where_the_trim_fails():
+    """Near the wing's divergence (37.2 m/s clamped, docs/validation.md) the
+    trim from 30 m/s finds no balance at 40 m/s: the sweep keeps the speeds
+    before and says where and why it ended; an unknown control is an
+    error, not an empty sweep."""
+    import pytest
+    from strainbeam_ros.aero.free_flutter import free_flutter_sweep, to_json
+    m = _quasi(load_model(FREE))
+    res, extra = free_flutter_sweep(m, [30.0, 40.0], controls=["elevator"])
+    assert [p["speed"] for p in res.sweep] == [30.0] and len(extra) == 1
+    d = to_json(res, extra)
+    assert d["trim_failed_at"]["speed"] == 40.0 and "trim" in d["trim_failed_at"]["reason"]
+    with pytest.raises(ValueError, match="nose"):
+        free_flutter_sweep(m, [30.0, 32.0], controls=["nose"])

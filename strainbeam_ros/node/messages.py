@@ -224,11 +224,14 @@ def _marker(frame_id, stamp, ns, mid, mtype):
 
 
 def beam_markers(H, member_nodes, frame_id, stamp, extent, load_origins=(),
-                 load_vectors=(), load_kinds=(), n_previous_loads=0) -> list:
+                 load_vectors=(), load_kinds=(), n_previous_loads=0, load_scale=None) -> list:
     """Markers for RViz: ``beam`` (one LINE_STRIP per member), ``frames``
     (one LINE_LIST: w_x red, w_y green, w_z blue at every node) and
-    ``loads`` (one ARROW per force, ids 0..k-1; arrows left over from the
-    previous call are deleted)."""
+    ``loads`` (one ARROW per force, ids 0..k-1, ``load_scale`` [m/N] long
+    per newton: the rerun mirror's rule,
+    :func:`~strainbeam_ros.viz.geometry.default_load_scale`, fixed for the
+    model; None: the longest arrow a quarter of ``extent``; arrows left
+    over from the previous call are deleted)."""
     markers = []
     width = 0.006 * extent
     for i, nodes in enumerate(member_nodes):
@@ -250,8 +253,11 @@ def beam_markers(H, member_nodes, frame_id, stamp, extent, load_origins=(),
     markers.append(mk)
     k = len(load_vectors)
     if k:
-        from ..viz.geometry import arrow_scale
-        scale = arrow_scale(load_vectors, extent)
+        if load_scale is not None:
+            scale = float(load_scale)
+        else:
+            from ..viz.geometry import arrow_scale
+            scale = arrow_scale(load_vectors, extent)
     for j in range(k):
         mk = _marker(frame_id, stamp, "loads", j, Marker.ARROW)
         o = np.asarray(load_origins[j], float)

@@ -57,7 +57,8 @@ from visualization_msgs.msg import MarkerArray  # noqa: E402
 
 from . import messages as ros_msgs  # noqa: E402
 from ..viz.frame import MirrorFrame  # noqa: E402
-from ..viz.geometry import lift_scale, load_arrows, model_extent  # noqa: E402
+from ..viz.geometry import (default_load_scale, lift_scale, load_arrows,  # noqa: E402
+                            model_extent)
 from .common import first_line, topic_token  # noqa: E402
 from .params import (DOUBLES, NODE_NAME, RUNTIME, TABLE, StartupError,  # noqa: E402
                      check_change, coerce, unknown_parameters)
@@ -179,6 +180,8 @@ class WingNode(FreeFlightTopics, Node):
         model = self.model = core.model
         self.model_file = core.model_file
         self.extent = model_extent(model)
+        # load arrows: one scale for the run, the rerun mirror's rule [m/N]
+        self.load_scale = default_load_scale(model)
         if p["rerun_mode"] != "off":
             from ..viz.rerun_mirror import RerunMirror, RerunUnavailable
             fq = self.get_fully_qualified_name()
@@ -546,7 +549,7 @@ class WingNode(FreeFlightTopics, Node):
             ma = MarkerArray()
             ma.markers = ros_msgs.beam_markers(out.H, self.member_nodes, self.frame_id, stamp,
                                                self.extent, o, v, kinds,
-                                               self.n_prev_load_markers)
+                                               self.n_prev_load_markers, self.load_scale)
             self.n_prev_load_markers = len(v)
             if out.lift is not None:
                 o, f = out.lift

@@ -141,6 +141,10 @@ def test_markers_and_load_timeout(probe, inproc_node, tiny_model):
     (arrow,) = by_ns["loads"]
     assert arrow.type == Marker.ARROW and arrow.header.frame_id == "base_link"
     assert arrow.points[1].z > arrow.points[0].z          # pointing up
+    # the rerun mirror's arrow rule: default_load_scale m per N, fixed for the model
+    from strainbeam_ros.viz.geometry import default_load_scale
+    length = arrow.points[1].z - arrow.points[0].z
+    assert abs(length - 5.0 * default_load_scale(load_model(tiny_model))) < 1e-9
     # no renewal: dropped after 0.3 s, the arrow is deleted
     probe.spin_until(lambda: "tip" not in node.core.point_loads, 10, "load timeout")
     probe.spin_until(lambda: any(m.ns == "loads" and m.action == Marker.DELETE

@@ -158,3 +158,14 @@ def test_rerun_modes_agree():
     from strainbeam_ros.node.params import RERUN_MODES
     from strainbeam_ros.viz.rerun_mirror import MODES
     assert RERUN_MODES == MODES
+
+
+def test_test_modules_have_distinct_names():
+    """pytest imports test files by their basename (no packages under
+    test/): two files of the same name in different folders stop the
+    whole suite at collection."""
+    names = {}
+    for f in sorted((REPO / "test").rglob("test_*.py")):
+        names.setdefault(f.name, []).append(str(f.relative_to(REPO)))
+    same = {k: v for k, v in names.items() if len(v) > 1}
+    assert not same, f"test files sharing a name: {same}"

@@ -1,5 +1,5 @@
 """``flight_mode: free`` through ROS: wing_node in this process over the
-point-mass fake stepper of test_free_flight.py (its states have closed
+point-mass fake stepper of test_free_flight_core.py (its states have closed
 forms).  Odometry frames (REP-105), imu/body, thrust/<name> and wind
 topics, refused body_imu, ~/trim and ~/reset, the hold below ground
 reported in /diagnostics.  The real stepper is F1's and F2's."""
@@ -22,7 +22,7 @@ from strainbeam_ros.node.params import StartupError
 from strainbeam_ros.node.sim import WingSim
 from strainbeam_ros.node.startup import model_from_params
 from strainbeam_ros.node.wing_node import WingNode
-from test_free_flight import MASS, FakeFree, fake_trim, free_model
+from test_free_flight_core import MASS, FakeFree, fake_trim, free_model
 
 
 class FakeFreeNode(WingNode):
@@ -55,7 +55,7 @@ def test_odom_imu_body_thrust_wind(probe, inproc_node, tmp_path):
     msg = odom[-1][1]
     assert msg.header.frame_id == "odom" and msg.child_frame_id == "base_link"
     p, q, v, w = ros_msgs.odometry_to_numpy(msg)
-    # free fall from rest at 1000 m (closed form checked in test_free_flight.py)
+    # free fall from rest at 1000 m (closed form checked in test_free_flight_core.py)
     assert p[2] <= 1000.0 and np.all(np.isfinite(p)) and v[2] <= 0.0 and not np.any(w)
     np.testing.assert_allclose(q, [0.0, 0.0, 0.0, 1.0])
     m = imu[-1][1]
@@ -176,7 +176,7 @@ def test_wing_node_process_flies_free(probe, start_node, tmp_path):
     small free model and F1's stepper: odom falls freely from 100 m
     (z <= 100, vz < 0 in base_link) and body_imu is refused."""
     import yaml
-    from test_free_flight import real_free_model
+    from test_free_flight_core import real_free_model
     model_file = real_free_model(tmp_path)
     assert yaml.safe_load(open(model_file))["free_flight"]
     node = start_node({"model_file": model_file, "flight_mode": "free",

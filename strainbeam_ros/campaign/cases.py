@@ -285,6 +285,8 @@ def validate_cases(camp, cases, keep_going=False):
             cache[key] = bad[c.id] = str(exc)
             continue
         cache[key] = None
+        if camp.analysis["type"] == "trim":
+            _check_trim(camp, model)
         if camp.analysis["type"] != "flutter":
             from .quantities import Probe
             try:                        # the kept stations and gauges exist: always an error
@@ -292,3 +294,22 @@ def validate_cases(camp, cases, keep_going=False):
             except ModelError as exc:
                 raise camp.checker().relocate(exc) from None
     return bad
+
+
+def _check_trim(camp, model):
+    """The trim's model needs aero and gravity, and the named controls and
+    thrusters must exist: mistakes of the campaign file, raised before any
+    case runs (ModelError naming the campaign's analysis key)."""
+    ck = camp.checker()
+    an = camp.analysis
+    if model.aero is None:
+        raise ck.error("analysis.type", f"trim needs a model with an 'aero' block "
+                                        f"({camp.model_path} has none)")
+    flaps = list(dict.fromkeys(f.name for s in model.aero.surfaces for f in s.flaps))
+    body = getattr(model, "body", None)
+    thr = [t.name for t in body.thrusters] if body is not None else []
+    for k, have, what in (("controls", flaps, "flaps"), ("thrusters", thr, "thrusters")):
+        for i, n in enumerate(an[k] or ()):
+            if n not in have:
+                raise ck.error(f"analysis.{k}[{i}]", f"unknown {k[:-1]} '{n}' (the model's "
+                                                     f"{what}: {', '.join(have) or 'none'})")

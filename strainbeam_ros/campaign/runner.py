@@ -33,7 +33,8 @@ def _library():
     from ..beam.flutter import flutter_sweep
     from ..beam.static import solve_static
     from ..beam.transient import Transient
-    return solve_static, Transient, flutter_sweep
+    from ..aero.trim import trim
+    return solve_static, Transient, flutter_sweep, trim
 
 
 def worker_name() -> str:
@@ -77,7 +78,7 @@ def run_case(camp, case) -> dict:
     """Run one case; returns {values: {column: float}, series: {column:
     array} or None}.  Raises ModelError / SolverError on failure (see
     :func:`run_case_safe`)."""
-    solve_static, Transient, flutter_sweep = _library()
+    solve_static, Transient, flutter_sweep, trim = _library()
     model, loads = build_case(camp, case)
     an = camp.analysis
     ty = an["type"]
@@ -93,6 +94,8 @@ def run_case(camp, case) -> dict:
         return {"values": vals, "series": None}
     probe = Probe(model, camp.stations, camp.gauges, camp.source)
     ext = _Extremes(len(probe.names))
+    if ty == "trim":
+        return _run_trim(trim, model, an, probe, ext, camp.series)
     if ty == "static":
         res = solve_static(model, loads, method=an["method"])
         v = probe.read(res.H, res.eps, res.outputs.root_force, res.outputs.root_moment)
@@ -128,6 +131,44 @@ def run_case(camp, case) -> dict:
         A = np.array(rows).reshape(len(rows), len(probe.names))
         series = {"t": np.array(ts), **{n: A[:, i].copy() for i, n in enumerate(probe.names)}}
     return {"values": ext.record(probe.names), "series": series}
+
+
+def _trim_kwargs(an) -> dict:
+    """The keyword arguments of ``aero.trim.trim`` for a trim analysis."""
+    return dict(climb_angle=an["climb_angle"], bank=an["bank"], controls=an["controls"],
+                thrusters=an["thrusters"])
+
+
+def _run_trim(trim, model, an, probe, ext, keep):
+    """A trim case: the trim's unknowns as plain columns (``trim.pitch``,
+    ``trim.alpha``, ``trim.sideslip`` [rad], ``trim.control.<name>`` [rad],
+    ``trim.thrust.<name>`` [N], ``trim.residual``: the relative balance
+    residual) and the kept quantities at the trimmed state as a static
+    case's (max = min, t = 0)."""
+    try:
+        res = trim(model, an["speed"], **_trim_kwargs(an))
+    except ValueError as exc:            # e.g. a model without gravity or aero
+        raise SolverError(f"trim: {exc}") from None
+    if not res.converged:
+        raise SolverError(f"trim: not converged after {res.iterations} iterations "
+                          f"(relative residual {res.residual['relative']:.3g})")
+    rw = res.root_wrench
+    roots = [m.name for m in model.members if m.parent is None]
+    F = np.array([rw[m]["force"] for m in roots], float).reshape(-1, 3)
+    M = np.array([rw[m]["moment"] for m in roots], float).reshape(-1, 3)
+    v = probe.read(res.H, res.eps, F, M)
+    ext.add(0.0, v)
+    vals = {"trim.pitch": float(res.pitch), "trim.alpha": float(res.alpha),
+            "trim.sideslip": float(res.sideslip)}
+    vals.update({f"trim.control.{k}": float(x) for k, x in res.controls.items()})
+    vals.update({f"trim.thrust.{k}": float(x) for k, x in res.thrust.items()})
+    vals["trim.residual"] = float(res.residual["relative"])
+    if not all(math.isfinite(x) for x in vals.values()):
+        raise SolverError("trim: a trim unknown is NaN or Inf")
+    vals.update(ext.record(probe.names))
+    series = ({"t": np.zeros(1), **{n: v[i:i + 1] for i, n in enumerate(probe.names)}}
+              if keep else None)
+    return {"values": vals, "series": series}
 
 
 def run_case_safe(camp, case) -> dict:

@@ -23,7 +23,7 @@ ANALYSES = {
     "static": ((), ("method",)),
     "transient": (("duration", "dt"), ("rho_inf", "start")),
     "flutter": (("speeds",), ("refine",)),
-    "trim": ((), ()),
+    "trim": (("speed",), ("climb_angle", "bank", "controls", "thrusters")),
 }
 _TOP_REQUIRED = ("model", "analysis")
 _TOP_OPTIONAL = ("name", "description", "loads", "matrix", "cases", "discrete_gust",
@@ -144,8 +144,22 @@ def campaign_from_dict(data, source="<campaign>", lines=None, base_dir=".") -> C
     ck.mapping(raw, "analysis", ("type",) + req, opt, what=f"a {ty} analysis mapping")
     analysis = {"type": ty}
     if ty == "trim":
-        raise ck.error("analysis.type", "'trim' needs a free-flying model, which the solver "
-                                        "does not have yet (use static, transient or flutter)")
+        # SI like the library's trim (aero/trim.py): speed [m/s], angles [rad]
+        analysis["speed"] = ck.number(raw["speed"], "analysis.speed", 0.0, True)
+        analysis["climb_angle"] = ck.number(raw.get("climb_angle", 0.0), "analysis.climb_angle",
+                                            -1.5, maximum=1.5)
+        analysis["bank"] = ck.number(raw.get("bank", 0.0), "analysis.bank", -1.5, maximum=1.5)
+        for k in ("controls", "thrusters"):
+            if raw.get(k) is None:
+                analysis[k] = [] if k == "controls" else None
+                continue
+            names = [ck.string(v, f"analysis.{k}[{i}]")
+                     for i, v in enumerate(ck.sequence(raw[k], f"analysis.{k}",
+                                                       "a list of names"))]
+            for i, v in enumerate(names):
+                if v in names[:i]:
+                    raise ck.error(f"analysis.{k}[{i}]", f"'{v}' is listed twice")
+            analysis[k] = names
     if ty == "static":
         analysis["method"] = ck.string(raw.get("method", "newton"), "analysis.method",
                                        ("newton", "fixed_point"))

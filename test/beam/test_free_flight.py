@@ -204,6 +204,8 @@ def test_rollback_and_set_flight():
      "body.thrusters[0].direction"),
     (dict(body=dict(spin=1)), "body.spin"),
     (dict(free_flight=dict(world="XYZ")), "free_flight.world"),
+    (dict(free_flight=dict(inital=dict(position=[0, 0, 0]))), "free_flight.inital"),
+    (dict(free_flight=dict(initial=dict(speed=3.0))), "free_flight.initial.speed"),
     (dict(free_flight=dict(initial=dict(attitude=[1, 1, 0, 0]))), "free_flight.initial.attitude"),
     (dict(free_flight=dict(initial=dict(attitude=dict(rol=0.1)))),
      "free_flight.initial.attitude.rol"),

@@ -35,6 +35,7 @@ def test_trim_json_and_state_file(tmp_path, capsys):
                  "--controls", "elevator", "--json", "--out", str(out)])
     text, err = capsys.readouterr()
     assert code == 0, err
+    assert "warning" not in err, err
     d = json.loads(text)
     for k in ("pitch", "alpha", "sideslip", "controls", "thrust", "root_wrench", "residual",
               "flight", "tip_positions", "converged"):
@@ -64,6 +65,18 @@ def test_trim_refusals_are_one_line(args, frag):
     lines = p.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("strainbeam: error: "), p.stderr
     assert frag in lines[0] and "Traceback" not in p.stderr
+
+
+def test_unbalanced_least_squares_trim_is_flagged(capsys):
+    """Without the elevator the free aircraft has two unknowns (alpha,
+    thrust) for three balances (F_x, F_z, M_y): the least-squares trim stops
+    with a pitching moment left.  The CLI keeps its numbers and exit code
+    and says on stderr that the aircraft is not in equilibrium."""
+    code = main(["trim", str(FREE), "--speed", "25", "--json"])
+    text, err = capsys.readouterr()
+    d = json.loads(text)
+    assert code == 0 and d["residual"]["relative"] > 1e-3
+    assert "warning" in err and "balances unsatisfied" in err and "--controls" in err, err
 
 
 def test_trim_needs_aero():

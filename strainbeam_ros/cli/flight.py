@@ -4,6 +4,7 @@ flexible aircraft (strainbeam_ros/aero/trim.py; docs/theory/flight-dynamics.md).
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 
@@ -72,7 +73,25 @@ def run_trim(args):
                    controls=_names(args.controls), thrusters=th)
     except ValueError as exc:
         raise UsageError(f"{args.model}: {exc}")
+    rel = float(res.residual.get("relative", 0.0))
+    if res.converged and rel > UNBALANCED:
+        # a least-squares trim (fewer unknowns than balances) stops where the
+        # step vanishes and reports converged: say that the aircraft is not in
+        # equilibrium rather than let the numbers pass for a trim
+        sys.stderr.write(f"strainbeam: warning: {args.model}: the trim leaves the balances "
+                         f"unsatisfied (relative residual {rel:.3g}; force "
+                         f"{_vec(res.residual['force'])} N, moment "
+                         f"{_vec(res.residual['moment'])} N m): give more unknowns "
+                         "(--controls, --thrusters, a body with a thruster)\n")
     return model, res
+
+
+def _vec(v) -> str:
+    return "[" + ", ".join(f"{float(x):.3g}" for x in v) + "]"
+
+
+# relative residual above which a least-squares trim is flagged as unbalanced
+UNBALANCED = 1e-6
 
 
 def trim_json(model, res) -> dict:

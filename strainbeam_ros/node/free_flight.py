@@ -172,6 +172,17 @@ def check_world_vector(v, frame: str, what: str, max_airspeed: float) -> np.ndar
     return v
 
 
+def _unbalanced(res) -> str:
+    """A note for a least-squares trim that left the balances unsatisfied
+    (fewer unknowns than balances, e.g. no ``trim_controls``): '' when the
+    relative residual is below 1e-6 (as ``strainbeam trim`` warns)."""
+    rel = float(dict(getattr(res, "residual", None) or {}).get("relative", 0.0))
+    if rel <= 1e-6:
+        return ""
+    return (f"; WARNING: not balanced (relative residual {rel:.3g}): give trim_controls, "
+            "e.g. [elevator]")
+
+
 def _trim_function():
     """F2's ``trim(model, speed, ...)`` (beam/trim.py, else aero/trim.py)."""
     try:
@@ -496,7 +507,7 @@ class FreeFlightCore:
                       f"pitch {math.degrees(float(res.pitch)):.3f} deg, alpha "
                       f"{math.degrees(float(res.alpha)):.3f} deg"
                       + (f", {ctl}" if ctl else "") + (f", {thr}" if thr else "")
-                      + "; t = 0")
+                      + "; t = 0" + _unbalanced(res))
 
     def start_trimmed(self):
         """``start_trimmed`` (trim now) or ``start_state`` (a trim state
@@ -511,7 +522,7 @@ class FreeFlightCore:
             raise StartupError(f"start_trimmed: {msg}")
         self._check_start("the trimmed start state")
         self._start_trim = self.trim_result
-        self.log("info", msg)
+        self.log("warning" if "not balanced" in msg else "info", msg)
 
     def _start_from_file(self, path):
         try:

@@ -441,6 +441,27 @@ def test_start_trimmed_trim_service_and_reset(tmp_path, monkeypatch):
     assert calls[-1]["speed"] == 30.0
 
 
+def test_unbalanced_trim_is_reported(tmp_path, monkeypatch):
+    """A least-squares trim that leaves the balances unsatisfied (no
+    trim_controls: alpha and thrust against three balances) still starts,
+    but the message and the start-up log say it is not balanced."""
+    def unbalanced(*a, **kw):
+        r = fake_trim([])(*a, **kw)
+        r.residual = {"relative": 0.025}
+        return r
+    monkeypatch.setattr(ff, "_trim_function", lambda: unbalanced)
+    model = free_model(tmp_path, v0=(20.0, 0.0, 0.0))
+    sim, tr, clock, logs = make_sim(model, start_trimmed=True)
+    sim.start_trimmed()
+    assert any(lv == "warning" and "not balanced" in m and "trim_controls" in m
+               for lv, m in logs), logs
+    ok, msg = sim.trim()
+    assert ok and "not balanced (relative residual 0.025)" in msg
+    monkeypatch.setattr(ff, "_trim_function", lambda: fake_trim([]))
+    ok, msg = sim.trim()
+    assert ok and "not balanced" not in msg
+
+
 def test_trim_is_placed_at_the_initial_position_and_heading(tmp_path):
     """A trim (position 0, heading 0, pitch 0.05 rad) flown from a file
     starting at (10, 20, 100) m heading 60 deg: the attitude must be

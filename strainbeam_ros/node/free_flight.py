@@ -41,7 +41,7 @@ import numpy as np
 from ..beam.quaternion import quat_multiply, quat_to_matrix
 from .inputs import HeldInputs, Rejected
 from .params import StartupError
-from .stepper import SOLVER_ERRORS
+from .stepper import SOLVER_ERRORS, FreeStepper
 
 #: the reason body_imu, body_accel and air_velocity are refused in free flight
 NOT_IN_FREE_FLIGHT = ("flight_mode free: the node is the vehicle (B's motion and the air "
@@ -208,6 +208,10 @@ class FreeFlightCore:
                                "'free_flight' block (docs/file-formats.md); use flight_mode "
                                "prescribed or a free-flight model such as "
                                "hale_aircraft_free.yaml")
+        if not isinstance(self.transient, FreeStepper):
+            raise StartupError(f"flight_mode free: the stepper "
+                               f"{type(self.transient).__name__} is not a FreeStepper "
+                               "(node/stepper.py)")
         self.world = spec.world
         self.g_world = np.asarray(self.model.gravity, float)
         body = getattr(self.model, "body", None)

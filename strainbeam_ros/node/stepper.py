@@ -6,8 +6,9 @@ implement :class:`Stepper` (test/node/test_sim.py).  The core hands the
 held inputs over with ``set_inputs`` between steps (they take effect at
 the next step) and reads the state after each; with ``aero`` not None the
 stepper is a ``Transient`` whose air loads the core also reads back for
-the lift markers (``Transient.lift_distribution``).  Root wrench and IMU readings come from
-steppers that also implement :class:`FlightStepper`.
+the lift markers (:class:`AeroStepper`).  Root wrench and IMU readings
+come from steppers that also implement :class:`FlightStepper`; free flight
+(``flight_mode: free``, node/free_flight.py) needs a :class:`FreeStepper`.
 """
 
 from __future__ import annotations
@@ -72,3 +73,29 @@ class FlightStepper(Protocol):
     imu_angular_velocity [rad/s]); it costs about a solver step."""
 
     def outputs(self): ...
+
+
+class AeroStepper(Stepper, Protocol):
+    """A stepper with air loads (``aero`` not None): ``lift_distribution()``
+    the strips' section loads of the current state, as
+    ``Transient.lift_distribution`` (beam/step_inputs.py; units there)."""
+
+    def lift_distribution(self): ...
+
+
+@runtime_checkable
+class FreeStepper(Protocol):
+    """A stepper of a free-flying model (node/free_flight.py):
+    ``flight`` B's motion now (a FlightState: position [m], quaternion
+    (w, x, y, z), velocity [m/s], angular_velocity [rad/s], model frames);
+    ``set_flight(flight)`` sets it; ``state`` the integrator state, saved
+    and assigned back to undo a jump; ``reset(eps=...)`` back to t = 0 at
+    the given strains (n_e, 4); ``set_inputs`` also takes ``thrust=`` and
+    ``wind=``."""
+
+    flight: object
+    state: object
+
+    def set_flight(self, flight=None, **kw) -> None: ...
+
+    def reset(self, eps=None, eps_dot=None, mu=None) -> None: ...

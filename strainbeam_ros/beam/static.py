@@ -24,6 +24,7 @@ import scipy.linalg as sla
 from .body_motion import body_force, body_tangent
 from .constraints import ConstraintSet
 from ..errors import SolverError
+from . import linalg
 from .linalg import solve_correction
 from .newton import POLICY, NewtonPolicy, static_residual, static_scale
 from .system import BeamSystem
@@ -297,7 +298,8 @@ def _fixed_point(prob, eps, lam, tol, max_iter, alpha_N):
     sys = prob.sys
     m = prob.cons.m
     ns = eps.size
-    lu = sla.lu_factor(sys.K) if not m else None
+    # K factored once for the whole loop (beam/linalg.py; K itself is kept)
+    fac = linalg.factor(np.array(sys.K, order="C")) if not m else None
     rel = np.inf
     for it in range(1, max_iter + 1):
         st = sys.kin.evaluate(eps.reshape(-1, 4), order=1)
@@ -310,7 +312,7 @@ def _fixed_point(prob, eps, lam, tol, max_iter, alpha_N):
             sol = sla.solve(T, np.concatenate([rhs, Rc]))
             new_e, new_l = sol[:ns], sol[ns:]
         else:
-            new_e, new_l = sla.lu_solve(lu, rhs), lam
+            new_e, new_l = linalg.solve(fac, rhs), lam
         if not np.all(np.isfinite(new_e)):
             break
         new_e = alpha_N * eps + (1 - alpha_N) * new_e

@@ -33,6 +33,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
+from ..beam.body_motion import skew
+
 #: relative central-difference step (of max(1, |x|) per state)
 FD_STEP = 1e-6
 #: eigenvalues below this [1/s] are the heading's neutral root
@@ -379,7 +381,7 @@ def free_state_space(model, trim_result, inputs=None, outputs=None, h=FD_STEP):
     Ax = np.zeros((Nx, Nx))
     Ax[:N, :N] = As
     Ax[N:, 2 * ns:2 * ns + 3] = R0
-    Ax[N:, 2 * ns + 6:2 * ns + 9] = -R0 @ _skew(v0)
+    Ax[N:, 2 * ns + 6:2 * ns + 9] = -R0 @ skew(v0)
     Bx = np.zeros((Nx, len(inputs)))
     Bx[:N] = Bs
     Ap = np.zeros((Nx, Nx))
@@ -420,13 +422,10 @@ def free_state_space(model, trim_result, inputs=None, outputs=None, h=FD_STEP):
                 A_pencil=Ap, n_position=3)
 
 
-def _skew(v):
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
 def _input_setter(sim, name, UniformGust):
     """A callable ``set(d)`` that perturbs the input ``name`` by d from its
-    trim value (d = 0 restores it); ValueError for an unknown name."""
+    trim value (d = 0 restores it), in effect at once
+    (``Transient.apply_inputs_now``); ValueError for an unknown name."""
     aero, fb = sim.aero, sim.free
     kind, _, arg = name.partition(":")
     if kind == "flap" and arg in aero.flap_names:
@@ -434,26 +433,25 @@ def _input_setter(sim, name, UniformGust):
         d0 = aero.delta.copy()
 
         def set_flap(d):
-            aero.delta = d0.copy()
-            aero.delta[k] += d
+            dk = d0.copy()
+            dk[k] += d
+            sim.apply_inputs_now(flaps=dk)
         return set_flap
     if kind == "thrust" and arg in fb.thruster_names:
-        k = fb.thruster_names.index(arg)
-        t0 = fb.thrust.copy()
+        t0 = dict(zip(fb.thruster_names, fb.thrust.tolist()))
 
         def set_thrust(d):
-            fb.thrust = t0.copy()
-            fb.thrust[k] += d
+            sim.apply_inputs_now(thrust={**t0, arg: t0[arg] + d})
         return set_thrust
     if kind == "gust" and arg in _AX:
-        g0 = sim._gust_field
+        g0 = sim.gust
 
         def set_gust(d):
             if d == 0.0:
-                sim._gust_field = g0
+                sim.apply_inputs_now(gust=g0)
             else:
                 e = np.zeros(3)
                 e[_AX[arg]] = d
-                sim._gust_field = UniformGust(e)
+                sim.apply_inputs_now(gust=UniformGust(e))
         return set_gust
     raise ValueError(f"unknown input {name!r} (flap:<name>, thrust:<name>, gust:<x|y|z>)")

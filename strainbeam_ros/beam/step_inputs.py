@@ -135,6 +135,20 @@ class StepperInputs:
         self._pending.update(new)
         return self
 
+    def apply_inputs_now(self, **inputs):
+        """The inputs of :meth:`set_inputs` (same keywords, units and
+        checks) in effect at once, the current state included: for
+        evaluations at the current state under perturbed inputs (the
+        input columns of aero/flight_modes.py).  Pending inputs stay
+        pending.  Returns self."""
+        unknown = set(inputs) - set(_NAMES)
+        if unknown:
+            raise TypeError(f"unknown inputs {sorted(unknown)} (inputs: {', '.join(_NAMES)})")
+        self._check_inputs(inputs)
+        self._apply(inputs)
+        self._balance_cache = None
+        return self
+
     @property
     def pending_inputs(self) -> tuple:
         """Names of the inputs given to :meth:`set_inputs` and not yet

@@ -57,8 +57,8 @@ def test_tail_meets_what_the_wing_met_delayed_by_distance_over_speed(tmp_path):
     by their distance along the flight direction over the airspeed (exact
     sample shift, to round-off), and the free transient flies through it."""
     m, r, sim = _trimmed()
-    sim.set_inputs(loads=_load_file(tmp_path, m))
-    sim._apply_inputs()          # in effect now: the state is the reset's (the anchor)
+    # in effect now: the state is the reset's (the anchor)
+    sim.apply_inputs_now(loads=_load_file(tmp_path, m))
     aero = sim.aero
     H = sim.H
     iw, it = _strip(m, aero, "wing_right"), _strip(m, aero, "tail_right")
@@ -93,8 +93,7 @@ def test_same_seed_same_series_and_variance_as_prescribed_motion(tmp_path):
     m, r, sim = _trimmed()
     V = float(np.linalg.norm(m.aero.freestream))
     loads = _load_file(tmp_path, m, duration=60.0)
-    sim.set_inputs(loads=loads)
-    sim._apply_inputs()
+    sim.apply_inputs_now(loads=loads)
     H = sim.H
     t = np.arange(0.5, 55.0, 0.01)
     pm = load_model(CONFIG / "hale_aircraft.yaml")
@@ -126,8 +125,7 @@ def test_other_speed_keeps_the_spatial_scale(tmp_path):
     from strainbeam_ros.aero.gust import Turbulence
     m, r, sim = _trimmed(speed=30.0)
     loads = _load_file(tmp_path, m)
-    sim.set_inputs(loads=loads)
-    sim._apply_inputs()
+    sim.apply_inputs_now(loads=loads)
     f = sim.flight
     va = f.rotation @ f.velocity
     V = float(np.linalg.norm(va))

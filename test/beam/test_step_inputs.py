@@ -261,3 +261,24 @@ def test_linearize_takes_the_same_air_input():
     c = linearize(m, system=sys_, air=air0.at_speed(25.0), flaps={"aileron": 0.05})
     assert np.abs(c.static.eps - b.static.eps).max() > 1e-3 * np.abs(b.static.eps).max()
     assert not np.any(sys_.aero.delta)
+
+
+def test_apply_inputs_now_acts_at_the_current_state():
+    """Transient.apply_inputs_now: the inputs of set_inputs in effect at
+    once (the current state's air evaluation sees them; set_inputs waits
+    for the next step), equal to the evaluation of a stepper that received
+    the same input through set_inputs and applied it at a reset (same state,
+    same arithmetic: compared for equality); pending inputs stay pending;
+    unknown names are refused."""
+    a, b = _pair()
+    before = a.lift_distribution()[1]
+    a.set_inputs(gust=(0.0, 0.0, 0.3))
+    a.apply_inputs_now(flaps={"aileron": 0.05})
+    assert a.pending_inputs == ("gust",)
+    now = a.lift_distribution()[1]
+    assert np.abs(now - before).max() > 1e-3 * np.abs(before).max()   # the flap acts
+    b.set_inputs(flaps={"aileron": 0.05})
+    b.reset(eps=a.eps)                    # a reset applies the pending inputs
+    np.testing.assert_array_equal(now, b.lift_distribution()[1])
+    with pytest.raises(TypeError, match="unknown inputs"):
+        a.apply_inputs_now(flap={"aileron": 0.0})

@@ -239,3 +239,21 @@ def test_readme_lists_every_node_parameter():
     text = README.read_text()
     missing = [n for n in params.PARAM_NAMES if f"`{n}`" not in text]
     assert not missing, f"README parameter table misses {missing}"
+
+
+def test_message_packages_are_declared_and_documented():
+    """Every ROS interface package the node imports (``*_msgs``,
+    ``std_srvs``, ``rcl_interfaces``) is an exec_depend of package.xml and
+    has its line in docs/dependencies.md (nav_msgs came with free flight
+    and was missing from the table)."""
+    used = set()
+    for f in (REPO / "strainbeam_ros").rglob("*.py"):
+        used |= set(re.findall(r"^\s*(?:from|import) (\w+_msgs|std_srvs|rcl_interfaces)\b",
+                               f.read_text(encoding="utf-8"), re.M))
+    assert "sensor_msgs" in used and "nav_msgs" in used          # the pattern finds them
+    xml = (REPO / "package.xml").read_text(encoding="utf-8")
+    deps = set(re.findall(r"<exec_depend>([\w-]+)</exec_depend>", xml))
+    doc = (REPO / "docs" / "dependencies.md").read_text(encoding="utf-8")
+    assert sorted(used - deps) == [], "imported but not in package.xml"
+    assert sorted(p for p in used if f"`{p}`" not in doc) == [], \
+        "imported but not in docs/dependencies.md"

@@ -38,6 +38,7 @@ import numpy as np
 from ..beam.body_motion import BodyMotion
 from ..beam.free_flight import FlightState, quat_from_euler, quat_to_matrix
 from ..beam.loads import LoadSet
+from ..beam.newton import POLICY
 from ..beam.static import solve_static
 from ..beam.system import BeamSystem
 from ..errors import SolverError
@@ -369,10 +370,10 @@ def trim(model, speed, climb_angle=0.0, bank=0.0, controls=(), thrusters=None,
             xm[k] -= h
             J[:, k] = (P.evaluate(xp, keep=False)[0] - P.evaluate(xm, keep=False)[0]) / (2 * h)
         dx = -np.linalg.lstsq(J, r, rcond=None)[0]
-        # damped: no step of alpha or a control beyond 0.1 rad
+        # damped: no step of alpha or a control beyond trim_max_angle_step
         big = np.max(np.abs(dx[:na])) if n else 0.0
-        if big > 0.1:
-            dx *= 0.1 / big
+        if big > POLICY.trim_max_angle_step:
+            dx *= POLICY.trim_max_angle_step / big
         r_old = np.linalg.norm(r)
         lam = 1.0
         while True:
@@ -384,14 +385,15 @@ def trim(model, speed, climb_angle=0.0, bank=0.0, controls=(), thrusters=None,
                 ok = False
             if ok:
                 break
-            lam *= 0.5
-            if lam < 1e-3:
+            lam *= POLICY.trim_backtrack
+            if lam < POLICY.trim_min_fraction:
                 raise SolverError(f"trim: no step reduces the balances (relative residual "
                                   f"{r_old:.3g} after {it} iterations)", iterations=it,
                                   residual=float(r_old))
         x, r, info = xn, rn, infon
         # a least-squares trim stops when the step no longer changes anything
-        converged = bool(np.linalg.norm(r) < tol or np.max(np.abs(lam * dx) / scale) < 1e-12)
+        moved = float(np.max(np.abs(lam * dx) / scale))
+        converged = bool(np.linalg.norm(r) < tol or moved < POLICY.trim_step_floor)
     res = info["res"]
     u = 1.0 if _world(model) == "ENU" else -1.0
     quat = quat_from_euler(bank, -u * info["theta"], 0.0)

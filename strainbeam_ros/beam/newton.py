@@ -110,6 +110,15 @@ class NewtonPolicy:
     max_step_rotation: float = 0.5
     easy_iterations: int = 6
     min_load_increment: float = 1e-5
+    # trim (aero/trim.py: damped Gauss-Newton on the six balances of B,
+    # docs/theory/flight-dynamics.md Sec. 2): largest step of an angle unknown
+    # (alpha, sideslip, a control) [rad], backtracking factor, smallest step
+    # fraction before SolverError, relative step below which a
+    # least-squares trim has stopped
+    trim_max_angle_step: float = 0.1
+    trim_backtrack: float = 0.5
+    trim_min_fraction: float = 1e-3
+    trim_step_floor: float = 1e-12
 
     def compiled_args(self):
         """(refresh_rate, accept_rate, accept_margin, step_floor): the

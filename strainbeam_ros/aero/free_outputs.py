@@ -39,17 +39,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..beam.quaternion import euler_from_matrix
+
 _IMU = {"fx": 0, "fy": 1, "fz": 2, "wx": 3, "wy": 4, "wz": 5}
 _AX = {"x": 0, "y": 1, "z": 2}
 _EULER = {"roll": 0, "pitch": 1, "yaw": 2}
 _TWIST = {"vx": 0, "vy": 1, "vz": 2, "wx": 3, "wy": 4, "wz": 5}
-
-
-def euler_from_matrix(R) -> np.ndarray:
-    """(roll, pitch, yaw) [rad] of R = Rz(yaw) Ry(pitch) Rx(roll) (B ->
-    world; beam/quaternion.py quat_from_euler's convention)."""
-    return np.array([np.arctan2(R[2, 1], R[2, 2]), -np.arcsin(np.clip(R[2, 0], -1.0, 1.0)),
-                     np.arctan2(R[1, 0], R[0, 0])])
 
 
 def is_sensor(name) -> bool:

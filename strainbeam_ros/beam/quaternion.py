@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["quaternions_from_axes", "quat_multiply", "quat_to_matrix", "quat_from_rotvec",
+           "euler_from_matrix",
            "quat_from_euler"]
 
 
@@ -102,3 +103,12 @@ def quat_from_euler(roll, pitch, yaw) -> np.ndarray:
     cy, sy = np.cos(0.5 * yaw), np.sin(0.5 * yaw)
     return np.array([sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
                      cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy])
+
+
+def euler_from_matrix(R) -> np.ndarray:
+    """(roll, pitch, yaw) [rad] of the rotation matrix R = Rz(yaw) Ry(pitch)
+    Rx(roll) (B -> world; the inverse of :func:`quat_from_euler`'s
+    convention), pitch in [-pi/2, pi/2]."""
+    R = np.asarray(R, float)
+    return np.array([np.arctan2(R[2, 1], R[2, 2]), -np.arcsin(np.clip(R[2, 0], -1.0, 1.0)),
+                     np.arctan2(R[1, 0], R[0, 0])])

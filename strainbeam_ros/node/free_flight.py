@@ -38,7 +38,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..beam.quaternion import quat_multiply, quat_to_matrix
+from ..beam.quaternion import euler_from_matrix, quat_multiply, quat_to_matrix
 from .inputs import HeldInputs, Rejected
 from .params import StartupError
 from .stepper import SOLVER_ERRORS, FreeStepper
@@ -432,7 +432,7 @@ class FreeFlightCore:
         from ..beam.free_flight import quat_from_euler, quat_multiply as qmul_wxyz
         spec = self.model.free_flight
         w, x, y, z = np.asarray(spec.quaternion, float)
-        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        yaw = float(euler_from_matrix(quat_to_matrix([x, y, z, w]))[2])
         q = qmul_wxyz(quat_from_euler(0.0, 0.0, yaw), np.asarray(flight.quaternion, float))
         return SimpleNamespace(position=np.asarray(spec.position, float).copy(),
                                quaternion=q / np.linalg.norm(q),

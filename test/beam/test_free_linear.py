@@ -53,7 +53,7 @@ def linear():
 
 def _readings(m, sim):
     """The outputs OUTS from the nonlinear state, as the node publishes them."""
-    from strainbeam_ros.aero.free_outputs import euler_from_matrix
+    from strainbeam_ros.beam.quaternion import euler_from_matrix
     f = sim.flight
     rd = sim.outputs()
     i = {n: k for k, n in enumerate(rd.root_members)}

@@ -38,10 +38,10 @@ from typing import Optional
 
 import numpy as np
 
-from ..beam.quaternion import quat_multiply, quat_to_matrix
+from ..beam.quaternion import euler_from_matrix, quat_multiply, quat_to_matrix
 from .inputs import HeldInputs, Rejected
 from .params import StartupError
-from .stepper import SOLVER_ERRORS
+from .stepper import SOLVER_ERRORS, FreeStepper
 
 #: the reason body_imu, body_accel and air_velocity are refused in free flight
 NOT_IN_FREE_FLIGHT = ("flight_mode free: the node is the vehicle (B's motion and the air "
@@ -219,6 +219,10 @@ class FreeFlightCore:
                                "'free_flight' block (docs/file-formats.md); use flight_mode "
                                "prescribed or a free-flight model such as "
                                "hale_aircraft_free.yaml")
+        if not isinstance(self.transient, FreeStepper):
+            raise StartupError(f"flight_mode free: the stepper "
+                               f"{type(self.transient).__name__} is not a FreeStepper "
+                               "(node/stepper.py)")
         self.world = spec.world
         self.g_world = np.asarray(self.model.gravity, float)
         body = getattr(self.model, "body", None)
@@ -439,7 +443,7 @@ class FreeFlightCore:
         from ..beam.free_flight import quat_from_euler, quat_multiply as qmul_wxyz
         spec = self.model.free_flight
         w, x, y, z = np.asarray(spec.quaternion, float)
-        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        yaw = float(euler_from_matrix(quat_to_matrix([x, y, z, w]))[2])
         q = qmul_wxyz(quat_from_euler(0.0, 0.0, yaw), np.asarray(flight.quaternion, float))
         return SimpleNamespace(position=np.asarray(spec.position, float).copy(),
                                quaternion=q / np.linalg.norm(q),

@@ -51,7 +51,7 @@ class FlightModes:
     / 2 pi) with their ``elastic_damping``; ``rigid_body_modes`` the
     rigid-dominated eigenvalues (n, 2) [re, im]; ``eigenvalues`` all
     finite ones; ``A``, ``E`` the linear model (state [dq, dv, dbeta,
-    theta, dmu (Peters inflow)]); ``trim`` the TrimResult."""
+    theta, dmu (Peters inflow)]); ``trim`` the TrimResult (or TrimState)."""
 
     flight_modes: list
     frequencies_hz: np.ndarray
@@ -66,9 +66,18 @@ class FlightModes:
         n = len(self.frequencies_hz) if count is None else int(count)
         return {"frequencies_hz": self.frequencies_hz[:n].tolist(),
                 "elastic_damping_ratio": self.elastic_damping[:n].tolist(),
-                "rigid_body_modes": [{"eigenvalue": [float(l.real), float(l.imag)]}
-                                     for l in self.rigid_body_modes],
+                "rigid_body_modes": rigid_modes_json(self.rigid_body_modes),
                 "flight_modes": [dict(m) for m in self.flight_modes]}
+
+
+def rigid_modes_json(eigenvalues) -> list:
+    """The CLI's ``rigid_body_modes`` (``modes --trim`` and, without air,
+    ``modes`` of a free model): one ``{eigenvalue: [re, im] [1/s],
+    frequency_hz: |im| / 2 pi [Hz]}`` per root (one of each conjugate
+    pair)."""
+    return [{"eigenvalue": [float(l.real), float(l.imag)],
+             "frequency_hz": float(abs(l.imag) / (2 * np.pi))}
+            for l in np.asarray(eigenvalues, complex).ravel()]
 
 
 def linearize_free(sim, h_scale=FD_STEP):
@@ -167,8 +176,11 @@ def linearize_free(sim, h_scale=FD_STEP):
 
 def flight_modes(model, trim_result, count=10) -> FlightModes:
     """Flight and elastic modes of ``model`` (with ``free_flight``) about
-    ``trim_result`` (a wings-level :func:`~strainbeam_ros.aero.trim.trim`
-    result): module docstring.  ``count`` elastic frequencies reported."""
+    ``trim_result``, a wings-level trim: a
+    :func:`~strainbeam_ros.aero.trim.trim` result or a state file read
+    back (:func:`~strainbeam_ros.aero.trim.load_state`, a TrimState: the
+    same strains, controls, thrust and body state, not trimmed again):
+    module docstring.  ``count`` elastic frequencies reported."""
     from ..beam.transient import Transient
     if getattr(model, "free_flight", None) is None:
         raise ValueError("flight modes need a model with a 'free_flight' block")

@@ -125,7 +125,9 @@ class TrimResult:
 class TrimState:
     """A state file read back (:func:`load_state`): the fields of
     :class:`TrimResult` needed to start from it (eps (n_e, 4), controls,
-    thrust, flight, speed, pitch, alpha, world)."""
+    thrust, flight, speed [m/s], pitch, alpha, climb_angle, bank, sideslip
+    [rad], world) and ``data`` the whole file; linearizing about it
+    (aero/flight_modes.py) needs ``bank`` and ``flight``."""
 
     eps: np.ndarray
     controls: dict
@@ -136,6 +138,9 @@ class TrimState:
     alpha: float
     world: str = "ENU"
     data: dict = field(default_factory=dict)
+    climb_angle: float = 0.0
+    bank: float = 0.0
+    sideslip: float = 0.0
 
     def apply(self, sim):
         """As :meth:`TrimResult.apply`."""
@@ -160,9 +165,12 @@ def load_state(path) -> TrimState:
     flight = FlightState(np.asarray(fl["position"], float), np.asarray(fl["quaternion"], float),
                          np.asarray(fl["velocity"], float),
                          np.asarray(fl["angular_velocity"], float))
+    # climb_angle, bank, sideslip: every file of TrimResult.save has them;
+    # a file without them reads as the level wings-level trim (0 rad)
     return TrimState(np.asarray(d["eps"], float), dict(d["controls"]), dict(d["thrust"]),
                      flight, float(d["speed"]), float(d["pitch"]), float(d["alpha"]),
-                     d.get("world", "ENU"), d)
+                     d.get("world", "ENU"), d, climb_angle=float(d.get("climb_angle", 0.0)),
+                     bank=float(d.get("bank", 0.0)), sideslip=float(d.get("sideslip", 0.0)))
 
 
 def _apply(tr, sim):

@@ -121,33 +121,116 @@ def cmd_trim(args, out) -> int:
     return 0 if res.converged else 3
 
 
+def load_model_state(model, path):
+    """The trim state file ``path`` (aero/trim.py load_state) checked
+    against ``model``: UsageError naming the file and the reason when it
+    cannot be read or belongs to another model (world, element count,
+    flap or thruster names)."""
+    from ..aero.trim import load_state
+    try:
+        st = load_state(path)
+    except OSError as exc:
+        raise UsageError(f"--state: {path}: cannot read it ({exc.strerror or exc})")
+    except (ValueError, KeyError, TypeError) as exc:
+        text = str(exc)
+        raise UsageError(f"--state: {text if text.startswith(str(path)) else f'{path}: {text}'}")
+    n_e = model.n_elements
+    if np.shape(st.eps) != (n_e, 4):
+        raise UsageError(f"--state: {path}: eps has shape {np.shape(st.eps)}, the model "
+                         f"{model.source} has {n_e} elements (a state of another model?)")
+    ff = getattr(model, "free_flight", None)
+    world = "ENU" if ff is None else ff.world
+    if st.world != world:
+        raise UsageError(f"--state: {path}: world {st.world}, the model's is {world}")
+    flaps = set(model_flap_names(model))
+    thr = {t.name for t in (model.body.thrusters if getattr(model, "body", None) else ())}
+    for kind, names, have in (("control", st.controls, flaps), ("thruster", st.thrust, thr)):
+        unknown = sorted(set(names) - have)
+        if unknown:
+            raise UsageError(f"--state: {path}: unknown {kind}(s) {', '.join(unknown)} (the "
+                             f"model's: {', '.join(sorted(have)) or 'none'}; a state of "
+                             f"another model?)")
+    return st
+
+
+def model_flap_names(model):
+    """The flap names of ``model``'s aero block (empty without one)."""
+    if getattr(model, "aero", None) is None:
+        return []
+    return [fl.name for sf in model.aero.surfaces for fl in sf.flaps]
+
+
+def state_json(model, st) -> dict:
+    """The ``trim`` entry of ``modes --state``: the state file's keys but
+    ``eps`` (as ``trim --json``) plus ``tip_positions`` of its strains."""
+    from ..beam.kinematics import Kinematics
+    d = {k: v for k, v in st.data.items() if k not in ("eps", "strainbeam_trim_state")}
+    d["tip_positions"] = stations_json(model, Kinematics(model).evaluate(
+        np.asarray(st.eps, float).reshape(-1, 4), order=0).H)
+    return d
+
+
 def cmd_modes_trim(args, out) -> int:
-    """``strainbeam modes MODEL --trim --speed V ...``: flight and elastic
-    modes of the free aircraft about its wings-level trim
-    (aero/flight_modes.py)."""
-    if args.speed is None:
+    """``strainbeam modes MODEL --trim --speed V ...`` (trim now) or
+    ``modes MODEL --state STATE`` (a trim state file, not trimmed again):
+    flight and elastic modes of the free aircraft about its wings-level
+    trim (aero/flight_modes.py)."""
+    state = getattr(args, "state", None)
+    if state and args.trim:
+        raise UsageError("modes: --state and --trim exclude each other (the state file is "
+                         "the trim)")
+    flag = "--state" if state else "--trim"
+    if state:
+        given = [f for f, v in (("--speed", args.speed), ("--climb-angle", args.climb_angle),
+                                ("--bank", args.bank), ("--controls", args.controls),
+                                ("--thrusters", args.thrusters)) if v]
+        if given:
+            raise UsageError(f"modes --state takes no {', '.join(given)} (the state file "
+                             f"holds the flight condition)")
+    elif args.speed is None:
         raise UsageError("modes --trim needs --speed V")
     if args.loads:
-        raise UsageError("modes --trim takes no --loads (the trim is the state)")
+        raise UsageError(f"modes {flag} takes no --loads (the trim is the state)")
     from ..aero.flight_modes import flight_modes
-    model, res = run_trim(args)
+    from ..errors import SolverError
+    if state:
+        from ..formats.model_file import load_model
+        model = load_model(args.model)
+        if model.aero is None:
+            raise UsageError(f"{args.model}: modes --state needs a model with an 'aero' block")
+    else:
+        model, res = run_trim(args)
     if model.free_flight is None:
-        raise UsageError(f"{args.model}: modes --trim needs a model with a 'free_flight' block")
-    if not res.converged:
-        from ..errors import SolverError
+        raise UsageError(f"{args.model}: modes {flag} needs a model with a 'free_flight' block")
+    if state:
+        res = load_model_state(model, state)
+        # as --trim: no modes about an unconverged trim, a warning about an
+        # unbalanced least-squares one (the file's own record of its trim)
+        resid = float((res.data.get("residual") or {}).get("relative", 0.0))
+        if res.data.get("converged", True) is False:
+            raise SolverError(f"{state}: the trim of this state file did not converge "
+                              f"(relative residual {resid:.3g})")
+        if resid > UNBALANCED:
+            sys.stderr.write(f"strainbeam: warning: {state}: the trim leaves the balances "
+                             f"unsatisfied (relative residual {resid:.3g})\n")
+    elif not res.converged:
         raise SolverError(f"trim did not converge (relative residual "
                           f"{res.residual['relative']:.3g})")
     try:
         fm = flight_modes(model, res, count=args.count)
     except ValueError as exc:
-        raise UsageError(f"{args.model}: {exc}")
-    doc = {"about": "trim", "trim": trim_json(model, res), **fm.to_dict(args.count)}
+        raise UsageError(f"{state or args.model}: {exc}")
+    about = state_json(model, res) if state else trim_json(model, res)
+    doc = {"about": "trim", "trim": about, **fm.to_dict(args.count)}
+    if state:
+        doc["state_file"] = str(state)
     if args.json:
         out.write(dump_json(doc) + "\n")
         return 0
     rows = [[m["name"], f"{m['eigenvalue'][0]:.5g}", f"{m['eigenvalue'][1]:.5g}",
              f"{m['frequency_hz']:.5g}", f"{m['damping_ratio']:.4g}"] for m in fm.flight_modes]
-    lines = [f"flight modes about the trim at {res.speed:g} m/s (alpha {res.alpha:.5g} rad)",
+    lines = [f"flight modes about the trim at {res.speed:g} m/s (alpha {res.alpha:.5g} rad)"
+             + (f" of {state}" if state else ""),
              table(["mode", "re [1/s]", "im [rad/s]", "frequency [Hz]", "damping ratio"], rows),
              "", "elastic modes:",
              table(["mode", "frequency [Hz]", "damping ratio"],
@@ -250,4 +333,4 @@ def cmd_flutter_trim(args, out) -> int:
 
 
 __all__ = ["add_parsers", "cmd_flutter_trim", "add_trim_arguments", "run_trim", "cmd_trim", "cmd_modes_trim",
-           "cmd_linearize_trim"]
+           "cmd_linearize_trim", "load_model_state"]

@@ -42,6 +42,9 @@ def add_parsers(sub) -> dict:
     from .flight import add_trim_arguments
     m.add_argument("--trim", action="store_true",
                    help="free model: linearize about the trim at --speed (flight modes)")
+    m.add_argument("--state", metavar="STATE", default=None,
+                   help="free model: linearize about this trim state file ('strainbeam "
+                        "trim --out'; flight modes, not trimmed again)")
     add_trim_arguments(m, required_speed=False)
     return {"static": cmd_static, "modes": cmd_modes}
 
@@ -175,7 +178,7 @@ def _mass_report(model, eps, H, loads, dt):
 
 
 def cmd_modes(args, out) -> int:
-    if getattr(args, "trim", False):
+    if getattr(args, "trim", False) or getattr(args, "state", None):
         from .flight import cmd_modes_trim
         return cmd_modes_trim(args, out)
     model, loads = load_inputs(args)
@@ -204,7 +207,13 @@ def cmd_modes(args, out) -> int:
         if rigid is not None:
             # free model (free_flight block): the rigid-body modes apart
             doc["about"] = "free-fall state"
-            doc["rigid_body_modes"] = {"count": int(len(rigid)), "frequencies_hz": rigid}
+            # as ``modes --trim``'s list (aero/flight_modes.py rigid_modes_json):
+            # a computed omega^2 = (2 pi f)^2 >= 0 is the pair +-i omega,
+            # one below zero (round-off) the real pair +-sqrt(-omega^2)
+            from ..aero.flight_modes import rigid_modes_json
+            om = 2 * math.pi * np.abs(np.asarray(rigid, float))
+            lam = np.where(np.asarray(rigid) >= 0, 1j * om, om + 0j)
+            doc["rigid_body_modes"] = rigid_modes_json(lam)
         if static is not None:
             doc["static"] = {"converged": bool(static.converged),
                              "iterations": int(static.iterations),

@@ -58,9 +58,16 @@ def test_modes_rigid_body_modes_json(tmp_path, capsys):
     out, _ = capsys.readouterr()
     assert code == 0
     doc = json.loads(out)
-    assert doc["rigid_body_modes"]["count"] == 6
+    rigid = doc["rigid_body_modes"]
+    assert len(rigid) == 6
     f = np.array(doc["frequencies_hz"])
-    assert np.abs(doc["rigid_body_modes"]["frequencies_hz"]).max() < 1e-2 * f[0]
+    # the shape of ``modes --trim``'s list: {eigenvalue [re, im] 1/s, frequency_hz
+    # = |im| / 2 pi >= 0}; zero up to round-off (|lambda| well below the elastic)
+    for m in rigid:
+        assert set(m) == {"eigenvalue", "frequency_hz"} and m["frequency_hz"] >= 0.0
+        assert abs(m["frequency_hz"] - abs(m["eigenvalue"][1]) / (2 * np.pi)) \
+            <= 1e-11 * m["frequency_hz"]                 # 12 digits printed
+        assert abs(complex(*m["eigenvalue"])) / (2 * np.pi) < 1e-2 * f[0]
     # first free-free flap mode, beta L = 4.7300 (Blevins): the O(ds^2) error at 6
     # elements per member is 5e-3 (test_free_flight.py shows the convergence)
     ref = 4.73004074 ** 2 * np.sqrt(2.0 / (0.5 * 2.0 ** 4)) / (2 * np.pi)

@@ -144,7 +144,10 @@ def test_load_player_unknown_station_against_the_running_node(probe, start_node,
     node = start_node({"model_file": str(tiny_model)})
     poses = probe.collect("poses", PoseArray)
     wait_first(probe, poses, node)
-    r = _player(["--station", "nosuch", "--force", "0", "0", "1", "--wait", "2",
+    # --wait: how long the player's fresh DDS participant has to discover
+    # the node's load subscriptions before it judges the station (2 s was
+    # too short on a loaded 2-core machine: it then saw no wing_node at all)
+    r = _player(["--station", "nosuch", "--force", "0", "0", "1", "--wait", "10",
                  "--duration", "0.2"])
     assert r.returncode == 2, r.stdout + r.stderr
     assert "no wing_node subscribes to loads/nosuch" in r.stderr, r.stderr

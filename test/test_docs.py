@@ -210,14 +210,15 @@ def test_relative_markdown_links_resolve():
 #: the reference notes kept beside the repository.  Standard locations a
 #: user has too (/opt/ros/jazzy, /usr/bin/python3, /tmp in examples) and
 #: ROS names (/diagnostics, /clock) are not paths outside the repository.
-MACHINE_PATH = re.compile(r"(/work/|/home/|/root/|/Users/|/mnt/|\.\./shared|shared/reference)")
+#: (built from parts, so that this file names none of them itself)
+_ROOTS = ("work", "home", "root", "Users", "mnt")
+MACHINE_PATH = re.compile("(" + "|".join(f"/{d}/" for d in _ROOTS)
+                          + "|" + re.escape("..") + "/shared|shared" + "/reference)")
 
 
 def test_no_path_outside_the_repository():
     hits = []
     for rel, text in _text_files():
-        if rel == REPO.joinpath(__file__).relative_to(REPO) or rel.name == "test_docs.py":
-            continue                                   # this file names the patterns
         for i, line in enumerate(text.splitlines(), 1):
             if MACHINE_PATH.search(line):
                 hits.append(f"{rel}:{i}: {line.strip()[:100]}")

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..beam.free_flight import WORLDS, FreeFlightSpec, RigidPart, Thruster, quat_from_euler
 from .checker import Checker, describe
+from .model_file import check_rigid_inertia
 
 __all__ = ["parse_body", "parse_free_flight"]
 
@@ -42,15 +43,7 @@ def parse_body(raw, path, ck: Checker) -> RigidPart:
                 raise ck.error(f"{ip}.{k}", f"a moment of inertia cannot be negative, got {v[k]:g}")
         inertia = np.array([[v["xx"], v["xy"], v["xz"]], [v["xy"], v["yy"], v["yz"]],
                             [v["xz"], v["yz"], v["zz"]]])
-        eig = np.linalg.eigvalsh(inertia)
-        scale = max(abs(eig[-1]), 1e-300)
-        if eig[0] < -1e-9 * scale:
-            raise ck.error(ip, f"inertia must be positive semi-definite: smallest principal "
-                               f"moment {eig[0]:.6g}")
-        if eig[2] > eig[0] + eig[1] + 1e-9 * scale:
-            raise ck.error(ip, f"inertia is not physically possible: principal moments "
-                               f"{eig[0]:.6g}, {eig[1]:.6g}, {eig[2]:.6g} violate the "
-                               f"triangle inequality (largest <= sum of the other two)")
+        check_rigid_inertia(inertia, ip, ck)
     thrusters = []
     if raw.get("thrusters") is not None:
         seen: dict = {}

@@ -449,15 +449,22 @@ def _parse_lumped(raw, path, ck: Checker, members) -> LumpedMass:
         inertia = ck.matrix(raw["inertia"], ip, 3, 3)
         _check_symmetric(inertia, ip, ck, "inertia")
         inertia = 0.5 * (inertia + inertia.T)
-        eig = np.linalg.eigvalsh(inertia)
-        scale = max(abs(eig[-1]), 1e-300)
-        if eig[0] < -1e-9 * scale:
-            raise ck.error(ip, f"inertia must be positive semi-definite: smallest principal "
-                               f"moment {eig[0]:.6g}")
-        # principal moments of a real body satisfy I1 <= I2 + I3
-        if eig[2] > eig[0] + eig[1] + 1e-9 * scale:
-            raise ck.error(ip, f"inertia is not physically possible: principal moments "
-                               f"{eig[0]:.6g}, {eig[1]:.6g}, {eig[2]:.6g} violate the "
-                               f"triangle inequality (largest <= sum of the other two)")
+        check_rigid_inertia(inertia, ip, ck)
     return LumpedMass(member, s, mass, cg, inertia)
+
+
+def check_rigid_inertia(inertia, ip, ck):
+    """Refuse a symmetric 3x3 inertia tensor [kg m^2] (key path ``ip``)
+    that no rigid body has: a negative principal moment, or principal
+    moments violating the triangle inequality I1 <= I2 + I3."""
+    eig = np.linalg.eigvalsh(inertia)
+    scale = max(abs(eig[-1]), 1e-300)
+    if eig[0] < -1e-9 * scale:
+        raise ck.error(ip, f"inertia must be positive semi-definite: smallest principal "
+                           f"moment {eig[0]:.6g}")
+    # principal moments of a real body satisfy I1 <= I2 + I3
+    if eig[2] > eig[0] + eig[1] + 1e-9 * scale:
+        raise ck.error(ip, f"inertia is not physically possible: principal moments "
+                           f"{eig[0]:.6g}, {eig[1]:.6g}, {eig[2]:.6g} violate the "
+                           f"triangle inequality (largest <= sum of the other two)")
 

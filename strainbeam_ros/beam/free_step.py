@@ -29,7 +29,6 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import SolverError
-from . import _eom_kernels as _eom
 from .body_motion import skew
 from .free_flight import BodyStep, body_state, mass_blocks, rigid_project
 from .initial_state import StepState
@@ -258,10 +257,7 @@ def step(sim, h):
     s = sim.state
     fs = s.flight
     t1 = s.t + h
-    extrapolate = s.qdd_prev is not None and _same_step(s.h_prev, h)
-    q, v, qdd = np.empty(ns), np.empty(ns), np.empty(ns)
-    _eom.predict_kernel(s.q, s.v, s.a, s.qdd, s.qdd_prev if extrapolate else s.qdd,
-                        extrapolate, h, am, af, gamma, beta_n, q, v, qdd)
+    q, v, qdd, extrapolate = sim._predict(h)
     # body: rates extrapolated like the strain accelerations (the two are
     # coupled through M_FB: a mixed predictor starts far from the solution),
     # first-order generalized-alpha (Sec. 4)

@@ -557,6 +557,20 @@ class Transient(StepperInputs):
         D = np.eye(nm) / cmu - blk["A_mu"]
         return CondensedInflow.factor(S, blk["G_mu"], W, D, aero.N)
 
+    def _predict(self, h):
+        """The step's predictor from ``self.state``: (q, v, qdd, extrapolate)
+        with the acceleration extrapolated linearly from the last two steps
+        of the same size (``extrapolate``; constant acceleration after a
+        change of h), one compiled kernel for every model."""
+        s = self.state
+        extrapolate = s.qdd_prev is not None and _same_step(s.h_prev, h)
+        ns = self.sys.ns
+        q, v, qdd = np.empty(ns), np.empty(ns), np.empty(ns)
+        _eom.predict_kernel(s.q, s.v, s.a, s.qdd, s.qdd_prev if extrapolate else s.qdd,
+                            extrapolate, h, self.am, self.af, self.gamma, self.beta,
+                            q, v, qdd)
+        return q, v, qdd, extrapolate
+
     def _step(self, h):
         """One generalized-alpha step of size h [s] from ``self.state``
         (module docstring; the Newton constants: ``self.policy``, see
@@ -570,12 +584,7 @@ class Transient(StepperInputs):
         P = self.policy
         s = self.state
         t1 = s.t + h
-        # predictor: acceleration extrapolated linearly from the last two
-        # steps of the same size (constant acceleration after a change)
-        extrapolate = s.qdd_prev is not None and _same_step(s.h_prev, h)
-        q, v, qdd = np.empty(ns), np.empty(ns), np.empty(ns)
-        _eom.predict_kernel(s.q, s.v, s.a, s.qdd, s.qdd_prev if extrapolate else s.qdd,
-                            extrapolate, h, am, af, gamma, beta, q, v, qdd)
+        q, v, qdd, _ = self._predict(h)
         lam = s.lam.copy()
         bp = (1 - am) / (beta * h * h * (1 - af))
         gp = gamma / (beta * h)

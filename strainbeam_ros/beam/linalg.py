@@ -26,18 +26,20 @@ import scipy.linalg as sla
 from scipy.linalg.lapack import dgetrf as _getrf, dgetrs as _getrs
 
 from ._kernels import _jit
+from .articulated import KIND as _ARTICULATED, solve_kernel as _articulated_solve
 
 __all__ = ["Factors", "CondensedInflow", "factor", "solve", "solve_correction",
            "lu_solve_kernel", "NO_FACTORS"]
 
-_KIND = {0: "lu", 1: "cholesky", 2: "lu"}
+_KIND = {0: "lu", 1: "cholesky", 2: "lu", _ARTICULATED: "articulated"}
 
 
 class Factors(NamedTuple):
     """Factors of an n x n matrix A for :func:`lu_solve_kernel` (unpack
     as ``*fac``): ``lu`` (n, n) Fortran order, ``piv`` (n,) int32 0-based
     row interchanges, ``kind`` 0 (getrf of A), 1 (Cholesky A = U^T U, U in
-    the upper triangle) or 2 (getrf of A^T)."""
+    the upper triangle), 2 (getrf of A^T) or 3 (the articulated factors of
+    beam/articulated.py: ``lu`` and ``piv`` hold its packed arrays)."""
 
     lu: np.ndarray
     piv: np.ndarray
@@ -45,7 +47,7 @@ class Factors(NamedTuple):
 
     @property
     def method(self) -> str:
-        """'cholesky' or 'lu'."""
+        """'cholesky', 'lu' or 'articulated'."""
         return _KIND[self.kind]
 
 
@@ -167,7 +169,12 @@ def lu_solve_kernel(lu, piv, kind, b, x):
     U in ``lu``, 0-based row interchanges ``piv``); kind 1, Cholesky
     A = U^T U (scipy.linalg.cho_factor, upper: U in the upper triangle;
     piv unused); kind 2, getrf of A^T (P A^T = L U, so A = U^T L^T P: the
-    factorization made in place on the Fortran view of a C-ordered A)."""
+    factorization made in place on the Fortran view of a C-ordered A); kind
+    3, the articulated factors (beam/articulated.py: O(n) recursion over
+    the member tree, docs/theory/time-integration.md Sec. 5)."""
+    if kind == 3:
+        _articulated_solve(lu, piv, b, x)
+        return
     n = b.shape[0]
     for i in range(n):
         x[i] = b[i]

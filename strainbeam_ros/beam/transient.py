@@ -75,7 +75,8 @@ from ..errors import ModelError, SolverError
 from . import _eom_kernels as _eom
 from .body_motion import body_tangent, gyroscopic
 from .initial_state import StepState, initial_acceleration, settle_massless
-from .linalg import NO_FACTORS, CondensedInflow, factor, solve
+from . import articulated as _articulated
+from .linalg import NO_FACTORS, CondensedInflow, Factors, factor, solve
 from .loads import LoadSet
 from .static import StaticProblem, solve_static
 from .newton import POLICY, step_residual
@@ -137,6 +138,11 @@ class Transient(StepperInputs):
     #: of _step, which constrained and aeroelastic models take); False
     #: makes every model take the Python loop
     compiled_loop = True
+    #: unconstrained structural models of at least this many elements
+    #: solve the Newton iteration matrix by the O(n) articulated recursion
+    #: (beam/articulated.py) instead of a dense factorization: the
+    #: crossover measured with bench/bench.py (docs/performance.md)
+    articulated_min_elements = 20
 
     def __init__(self, model, loads: LoadSet = None, rho_inf: float = 0.9,
                  tol: float = 1e-6, max_iter: int = None, eps=None, eps_dot=None,
@@ -499,6 +505,26 @@ class Transient(StepperInputs):
                           f"even in {subs[-1]} substeps: {last}", t=self.t,
                           **(last.info if last else {}))
 
+    def _iteration_factors(self, q, h, bp, gp):
+        """Factors of the Newton iteration matrix of a structural step at
+        q: the articulated O(n) factors of ``beta' M_FF + gamma' C + K``
+        (beam/articulated.py; docs/theory/time-integration.md Sec. 5) for
+        an unconstrained model of at least ``articulated_min_elements``
+        elements, else the dense :meth:`_tangent`.  The articulated matrix
+        leaves out the load stiffness and the body-motion tangent: the
+        residual is the same, so only the modified-Newton contraction
+        changes (Sec. 5)."""
+        plan = self.__dict__.get("_art_plan", False)
+        if plan is False:
+            plan = None
+            if (not self.cons.m and self.sys.ne >= self.articulated_min_elements):
+                plan = _articulated.plan(self.sys)
+            self._art_plan = plan
+        if plan is None:
+            return self._tangent(q, h, bp, gp)
+        st = self.sys.kin.evaluate(q.reshape(-1, 4), order=1)
+        return Factors(*_articulated.factor(plan, self.sys, st, bp, gp))
+
     def _tangent(self, q, h, bp, gp):
         """Factors of the iteration matrix at q: beta' M_FF + gamma' C + K -
         dR_ext/d eps (+ constraint curvature, scaled saddle point)."""
@@ -638,7 +664,7 @@ class Transient(StepperInputs):
             # modified Newton: keep the factorization while it contracts fast
             rate = rel / rel_prev
             if self._lu is None or P.refresh(rate, fresh):
-                self._refactor(self._tangent(q, h, bp, gp) if aero is None else
+                self._refactor(self._iteration_factors(q, h, bp, gp) if aero is None else
                                self._tangent_aero(q, v, qdd, mu, h, bp, gp, cmu), h)
                 fresh = True
             rel_prev = rel
@@ -733,7 +759,7 @@ class Transient(StepperInputs):
                                         self.tol, self.max_iter, *pol, info, resume, *bufs, d)
             if status != _eom.NEED_TANGENT:
                 break
-            self._refactor(self._tangent(q, h, bp, gp), h)
+            self._refactor(self._iteration_factors(q, h, bp, gp), h)
             resume = True
         it, rel = int(info[0]), float(info[1])
         if status == _eom.NON_FINITE:

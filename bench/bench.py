@@ -35,7 +35,8 @@ For the paper's Table 1 cantilever with 10, 20, 25, 50, 100, 200 and 400 element
 The machine is described first (CPU, cores, BLAS, Python, numpy, numba).
 Each figure is the median of ``--repeat`` runs.  Usage:
     python3 bench/bench.py [--elements 10 20 25 50 100 200 400] [--duration 0.5]
-                           [--repeat 3] [--reference DIR] [--json]
+                           [--repeat 3] [--reference DIR] [--json] [--cpu-time]
+                           [--table1-only]
 """
 
 import argparse
@@ -79,12 +80,18 @@ def table1(n):
     return Model([mem], stations={"tip": Station("tip", "wing", 1.0)}).index()
 
 
+#: the clock of every figure: wall time, or with --cpu-time this thread's
+#: CPU time (the one-core cost on a machine shared with other jobs, where
+#: waiting for the core would dominate the wall time)
+clock = time.perf_counter
+
+
 def med(f, repeat):
     out = []
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = clock()
         val = f()
-        out.append((time.perf_counter() - t, val))
+        out.append((clock() - t, val))
     out.sort(key=lambda p: p[0])
     return out[len(out) // 2]
 
@@ -119,12 +126,12 @@ def bench_transient(model, loads, dt, duration, repeat, eps=None):
         its = []
         n = int(round(duration / dt))
         f0 = sim.stats.get("factorizations", 0)
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(n):
             sim.step(dt)
             its.append(sim.stats["iterations"])
         fac = (sim.stats.get("factorizations", 0) - f0) / n
-        return (time.perf_counter() - t0) / n, float(np.mean(its)), fac
+        return (clock() - t0) / n, float(np.mean(its)), fac
 
     times = [run() for _ in range(repeat)]
     step = statistics.median(t[0] for t in times)
@@ -250,11 +257,27 @@ def bench_parts(model, loads, repeat):
             _factor(S, symmetric=True)
     bp, gp = 1e6, 1e3
 
+    # the refresh the stepper makes (the articulated factors from about 20
+    # elements on, beam/articulated.py; older checkouts: the dense tangent)
+    refresh = getattr(sim, "_iteration_factors", sim._tangent)
+
     def tangent():
         for _ in range(reps):
-            sim._tangent(sim.q, 1e-3, bp, gp)
+            refresh(sim.q, 1e-3, bp, gp)
+    fac = refresh(sim.q, 1e-3, bp, gp)
+    b = np.random.default_rng(0).standard_normal(sys_.ns)
+    try:
+        from strainbeam_ros.beam.linalg import solve as _solve
+    except ImportError:
+        def _solve(f, b):
+            return sla.lu_solve(f, b)
+
+    def solve():
+        for _ in range(20 * reps):
+            _solve(fac, b)
     assert isinstance(sys_, BeamSystem)
-    return tuple(med(f, repeat)[0] / reps for f in (resid, mff, hess, lu, tangent))
+    out = tuple(med(f, repeat)[0] / reps for f in (resid, mff, hess, lu, tangent, solve))
+    return out[:-1] + (out[-1] / 20, getattr(fac, "method", "lu"))
 
 
 def fit_exponent(ns, ts):
@@ -284,10 +307,11 @@ def table1_rows(elements, duration, repeat):
         s1, i1, r1 = bench_transient(model, loads, 1e-3, dur, repeat)
         s2, i2, r2 = bench_transient(model, loads, 2.5e-3, dur, repeat)
         fac = bench_transient.factorizations
-        tr, tm, th, tl, tt = bench_parts(model, loads, repeat)
+        tr, tm, th, tl, tt, tsv, meth = bench_parts(model, loads, repeat)
         rows.append(dict(n=n, static=ts, static_it=sit, static_steps=ssteps, build=tb,
                          step1=s1, evals1=i1, rtf1=r1, step25=s2, evals25=i2, rtf25=r2,
-                         fac25=fac, resid=tr, mff=tm, hess=th, lu=tl, tangent=tt))
+                         fac25=fac, resid=tr, mff=tm, hess=th, lu=tl, tangent=tt,
+                         solve=tsv, method=meth))
     return rows
 
 
@@ -324,7 +348,15 @@ def main(argv=None):
     ap.add_argument("--root", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--json", action="store_true",
                     help="only the Table 1 rows, as JSON (used by --reference)")
+    ap.add_argument("--cpu-time", action="store_true",
+                    help="time the Table 1 rows by this thread's CPU time instead of the "
+                         "wall clock (a busy shared machine)")
+    ap.add_argument("--table1-only", action="store_true",
+                    help="only the Table 1 rows (and the reference), not the wing and node")
     args = ap.parse_args(argv)
+    global clock
+    if args.cpu_time:
+        clock = time.thread_time
     if args.json:
         print(json.dumps(dict(machine=machine(),
                               rows=table1_rows(args.elements, args.duration, args.repeat))))
@@ -333,17 +365,20 @@ def main(argv=None):
     print(f"strainbeam_ros benchmark: {mc['cpu']}, {mc['cores']} cores (load {mc['load']:.1f}), "
           f"BLAS {mc['blas']} {mc['threads'] or ''}, python {mc['python']}, "
           f"numpy {mc['numpy']}, numba {mc['numba']}; median of {args.repeat}")
+    print("clock: this thread's CPU time (--cpu-time)" if args.cpu_time else "clock: wall time")
     print()
     print("Table 1 cantilever: static Sec. 3.1 case (solve_static(model, loads), BeamSystem "
           "built inside; build = that construction alone; it = Newton iterations, st = load "
           "steps); transient 30 sin(20 t) N tip load, rho_inf 0.9; parts: one residual "
-          "evaluation, one M_FF = J^T M J, one load Hessian, one factorization of the "
-          "iteration matrix, one whole refresh of it (fac/step: refreshes per step)")
+          "evaluation, one M_FF = J^T M J, one load Hessian, one dense factorization of the "
+          "iteration matrix, one whole refresh of the stepper's iteration matrix and one "
+          "solve with it (method: articulated = the O(n) recursion of beam/articulated.py, "
+          "else the dense Cholesky/LU; fac/step: refreshes per step)")
     hdr = (f"{'elements':>8} {'static [ms]':>11} {'build':>6} {'it':>3} {'st':>2} | "
            f"{'step 1ms [ms]':>13} {'evals':>5} {'RTF':>6} | "
            f"{'step 2.5ms [ms]':>15} {'evals':>5} {'RTF':>6} {'fac/step':>8} | "
            f"{'resid [ms]':>10} {'M_FF [ms]':>9} {'hess [ms]':>9} {'factor [ms]':>11} "
-           f"{'refresh [ms]':>12}")
+           f"{'refresh [ms]':>12} {'solve [ms]':>10} {'method':>11}")
     print(hdr)
     print("-" * len(hdr))
     rows = table1_rows(args.elements, args.duration, args.repeat)
@@ -354,7 +389,8 @@ def main(argv=None):
               f"{r['step25'] * 1e3:>15.3f} {r['evals25']:>5.2f} {r['rtf25']:>6.2f} "
               f"{r['fac25']:>8.3f} | "
               f"{r['resid'] * 1e3:>10.3f} {r['mff'] * 1e3:>9.3f} {r['hess'] * 1e3:>9.3f} "
-              f"{r['lu'] * 1e3:>11.3f} {r['tangent'] * 1e3:>12.3f}")
+              f"{r['lu'] * 1e3:>11.3f} {r['tangent'] * 1e3:>12.3f} {r['solve'] * 1e3:>10.4f} "
+              f"{r['method']:>11}")
     big = [r for r in rows if 25 <= r["n"] <= 400]
     if len(big) >= 2:
         ns = [r["n"] for r in big]
@@ -367,33 +403,52 @@ def main(argv=None):
               f"factor p = {fit_exponent(ns, [r['lu'] for r in big]):.2f}, "
               f"refresh p = {fit_exponent(ns, [r['tangent'] for r in big]):.2f}, "
               f"static p = {fit_exponent(ns, [r['static'] for r in big]):.2f}")
+    growth = [r for r in rows if 50 <= r["n"] <= 400]
+    if len(growth) >= 2:
+        ns = [r["n"] for r in growth]
+        print(f"growth, {ns[0]}..{ns[-1]} elements: step 1 ms p = "
+              f"{fit_exponent(ns, [r['step1'] for r in growth]):.2f}, step 2.5 ms p = "
+              f"{fit_exponent(ns, [r['step25'] for r in growth]):.2f} (target <= 1.2); "
+              + ", ".join(f"{r['n']} elements dt 2.5 ms: {r['step25'] * 1e3:.3f} ms, RTF "
+                          f"{r['rtf25']:.2f}" for r in growth if r["n"] == 200)
+              + (" (target >= 3)" if any(r["n"] == 200 for r in growth) else ""))
     print("RTF = simulated time / wall time (>= 1: faster than real time). "
           "evals = Newton residual evaluations per step.")
     if args.reference:
         print()
         cmd = [sys.executable, os.path.abspath(__file__), "--json", "--root",
                os.path.abspath(args.reference), "--repeat", str(args.repeat),
-               "--duration", str(args.duration), "--elements", *map(str, args.elements)]
+               "--duration", str(args.duration), "--elements", *map(str, args.elements),
+               *(["--cpu-time"] if args.cpu_time else [])]
         env = dict(os.environ, PYTHONPATH=os.path.abspath(args.reference))
         ref = json.loads(subprocess.run(cmd, env=env, check=True, capture_output=True,
                                         text=True).stdout.splitlines()[-1])
         print(f"reference {args.reference} (same script, second process, numba "
               f"{ref['machine']['numba']}): its figures and the speed-up of this checkout")
         hdr = (f"{'elements':>8} | {'static [ms]':>11} {'x':>6} | {'step 1ms [ms]':>13} {'x':>6} | "
-               f"{'step 2.5ms [ms]':>15} {'x':>6} | {'resid [ms]':>10} {'x':>6} | "
-               f"{'M_FF [ms]':>9} {'x':>6}")
+               f"{'step 2.5ms [ms]':>15} {'RTF':>6} {'x':>6} | {'resid [ms]':>10} {'x':>6} | "
+               f"{'refresh [ms]':>12} {'x':>6}")
         print(hdr)
         print("-" * len(hdr))
         for r, o in zip(rows, ref["rows"]):
             print(f"{o['n']:>8} | {o['static'] * 1e3:>11.2f} {o['static'] / r['static']:>6.2f} | "
                   f"{o['step1'] * 1e3:>13.3f} {o['step1'] / r['step1']:>6.2f} | "
-                  f"{o['step25'] * 1e3:>15.3f} {o['step25'] / r['step25']:>6.2f} | "
+                  f"{o['step25'] * 1e3:>15.3f} {o['rtf25']:>6.2f} "
+                  f"{o['step25'] / r['step25']:>6.2f} | "
                   f"{o['resid'] * 1e3:>10.3f} {o['resid'] / r['resid']:>6.2f} | "
-                  f"{o['mff'] * 1e3:>9.3f} {o['mff'] / r['mff']:>6.2f}")
+                  f"{o['tangent'] * 1e3:>12.3f} {o['tangent'] / r['tangent']:>6.2f}")
         obig = [o for o in ref["rows"] if 25 <= o["n"] <= 400]
         if len(obig) >= 2:
             print(f"reference cost exponent (step 1 ms): "
                   f"{fit_exponent([o['n'] for o in obig], [o['step1'] for o in obig]):.2f}")
+        og = [o for o in ref["rows"] if 50 <= o["n"] <= 400]
+        if len(og) >= 2:
+            print(f"reference growth, {og[0]['n']}..{og[-1]['n']} elements: step 1 ms p = "
+                  f"{fit_exponent([o['n'] for o in og], [o['step1'] for o in og]):.2f}, "
+                  f"step 2.5 ms p = "
+                  f"{fit_exponent([o['n'] for o in og], [o['step25'] for o in og]):.2f}")
+    if args.table1_only:
+        return
     print()
     print("default wing (hale_wing.yaml, gravity, 1 g start, 20 N sin(t) tip load), "
           "per 100 Hz tick = step time x substeps")

@@ -246,6 +246,7 @@ def newton_kernel(order, parent, joint_of, joint_node, joint_start, emap, Tstat,
             fresh = True
         skip = False
         rel_prev = rel
+        # (kind 3: the articulated O(n) factors of beam/articulated.py)
         lu_solve_kernel(lu, piv, kind, r, d)
         dmax = 0.0
         qmax = 1e-300

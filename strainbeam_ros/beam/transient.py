@@ -138,10 +138,9 @@ class Transient(StepperInputs):
     #: of _step, which constrained and aeroelastic models take); False
     #: makes every model take the Python loop
     compiled_loop = True
-    #: unconstrained structural models of at least this many elements
-    #: solve the Newton iteration matrix by the O(n) articulated recursion
-    #: (beam/articulated.py) instead of a dense factorization: the
-    #: crossover measured with bench/bench.py (docs/performance.md)
+    #: unconstrained structural models from this many elements on solve
+    #: the Newton matrix by the O(n) recursion of beam/articulated.py (the
+    #: crossover measured with bench/bench.py, docs/performance.md)
     articulated_min_elements = 20
 
     def __init__(self, model, loads: LoadSet = None, rho_inf: float = 0.9,
@@ -506,20 +505,15 @@ class Transient(StepperInputs):
                           **(last.info if last else {}))
 
     def _iteration_factors(self, q, h, bp, gp):
-        """Factors of the Newton iteration matrix of a structural step at
-        q: the articulated O(n) factors of ``beta' M_FF + gamma' C + K``
-        (beam/articulated.py; docs/theory/time-integration.md Sec. 5) for
-        an unconstrained model of at least ``articulated_min_elements``
-        elements, else the dense :meth:`_tangent`.  The articulated matrix
-        leaves out the load stiffness and the body-motion tangent: the
-        residual is the same, so only the modified-Newton contraction
-        changes (Sec. 5)."""
+        """Factors of a structural step's Newton matrix at q: the O(n)
+        articulated ones of beta' M_FF + gamma' C + K (beam/articulated.py,
+        no load stiffness or body tangent: docs/theory/time-integration.md
+        Sec. 5) for an unconstrained model of ``articulated_min_elements``
+        elements or more, else the dense :meth:`_tangent`."""
         plan = self.__dict__.get("_art_plan", False)
         if plan is False:
-            plan = None
-            if (not self.cons.m and self.sys.ne >= self.articulated_min_elements):
-                plan = _articulated.plan(self.sys)
-            self._art_plan = plan
+            big = not self.cons.m and self.sys.ne >= self.articulated_min_elements
+            plan = self._art_plan = _articulated.plan(self.sys) if big else None
         if plan is None:
             return self._tangent(q, h, bp, gp)
         st = self.sys.kin.evaluate(q.reshape(-1, 4), order=1)

@@ -146,3 +146,21 @@ def test_constrained_models_keep_the_dense_matrix():
         sim.articulated_min_elements = 1
         sim.step(1e-3)
         assert sim.stats["factor_method"] in method
+
+
+def test_mass_coupling_across_elements_is_refused():
+    """The recursion needs the node mass to couple only nodes of one
+    element: a block between nodes of two different elements (or a
+    non-symmetric mass) makes plan() decline, and the stepper then keeps
+    the dense matrix."""
+    import scipy.sparse as sp
+    sys_ = BeamSystem(chain())
+    assert art.plan(sys_) is not None
+    a, b = sys_.kin.elem_mid[0], sys_.kin.elem_mid[3]
+    extra = sp.coo_matrix(([1e-3, 1e-3], ([4 * a, 4 * b], [4 * b, 4 * a])),
+                          shape=sys_.M4.shape)
+    M4 = sys_.M4
+    sys_.M4 = (M4 + extra).tocsr()
+    assert art.plan(sys_) is None
+    sys_.M4 = (M4 + sp.coo_matrix(([1e-3], ([4 * a], [4 * a + 1])), shape=M4.shape)).tocsr()
+    assert art.plan(sys_) is None

@@ -21,10 +21,13 @@ For the paper's Table 1 cantilever with 10, 20, 25, 50, 100, 200 and 400 element
   the tests compare them with), as a speed ratio.
 
 * growth: the Table 1 figures for 10..400 elements, the cost of one
-  residual evaluation, one iteration matrix (M_FF = J^T M J), one load
-  Hessian and one dense LU factorization at each size (where the O(n^3)
-  parts take over), and the cost exponent (least-squares slope of log
-  step time against log n over 25..400 elements);
+  residual evaluation, one M_FF = J^T M J, one load Hessian and one dense
+  factorization at each size (the O(n^2) and O(n^3) parts of the dense
+  path), one refresh of the iteration matrix the stepper uses and one solve
+  with it (the articulated O(n) recursion from 20 elements on,
+  beam/articulated.py), and the cost exponents (least-squares slope of log
+  time against log n over 25..400 and, the issue-18 target, 50..400
+  elements), with the 200-element RTF at dt 2.5 ms;
 * the node: ``WingSim.tick`` (what wing_node runs per timer tick) on the
   default wing at rate_hz 100 (dt 2.5 ms and 1 ms) and 1000 (dt 1 ms),
   median and 99th percentile;

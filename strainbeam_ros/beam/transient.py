@@ -75,7 +75,8 @@ from ..errors import ModelError, SolverError
 from . import _eom_kernels as _eom
 from .body_motion import body_tangent, gyroscopic
 from .initial_state import StepState, initial_acceleration, settle_massless
-from .linalg import NO_FACTORS, CondensedInflow, factor, solve
+from . import articulated as _articulated
+from .linalg import NO_FACTORS, CondensedInflow, Factors, factor, solve
 from .loads import LoadSet
 from .static import StaticProblem, solve_static
 from .newton import POLICY, step_residual
@@ -137,6 +138,10 @@ class Transient(StepperInputs):
     #: of _step, which constrained and aeroelastic models take); False
     #: makes every model take the Python loop
     compiled_loop = True
+    #: unconstrained structural models from this many elements on solve
+    #: the Newton matrix by the O(n) recursion of beam/articulated.py (the
+    #: crossover measured with bench/bench.py, docs/performance.md)
+    articulated_min_elements = 20
 
     def __init__(self, model, loads: LoadSet = None, rho_inf: float = 0.9,
                  tol: float = 1e-6, max_iter: int = None, eps=None, eps_dot=None,
@@ -499,6 +504,21 @@ class Transient(StepperInputs):
                           f"even in {subs[-1]} substeps: {last}", t=self.t,
                           **(last.info if last else {}))
 
+    def _iteration_factors(self, q, h, bp, gp):
+        """Factors of a structural step's Newton matrix at q: the O(n)
+        articulated ones of beta' M_FF + gamma' C + K (beam/articulated.py,
+        no load stiffness or body tangent: docs/theory/time-integration.md
+        Sec. 5) for an unconstrained model of ``articulated_min_elements``
+        elements or more, else the dense :meth:`_tangent`."""
+        plan = self.__dict__.get("_art_plan", False)
+        if plan is False:
+            big = not self.cons.m and self.sys.ne >= self.articulated_min_elements
+            plan = self._art_plan = _articulated.plan(self.sys) if big else None
+        if plan is None:
+            return self._tangent(q, h, bp, gp)
+        st = self.sys.kin.evaluate(q.reshape(-1, 4), order=1)
+        return Factors(*_articulated.factor(plan, self.sys, st, bp, gp))
+
     def _tangent(self, q, h, bp, gp):
         """Factors of the iteration matrix at q: beta' M_FF + gamma' C + K -
         dR_ext/d eps (+ constraint curvature, scaled saddle point)."""
@@ -638,7 +658,7 @@ class Transient(StepperInputs):
             # modified Newton: keep the factorization while it contracts fast
             rate = rel / rel_prev
             if self._lu is None or P.refresh(rate, fresh):
-                self._refactor(self._tangent(q, h, bp, gp) if aero is None else
+                self._refactor(self._iteration_factors(q, h, bp, gp) if aero is None else
                                self._tangent_aero(q, v, qdd, mu, h, bp, gp, cmu), h)
                 fresh = True
             rel_prev = rel
@@ -733,7 +753,7 @@ class Transient(StepperInputs):
                                         self.tol, self.max_iter, *pol, info, resume, *bufs, d)
             if status != _eom.NEED_TANGENT:
                 break
-            self._refactor(self._tangent(q, h, bp, gp), h)
+            self._refactor(self._iteration_factors(q, h, bp, gp), h)
             resume = True
         it, rel = int(info[0]), float(info[1])
         if status == _eom.NON_FINITE:

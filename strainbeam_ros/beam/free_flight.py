@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import quaternion as _q
-from .body_motion import BodyState, body_tangent, gyroscopic, skew
+from .body_motion import BodyState, body_accel, skew
 
 __all__ = ["Thruster", "RigidPart", "FreeFlightSpec", "FlightState", "BodyStep",
            "quat_to_matrix", "quat_multiply", "quat_exp", "quat_from_euler", "world_gravity",
@@ -75,6 +75,21 @@ def quat_exp(theta) -> np.ndarray:
 
 def _normalize(z):
     return z / np.linalg.norm(z)
+
+
+def _cross(a, b):
+    """a x b of two 3-vectors (np.cross's axis handling costs ten times the
+    arithmetic at this size)."""
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
+def moment_sum(H, X):
+    """sum over the node rows of H[n, a] x X[n, a]: H (N, 4, 3), X (N, 4, 3,
+    ...) -> (3, ...) (the moment rows of the rigid motions, Sec. 2)."""
+    C = np.tensordot(H, X, axes=([0, 1], [0, 1]))     # C[j, k, ...] = sum H_j X_k
+    return np.stack([C[1, 2] - C[2, 1], C[2, 0] - C[0, 2], C[0, 1] - C[1, 0]])
 
 
 def quat_from_euler(roll, pitch, yaw) -> np.ndarray:
@@ -127,18 +142,18 @@ class RigidPart:
         """Newton-Euler of the rigid part about B's origin (6,) [N, N m]:
         inertial force and moment minus gravity and thrust (Sec. 2)."""
         v, w = beta[:3], beta[3:]
-        a = betad[:3] + np.cross(w, v)
+        a = betad[:3] + _cross(w, v)
         al = betad[3:]
         m, c, Ic = self.mass, np.asarray(self.cg, float), np.asarray(self.inertia, float)
-        ac = a + np.cross(al, c) + np.cross(w, np.cross(w, c))
+        ac = a + _cross(al, c) + _cross(w, _cross(w, c))
         F = m * (ac - g_B)
-        M = np.cross(c, F) + Ic @ al + np.cross(w, Ic @ w)
+        M = _cross(c, F) + Ic @ al + _cross(w, Ic @ w)
         if thrust is not None:
             for th, T in zip(self.thrusters, thrust):
                 if T:
                     fT = T * np.asarray(th.direction, float)
                     F = F - fT
-                    M = M - np.cross(th.position, fT)
+                    M = M - _cross(th.position, fT)
         return np.concatenate([F, M])
 
 
@@ -204,7 +219,7 @@ def body_state(beta, betad, g_B) -> BodyState:
     """The BodyState the strain equations see (Sec. 1): w, alpha = w',
     a = v' + w x v, f0 = a - g_B (B components)."""
     v, w = beta[:3], beta[3:]
-    a = betad[:3] + np.cross(w, v)
+    a = betad[:3] + _cross(w, v)
     return BodyState(w.copy(), betad[3:].copy(), a, a - g_B)
 
 
@@ -231,6 +246,9 @@ def rigid_basis(H) -> np.ndarray:
 def rigid_project(H, Y) -> np.ndarray:
     """Gamma^T Y (6,): resultant force and moment about B's origin of node
     loads Y (N, 4, 3)."""
+    # (np.cross: the residual's round-off as before, which the symmetric
+    # lateral checks of the linear model sit close to; moment_sum sums in
+    # another order)
     return np.concatenate([Y[:, 0].sum(axis=0), np.cross(H, Y).sum(axis=(0, 1))])
 
 
@@ -299,9 +317,9 @@ class FreeBody:
         # cancel each other in torque-free motion), its weight, the thrust
         rp = self.rigid
         w, Ic = beta[3:], np.asarray(rp.inertia, float)
-        a = betad[:3] + np.cross(w, beta[:3])
+        a = betad[:3] + _cross(w, beta[:3])
         big = max(float(rp.mass * np.abs(a).max()), float(np.abs(Ic @ betad[3:]).max()),
-                  float(np.abs(np.cross(w, Ic @ w)).max()),
+                  float(np.abs(_cross(w, Ic @ w)).max()),
                   float(rp.mass * np.abs(g_B).max()),
                   float(np.abs(self.thrust).max(initial=0.0)))
         return rB, big
@@ -340,15 +358,65 @@ class FreeBody:
         Vg = -float(g_B @ S) - self.m_total * float(self.g_world @ s.p)
         return dict(kinetic=T, strain=U, gravity=Vg, total=T + U + Vg)
 
+    # -- the member trees (Sec. 5): J of a node is zero outside the strain
+    # columns of its own tree, and the mass couples the nodes of one element
+    def groups(self, strip_nodes=None):
+        """[(nodes, strain columns, strips, M4 block)] per member tree (root
+        node), cached: the strips are the indices into ``strip_nodes`` (the
+        aero model's strip nodes) of the tree's nodes; the M4 block the
+        tree's rows of the node mass (CSR).  One group of everything when
+        the mass couples two trees."""
+        g = self.__dict__.get("_groups")
+        if g is None:
+            sys = self.sys
+            kin, model = sys.kin, sys.model
+            gr = np.asarray(kin.group_root)
+            sn = np.zeros(0, int) if strip_nodes is None else np.asarray(strip_nodes, int)
+            M4 = sys.M4.tocsr()
+            g, covered = [], 0
+            for r in np.unique(gr):
+                nodes = np.flatnonzero(gr == r)
+                els = np.flatnonzero(gr[np.asarray(model.elem_mid)] == r)
+                cols = (4 * els[:, None] + np.arange(4)[None, :]).ravel()
+                rows = (4 * nodes[:, None] + np.arange(4)[None, :]).ravel()
+                Mg = M4[rows][:, rows].tocsr()
+                covered += abs(Mg).sum()
+                g.append((nodes, cols, np.flatnonzero(gr[sn] == r), Mg))
+            if not np.isclose(covered, abs(M4).sum(), rtol=1e-14, atol=0.0):
+                g = [(np.arange(sys.N), np.arange(sys.ns), np.arange(sn.size), M4)]
+            self._groups = g
+        return g
+
     # -- the strain-strain block of the iteration matrix at g_B and the
-    # body state of the iterate (as Transient._tangent)
-    def strain_block(self, st2, Hd, loads, t, bs, bp, gp):
+    # body state of the iterate (as Transient._tangent), with the body
+    # rows' strain columns
+    def strain_block(self, st2, J, Hd, loads, t, bs, bp, gp, Y):
+        """(S (n_s, n_s), Bq (6, n_s)): beta' M_FF + gamma' C + K - dR_ext/d
+        eps + the centrifugal/Euler stiffness + gamma' times the gyroscopic
+        matrix (Sec. 5), and the body rows' strain columns, the consistent
+        increment dA = J (beta' + P^T + 2 gamma' Omega^T) projected by the
+        rigid motions plus the moment arm J x Y (Y = inert - f, the node
+        loads of the iterate).  The mass terms in one product per member
+        tree: J^T M dA."""
         sys = self.sys
+        ns = sys.ns
         _, dR, _ = sys.external_force(st2, loads, t, tangent=True)
-        S = sys.M_FF(st2) * bp + sys.K - dR
+        S = sys.K - dR
         if sys.has_damping:
             S += gp * sys.C
-        S += body_tangent(sys, st2, bs, Hd)
-        if bs.rotating:
-            S += gp * gyroscopic(sys, st2, bs)
-        return S
+        S += st2.hessian_contract(sys.mass_times(body_accel(bs, st2.H, Hd)))
+        X = bp * np.eye(3) + bs.P + 2.0 * gp * bs.Omega
+        Bq = np.zeros((6, ns))
+        H = st2.H
+        for nodes, cols, _, Mg in self.groups():
+            nc = len(cols)
+            Jg = J[nodes][..., cols]                                 # (Ng, 4, 3, nc)
+            dA = np.matmul(X, Jg.reshape(-1, 3, nc))                  # X_bc J_cs
+            MdA = (Mg @ dA.reshape(-1, 3 * nc)).reshape(len(nodes), 4, 3, nc)
+            S[np.ix_(cols, cols)] += Jg.reshape(-1, nc).T @ MdA.reshape(-1, nc)
+            Bq[:3, cols] = MdA[:, 0].sum(axis=0)
+            C = np.tensordot(Jg, Y[nodes], axes=([0, 1], [0, 1]))   # (3, nc, 3): J_j Y_k
+            Bq[3:, cols] = (moment_sum(H[nodes], MdA)
+                            + np.stack([C[1, :, 2] - C[2, :, 1], C[2, :, 0] - C[0, :, 2],
+                                        C[0, :, 1] - C[1, :, 0]]))
+        return S, Bq

@@ -140,30 +140,39 @@ def set_state(sim, t, q, v, lam, flight: BodyStep):
 #: n_s + 6 evaluations, the reference the tests compare with)
 TANGENT = "analytic"
 
-_LEVI = np.zeros((3, 3, 3))
-_LEVI[0, 1, 2] = _LEVI[1, 2, 0] = _LEVI[2, 0, 1] = 1.0
-_LEVI[0, 2, 1] = _LEVI[2, 1, 0] = _LEVI[1, 0, 2] = -1.0
-
 
 def iteration_matrix(sim, s, q, v, qdd, beta, betad, zeta, R0, t1, h, bp, gp, cb,
-                     method=None):
+                     method=None, mu=None):
     """The iteration matrix (n_s + 6, n_s + 6) at the iterate (module
-    docstring; docs/theory/free-flight.md Sec. 5); R0 the residual there
-    (the last evaluation, whose node loads the analytic blocks read)."""
+    docstring; docs/theory/free-flight.md Sec. 5) at fixed inflow states
+    ``mu`` (default: those of the last evaluation); R0 the residual there
+    (the last evaluation, whose node loads the analytic blocks read).  With
+    air loads it holds their derivatives (beam/free_inflow.py)."""
     method = TANGENT if method is None else method
+    if sim.aero is not None and mu is None:
+        mu = _mu_of(sim)
     if method == "fd":
-        return _matrix_fd(sim, s, q, v, qdd, beta, betad, zeta, R0, t1, h, bp, gp, cb)
-    return _matrix_analytic(sim, s, q, v, qdd, beta, betad, zeta, t1, h, bp, gp, cb)
+        return _matrix_fd(sim, s, q, v, qdd, beta, betad, zeta, R0, t1, h, bp, gp, cb, mu)
+    return _matrix_analytic(sim, s, q, v, qdd, beta, betad, zeta, t1, h, bp, gp, cb, mu)
 
 
-def _matrix_analytic(sim, s, q, v, qdd, beta, betad, zeta, t1, h, bp, gp, cb):
-    """Sec. 5: the strain block of the structural step; the body columns
-    from the node-level derivatives of H_b, a and g_B(zeta(w)) (J^T and
-    Gamma^T of M dA - df); the body rows' strain columns from the
-    consistent increment dA = J (beta' + P^T + 2 gamma' Omega^T) plus the
-    moment arm J x Y; the rigid part by central differences of its six
-    closed-form equations.  Left out, as in the structural step: the
-    strain derivative of J and J' at fixed node loads in the body rows."""
+def _mu_of(sim):
+    mu = getattr(sim, "_ff_mu", None)
+    if mu is None:
+        s = getattr(sim, "_state", None)
+        mu = (s.mu if s is not None and s.mu is not None
+              else np.zeros((sim.aero.n, sim.aero.N)))
+    return mu
+
+
+def _matrix_analytic(sim, s, q, v, qdd, beta, betad, zeta, t1, h, bp, gp, cb, mu):
+    """Sec. 5: the strain block of the structural step and the body rows'
+    strain columns (``FreeBody.strain_block``); the body columns from the
+    node-level derivatives of H_b, a and g_B(zeta(w)) (J^T and Gamma^T of
+    M dA - df); the rigid part by central differences of its six
+    closed-form equations; the air loads' derivatives
+    (free_inflow.air_blocks).  Left out, as in the structural step: the
+    strain derivative of J and J' at fixed node accelerations."""
     fb, sys = sim.free, sim.sys
     ns, N = sys.ns, sys.N
     bufs = sim._last_bufs
@@ -172,8 +181,11 @@ def _matrix_analytic(sim, s, q, v, qdd, beta, betad, zeta, t1, h, bp, gp, cb):
     st2 = sys.kin.evaluate(q.reshape(-1, 4), order=2, direction=v.reshape(-1, 4))
     H = st2.H
     Hd = st2.forward(v)
+    J = st2.J.reshape(N, 4, 3, ns)
+    if sim.aero is not None:
+        fb.groups(sim.aero.nodes)
     T = np.zeros((ns + 6, ns + 6))
-    T[:ns, :ns] = fb.strain_block(st2, Hd, sim.loads, t1, body, bp, gp)
+    T[:ns, :ns], T[ns:, :ns] = fb.strain_block(st2, J, Hd, sim.loads, t1, body, bp, gp, Y)
     g = fb.g_body(zeta)
     vB, w = beta[:3], beta[3:]
     Om = skew(w)
@@ -194,14 +206,6 @@ def _matrix_analytic(sim, s, q, v, qdd, beta, betad, zeta, t1, h, bp, gp, cb):
         dY = sys.mass_times(D) - sys.Nw[:, :, None] * dg[None, None, :]
         T[:ns, ns + k] = st2.adjoint(dY)
         T[ns:, ns + k] = rigid_project(H, dY)
-    # body rows, strain columns
-    J = st2.J.reshape(N, 4, 3, ns)
-    X = bp * I3 + body.P + 2.0 * gp * Om
-    dA = np.einsum("nacs,bc->nabs", J, X, optimize=True)
-    MdA = (sys.M4 @ dA.reshape(4 * N, 3 * ns)).reshape(N, 4, 3, ns)
-    T[ns:ns + 3, :ns] = MdA[:, 0].sum(axis=0)
-    T[ns + 3:, :ns] = (np.einsum("ijk,naj,naks->is", _LEVI, H, MdA, optimize=True)
-                       + np.einsum("ijk,najs,nak->is", _LEVI, J, Y, optimize=True))
     # the rigid part: central differences of its closed-form rows
     for k in range(6):
         dk = FD_STEP * max(1.0, abs(beta[k]))
@@ -213,36 +217,35 @@ def _matrix_analytic(sim, s, q, v, qdd, beta, betad, zeta, t1, h, bp, gp, cb):
             z2, _ = fb.advance(s, b2, h)
             rr.append(fb.rigid_residual(b2, bd2, fb.g_body(z2)))
         T[ns:, ns + k] += (rr[0] - rr[1]) / (2 * dk)
+    if sim.aero is not None:
+        free_inflow.air_blocks(sim, st2, J, beta, betad, zeta, s, t1, h, bp, gp, cb, mu, T)
     return T
 
 
-def _matrix_fd(sim, s, q, v, qdd, beta, betad, zeta, R0, t1, h, bp, gp, cb):
-    """The body coupling by forward differences of the whole residual."""
+def _matrix_fd(sim, s, q, v, qdd, beta, betad, zeta, R0, t1, h, bp, gp, cb, mu):
+    """The iteration matrix by forward differences of the whole residual
+    at fixed inflow states (the strain block's strain columns too)."""
     fb, sys = sim.free, sim.sys
     ns = sys.ns
     body = sim._ff_body
-    st2 = sys.kin.evaluate(q.reshape(-1, 4), order=2, direction=v.reshape(-1, 4))
-    Hd = st2.forward(v)
     T = np.zeros((ns + 6, ns + 6))
-    T[:ns, :ns] = fb.strain_block(st2, Hd, sim.loads, t1, body, bp, gp)
     for k in range(6):
         dk = FD_STEP * max(1.0, abs(beta[k]))
         b2, bd2 = beta.copy(), betad.copy()
         b2[k] += dk
         bd2[k] += dk / cb
         z2, _ = fb.advance(s, b2, h)
-        T[:, ns + k] = (residual(sim, q, v, qdd, b2, bd2, z2, t1)[1] - R0) / dk
+        T[:, ns + k] = (residual(sim, q, v, qdd, b2, bd2, z2, t1, mu)[1] - R0) / dk
     for j in range(ns):
         dj = FD_STEP * max(1.0, abs(q[j]))
         q2, v2, a2 = q.copy(), v.copy(), qdd.copy()
         q2[j] += dj
         v2[j] += gp * dj
         a2[j] += bp * dj
-        T[ns:, j] = (residual(sim, q2, v2, a2, beta, betad, zeta, t1)[1][ns:] - R0[ns:]) / dj
-    # back to the iterate (gravity and body state of the strain equations)
-    fb.set_gravity(fb.g_body(zeta))
+        T[:, j] = (residual(sim, q2, v2, a2, beta, betad, zeta, t1, mu)[1] - R0) / dj
+    # back to the iterate (its evaluation, gravity and body state)
+    residual(sim, q, v, qdd, beta, betad, zeta, t1, mu)
     sim._ff_body = body
-    sim._ff_beta = (beta, betad, zeta)
     return T
 
 
@@ -276,11 +279,12 @@ def step(sim, h):
     if inflow:                               # (F2) Peters inflow, staggered
         mu, mud, cmu = free_inflow.predict(sim, s, h)
         blocks = None
+    mu_eval = _mu_of(sim) if sim.aero is not None and not inflow else None
     rel_prev = np.inf
     for it in range(1, sim.max_iter + 1):
         zeta, p = fb.advance(fs, beta, h)
         if inflow:
-            sim._ff_mu = mu
+            sim._ff_mu = mu_eval = mu
         st, R, scale = residual(sim, q, v, qdd, beta, betad, zeta, t1)
         if not np.all(np.isfinite(R)):
             raise SolverError("non-finite residual", iterations=it)
@@ -294,8 +298,10 @@ def step(sim, h):
         # refreshed whenever the contraction is slow, within a step too
         # (the body coupling is strongly nonlinear in w: quasi-Newton rates)
         if sim._lu is None or rate > P.refresh_rate:
+            # (at the inflow states of the evaluation: the correction
+            # above has moved mu on)
             sim._refactor(factor(iteration_matrix(sim, fs, q, v, qdd, beta, betad, zeta, R,
-                                                  t1, h, bp, gp, cb)), h)
+                                                  t1, h, bp, gp, cb, mu=mu_eval)), h)
         rel_prev = rel
         d = solve(sim._lu, R)
         np.negative(d, out=d)

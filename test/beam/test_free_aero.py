@@ -330,3 +330,47 @@ def test_load_file_thrust_schedule(tmp_path):
     p.write_text("thrust: [{name: jet, force: 5.0}]\n")
     with pytest.raises(Exception, match=r"thrust\[0\]\.name.*jet"):
         load_loads(p, m)
+
+
+def test_iteration_matrix_carries_the_air_loads_derivatives(monkeypatch):
+    """The free step's iteration matrix with air loads (beam/free_inflow.py
+    air_blocks: the strips' node Jacobians along the consistent strain
+    increments, central differences along the body increments) against
+    forward differences of the whole residual at fixed inflow states
+    ('fd'), at a perturbed iterate of the gust-free trimmed HALE aircraft
+    with Peters inflow: the body columns and the body block to 1e-5 of the
+    block (the differences' accuracy), the strain block and the body rows'
+    strain columns to 1e-4 (what the structural step also leaves out: the
+    strain derivative of J at fixed node rates; measured 1e-6 and 3e-5).
+    Without the air terms the body columns and the strain block miss by
+    ten times more than that (asserted, so the comparison can fail)."""
+    from strainbeam_ros.beam import free_inflow, free_step as fsm
+    m, r, sim = trimmed_sim(inflow=True)
+    for _ in range(3):
+        sim.step(0.005)
+    s, h = sim.state, 0.005
+    fs = s.flight
+    am, af, gamma, bn = sim.am, sim.af, sim.gamma, sim.beta
+    cb = h * gamma * (1 - af) / (1 - am)
+    bp, gp = (1 - am) / (bn * h * h * (1 - af)), gamma / (bn * h)
+    q, v, qdd = s.q + 1e-4, s.v + 1e-3, s.qdd
+    beta, betad = fs.beta + 0.01, fs.betad + 0.1
+    z, _ = sim.free.advance(fs, beta, h)
+    mu = s.mu + 0.01
+    mats = {}
+    for meth in ("analytic", "fd"):
+        _, R0, _ = fsm.residual(sim, q, v, qdd, beta, betad, z, s.t + h, mu)
+        mats[meth] = fsm.iteration_matrix(sim, fs, q, v, qdd, beta, betad, z, R0, s.t + h, h,
+                                          bp, gp, cb, meth, mu=mu)
+    monkeypatch.setattr(free_inflow, "air_blocks", lambda *a: None)
+    _, R0, _ = fsm.residual(sim, q, v, qdd, beta, betad, z, s.t + h, mu)
+    bare = fsm.iteration_matrix(sim, fs, q, v, qdd, beta, betad, z, R0, s.t + h, h, bp, gp, cb,
+                                "analytic", mu=mu)
+    A, F = mats["analytic"], mats["fd"]
+    ns = sim.sys.ns
+    for sl, tol in ((np.s_[:ns, ns:], 1e-5), (np.s_[ns:, ns:], 1e-5), (np.s_[:ns, :ns], 1e-4),
+                    (np.s_[ns:, :ns], 1e-4)):
+        scale = np.abs(F[sl]).max()
+        assert np.abs(A[sl] - F[sl]).max() < tol * scale
+        if sl != np.s_[ns:, ns:]:
+            assert np.abs(bare[sl] - F[sl]).max() > 10 * tol * scale

@@ -137,7 +137,7 @@ def main():
                                                              "refresh/step")))
         for name, out in runs:
             r = out["free_flight"]
-            print(f"  {name[-28:]:28s}" + "".join(f"{r[k]:14.3f}" for k in KEYS))
+            print(f"  {name[:28]:28s}" + "".join(f"{r[k]:14.3f}" for k in KEYS))
         return
     out = measure(a)
     if a.json:

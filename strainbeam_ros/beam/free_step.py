@@ -10,7 +10,8 @@ attitude and position follow from beta by ``FreeBody.advance``).  The
 residual is Eq. 68 at the body state of the iterate (gravity rotated into
 B by the iterate's attitude) stacked with the six body equations r_B.
 
-Iteration matrix (Sec. 5): the strain block is the tangent of the
+Iteration matrix (Sec. 5; with the air loads' derivatives of
+beam/free_inflow.py): the strain block is the tangent of the
 structural step (``FreeBody.strain_block``: beta' M_FF + gamma' C + K -
 dR_ext/d eps + the centrifugal/Euler stiffness + gamma' times the
 gyroscopic matrix); the body coupling (M_FB, M_BF, M_BB, C_FB, the
@@ -19,8 +20,9 @@ attitude's effect on g_B) from node-level derivatives
 of the whole residual along the consistent increments (the reference the
 tests compare with).  Modified Newton (the policy of beam/newton.py) keeps
 the factors over steps of the same size while the residual contracts by
-``refresh_rate`` and refreshes them otherwise (within a step too);
-acceptance on the residual only.
+``refresh_rate``, or while the measured contraction would reach the
+tolerance within the iterations left, and refreshes them otherwise (within
+a step too); acceptance on the residual only.
 """
 
 from __future__ import annotations
@@ -249,6 +251,14 @@ def _matrix_fd(sim, s, q, v, qdd, beta, betad, zeta, R0, t1, h, bp, gp, cb, mu):
     return T
 
 
+def _converges(rate, rel, tol, left):
+    """The linear contraction ``rate`` takes ``rel`` below ``tol`` in at
+    most ``left`` more iterations (with one to spare)."""
+    if not rate < 1.0:
+        return False
+    return np.log(tol / rel) / np.log(rate) <= left - 1
+
+
 def step(sim, h):
     """One generalized-alpha step of size h [s] of a free model (module
     docstring).  Returns the residual evaluations made."""
@@ -295,9 +305,14 @@ def step(sim, h):
         if rel < sim.tol:
             break
         rate = rel / rel_prev
-        # refreshed whenever the contraction is slow, within a step too
-        # (the body coupling is strongly nonlinear in w: quasi-Newton rates)
-        if sim._lu is None or rate > P.refresh_rate:
+        # refreshed when the contraction is slow, within a step too (the
+        # body coupling is strongly nonlinear in w: quasi-Newton rates),
+        # unless the measured rate reaches tol within the iterations left
+        # (in a gust the staggered inflow states bound the rate whatever
+        # the matrix: a refresh then costs about thirty evaluations and
+        # saved 0.4 per step; docs/theory/free-flight.md Sec. 5)
+        if sim._lu is None or (rate > P.refresh_rate
+                               and not _converges(rate, rel, sim.tol, sim.max_iter - it)):
             # (at the inflow states of the evaluation: the correction
             # above has moved mu on)
             sim._refactor(factor(iteration_matrix(sim, fs, q, v, qdd, beta, betad, zeta, R,

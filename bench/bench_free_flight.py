@@ -47,7 +47,8 @@ from strainbeam_ros.formats.model_file import load_model  # noqa: E402
 
 FREE = os.path.join(HERE, "..", "config", "hale_aircraft_free.yaml")
 PRESCRIBED = os.path.join(HERE, "..", "config", "hale_aircraft.yaml")
-KEYS = ("step_median_ms", "step_p99_ms", "step_max_ms", "cpu_median_ms", "real_time_factor",
+KEYS = ("step_median_ms", "step_p99_ms", "step_max_ms", "cpu_median_ms", "cpu_p99_ms",
+        "real_time_factor",
         "iterations_per_step", "factorizations_per_step")
 
 
@@ -65,6 +66,7 @@ def run(sim, dt, duration):
     p99 = sorted(times)[min(n - 1, int(0.99 * n))]
     return dict(steps=n, step_median_ms=1e3 * med, step_p99_ms=1e3 * p99,
                 step_max_ms=1e3 * max(times), cpu_median_ms=1e3 * statistics.median(cpu),
+                cpu_p99_ms=1e3 * sorted(cpu)[min(n - 1, int(0.99 * n))],
                 real_time_factor=dt / med, iterations_per_step=statistics.mean(its),
                 factorizations_per_step=(sim.stats.get("factorizations", 0) - f0) / n)
 
@@ -132,12 +134,12 @@ def main():
               f"{mc['numba']}, load average {mc['load']}")
         print(f"free flight, dt {a.dt * 1e3:g} ms, {runs[0][1]['free_flight']['steps']} steps "
               f"(wall ms unless noted)")
-        print(f"  {'':28s}" + "".join(f"{k:>14s}" for k in ("median", "p99", "max", "cpu median",
-                                                             "RTF", "evals/step",
+        print(f"  {'':28s}" + "".join(f"{k:>12s}" for k in ("median", "p99", "max", "cpu median",
+                                                             "cpu p99", "RTF", "evals/step",
                                                              "refresh/step")))
         for name, out in runs:
             r = out["free_flight"]
-            print(f"  {name[:28]:28s}" + "".join(f"{r[k]:14.3f}" for k in KEYS))
+            print(f"  {name[:28]:28s}" + "".join(f"{r[k]:12.3f}" for k in KEYS))
         return
     out = measure(a)
     if a.json:

@@ -92,7 +92,7 @@ import numpy as np
 
 from ..errors import ModelError
 from ..beam.kinematics import Kinematics
-from . import _kernels as _ak
+from . import _kernels as _ak, _step_kernels as _sk
 
 #: Peters inflow states per strip unless the surface says otherwise (docs/theory/
 #: aerodynamics.md Sec. 3: N = 6-8; the truncation stops improving near N = 10)
@@ -567,6 +567,23 @@ class AeroModel:
             self._cld = np.ascontiguousarray(self.cl_delta, float)
             self._cmd = np.ascontiguousarray(self.cm_delta, float)
         return P
+
+    # ------------------------------------------- the compiled Newton step
+    #: the compiled Newton iterations of an aeroelastic step
+    #: (aero/_step_kernels.py; driven by beam/aero_step.py, which reaches
+    #: it here, not by import) and its status "evaluate the gust"
+    newton_kernel = staticmethod(_sk.aero_newton_kernel)
+    NEED_GUST = _sk.NEED_GUST
+
+    def kernel_args(self, delta, body):
+        """The strip arguments of :attr:`newton_kernel` for one step: the
+        strip nodes and unsteady strips, the packed constants of
+        :meth:`strip_loads`, the air vectors of ``body`` (BodyVelocity)
+        and the flap deflections ``delta`` (n_flaps,) [rad]."""
+        P = self._packed()
+        return (self.nodes, self.state_strips, P, self._cld, self._cmd,
+                self._air_vectors(body), self._pet, self._Ainv_c, self.h_inf, self.rho,
+                np.ascontiguousarray(delta, float))
 
     def _air_vectors(self, body):
         """(4, 3) real: V_inf - v_B, w_B, w_B', and A_0 = v_B' - w_B x

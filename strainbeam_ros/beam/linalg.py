@@ -28,7 +28,7 @@ from scipy.linalg.lapack import dgetrf as _getrf, dgetrs as _getrs
 from ._kernels import _jit
 
 __all__ = ["Factors", "CondensedInflow", "factor", "solve", "solve_correction",
-           "lu_solve_kernel", "NO_FACTORS"]
+           "lu_solve_kernel", "condensed_solve_kernel", "NO_FACTORS"]
 
 _KIND = {0: "lu", 1: "cholesky", 2: "lu"}
 
@@ -130,17 +130,16 @@ class CondensedInflow:
         Dinv = np.linalg.inv(diag)
         DinvW = np.einsum("sij,sjk->sik", Dinv, W.reshape(n, N, ns)).reshape(nm, ns)
         Sc = S - G @ DinvW
-        return cls(Dinv, G, DinvW, factor(Sc))
+        # C order throughout: the compiled solve is typed (and cached) for it
+        return cls(np.ascontiguousarray(Dinv), np.ascontiguousarray(G),
+                   np.ascontiguousarray(DinvW), factor(Sc))
 
     def solve(self, b, out=None):
-        """x = T^-1 b (b (n_s + n_mu,))."""
-        ns = self.ns
-        n, N, _ = self.Dinv.shape
-        y = np.einsum("sij,sj->si", self.Dinv, b[ns:].reshape(n, N)).ravel()
+        """x = T^-1 b (b (n_s + n_mu,); compiled: condensed_solve_kernel,
+        which the aeroelastic Newton loop calls directly)."""
         x = np.empty_like(b) if out is None else out
-        x1 = x[:ns]
-        lu_solve_kernel(*self.fac, b[:ns] + self.G @ y, x1)
-        x[ns:] = y + self.DinvW @ x1
+        condensed_solve_kernel(*self.fac, self.Dinv, self.G, self.DinvW,
+                               np.ascontiguousarray(b, float), np.empty(self.G.shape[1]), x)
         return x
 
 
@@ -213,3 +212,34 @@ def lu_solve_kernel(lu, piv, kind, b, x):
         if xj != 0.0:
             for i in range(j):
                 x[i] -= lu[i, j] * xj
+
+
+@_jit
+def condensed_solve_kernel(lu, piv, kind, Dinv, G, DinvW, b, y, x):
+    """x = T^-1 b for the condensed coupled matrix of :class:`CondensedInflow`
+    (lu, piv, kind: the factors of S - G D^-1 W; Dinv (n, N, N) the strips'
+    inverted inflow blocks; G (n_s, n_mu); DinvW (n_mu, n_s)): y = D^-1 b2
+    strip by strip, x1 = (S - G D^-1 W)^-1 (b1 + G y), x2 = y + D^-1 W x1.
+    y (n_mu,) scratch; x may be b (in place).  n = 0: the plain solve."""
+    ns = G.shape[0]
+    n = Dinv.shape[0]
+    N = Dinv.shape[1]
+    for s in range(n):
+        for i in range(N):
+            acc = 0.0
+            for j in range(N):
+                acc += Dinv[s, i, j] * b[ns + s * N + j]
+            y[s * N + i] = acc
+    nm = n * N
+    for i in range(ns):
+        acc = b[i]
+        for k in range(nm):
+            acc += G[i, k] * y[k]
+        x[i] = acc
+    x1 = x[:ns]
+    lu_solve_kernel(lu, piv, kind, x1, x1)
+    for k in range(nm):
+        acc = y[k]
+        for i in range(ns):
+            acc += DinvW[k, i] * x1[i]
+        x[ns + k] = acc

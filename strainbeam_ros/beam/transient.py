@@ -72,7 +72,7 @@ import warnings
 import numpy as np
 
 from ..errors import ModelError, SolverError
-from . import _eom_kernels as _eom
+from . import _eom_kernels as _eom, aero_step
 from .body_motion import body_tangent, gyroscopic
 from .initial_state import StepState, initial_acceleration, settle_massless
 from .linalg import NO_FACTORS, CondensedInflow, factor, solve
@@ -588,25 +588,23 @@ class Transient(StepperInputs):
         lam = s.lam.copy()
         bp = (1 - am) / (beta * h * h * (1 - af))
         gp = gamma / (beta * h)
-        mu = mud = None
+        if self._lu is not None and not _same_step(self._lu_h, h):
+            self._lu = None
         if aero is not None:
             # inflow states: constant-rate predictor, first-order alpha form
-            ss = aero.state_strips
             mud = s.mud.copy()
             b1 = np.empty(mud.size)
             _eom.alpha_rate_kernel(af, am, s.mud.ravel(), s.bmu.ravel(), mud.ravel(), b1)
             mu = s.mu + h * ((1 - gamma) * s.bmu + gamma * b1.reshape(mud.shape))
-            cmu = h * gamma * (1 - af) / (1 - am)
-            # inflow residual floor: a wing at rest at zero incidence
-            vb = aero.speed / aero.b.min()
-            smu_floor = P.inflow_floor * vb * aero.speed
-        if self._lu is not None and not _same_step(self._lu_h, h):
-            self._lu = None
+            # the whole iteration in compiled code (beam/aero_step.py)
+            it, rel, st, bufs = aero_step.iterate(self, q, v, qdd, mu, mud, h, bp, gp)
+            self._accept(h, rel, st, q, v, qdd, lam, bufs, mu, mud)
+            return it
         # a-posteriori acceptance (below) only where the residual is the
         # whole story: unconstrained structural models, which take the
         # compiled loop (the same iteration; this one with compiled_loop
         # off, as the test comparing the two does)
-        shortcut = not m and aero is None
+        shortcut = not m
         if shortcut and self.compiled_loop:
             it, rel, st, bufs, q, v, qdd = self._iterate_compiled(q, v, qdd, h, bp, gp)
             self._accept(h, rel, st, q, v, qdd, lam, bufs)
@@ -615,21 +613,13 @@ class Transient(StepperInputs):
         rel_prev = np.inf
         accepted = False
         for it in range(1, self.max_iter + 1):
-            st, r, scale = self._residual(q, v, qdd, t1, mu)
+            st, r, scale = self._residual(q, v, qdd, t1)
             if m:
                 Phi, A = self.cons.evaluate(st)
                 r = np.concatenate([r + A.T @ lam, bp * Phi])
-            if aero is not None:
-                rmu = (mud - self._mud_model)[ss].ravel()
-                smu = max(float(np.abs(self._mud_model[ss]).max(initial=0.0)),
-                          float(np.abs(mud[ss]).max(initial=0.0)),
-                          vb * float(np.abs(mu[ss]).max(initial=0.0)), smu_floor)
-                r = np.concatenate([r, rmu])
             if not np.all(np.isfinite(r)):
                 raise SolverError("non-finite residual", iterations=it)
             rel = step_residual(r[:ns], scale)
-            if aero is not None and rmu.size:
-                rel = max(rel, float(np.abs(rmu).max() / smu))
             cviol = float(np.abs(r[ns:]).max() / bp / self.cons.span) if m else 0.0
             if rel < self.tol and cviol < P.constraint_tol_transient:
                 accepted = True
@@ -638,8 +628,7 @@ class Transient(StepperInputs):
             # modified Newton: keep the factorization while it contracts fast
             rate = rel / rel_prev
             if self._lu is None or P.refresh(rate, fresh):
-                self._refactor(self._tangent(q, h, bp, gp) if aero is None else
-                               self._tangent_aero(q, v, qdd, mu, h, bp, gp, cmu), h)
+                self._refactor(self._tangent(q, h, bp, gp), h)
                 fresh = True
             rel_prev = rel
             d = solve(self._lu, r)
@@ -650,12 +639,6 @@ class Transient(StepperInputs):
             qdd = qdd + bp * dq
             if m:
                 lam = lam + bp * d[ns:]
-            if aero is not None and ss.size:
-                dmu = d[ns:].reshape(len(ss), -1)
-                mu = mu.copy()
-                mud = mud.copy()
-                mu[ss] += dmu
-                mud[ss] += dmu / cmu
             # Accept without another residual evaluation when the iteration
             # contracts fast: the residual after this correction is then
             # about rate * rel (linear convergence of modified Newton),
@@ -671,7 +654,7 @@ class Transient(StepperInputs):
             self._not_converged(rel)
         if st is None:
             bufs = None
-        self._accept(h, rel, st, q, v, qdd, lam, bufs, mu, mud)
+        self._accept(h, rel, st, q, v, qdd, lam, bufs)
         return it
 
     def _refactor(self, fac, h):

@@ -54,6 +54,8 @@ from strainbeam_ros.beam.transient import Transient  # noqa: E402
 from strainbeam_ros.formats.model_file import load_model  # noqa: E402
 
 MODEL = os.path.join(HERE, "..", "config", "hale_wing_flight.yaml")
+#: the one-node aircraft (node/aircraft.py, test/node/test_aircraft_node.py)
+AIRCRAFT = os.path.join(HERE, "..", "config", "hale_aircraft.yaml")
 
 
 def gust(t, p, V=25.0):
@@ -67,10 +69,10 @@ def gust(t, p, V=25.0):
     return vg, vgd
 
 
-def flying(count=None):
-    """The trimmed flying wing, moving; ``count``: a dict that counts
-    tangent refreshes (key 'tangent')."""
-    model = load_model(MODEL)
+def flying(count=None, model_file=MODEL):
+    """The trimmed flying wing (or the aircraft of ``model_file``), moving;
+    ``count``: a dict that counts tangent refreshes (key 'tangent')."""
+    model = load_model(model_file)
     tr = Transient(model, loads=LoadSet(), rho_inf=0.9, gust=gust)
     tr.set_inputs(flaps=np.full(len(tr.aero.flap_names), np.radians(2.0)))
     tr.solve_static()                   # (pending inputs take effect here)
@@ -85,9 +87,9 @@ def flying(count=None):
     return tr
 
 
-def run_steps(dt, duration):
+def run_steps(dt, duration, model_file=MODEL):
     count = dict(tangent=0)
-    tr = flying(count)
+    tr = flying(count, model_file)
     for _ in range(20):                 # leave the start (first factorization, compiles)
         tr.step(dt)
     count["tangent"] = 0
@@ -99,8 +101,8 @@ def run_steps(dt, duration):
         steps.append(time.perf_counter() - t0)
         its.append(tr.stats["iterations"])
     return dict(step=float(np.median(steps)), mean=float(np.mean(steps)),
-                worst=float(np.max(steps)), evals=float(np.mean(its)),
-                tangents=count["tangent"] / n)
+                p99=float(np.percentile(steps, 99)), worst=float(np.max(steps)),
+                evals=float(np.mean(its)), tangents=count["tangent"] / n)
 
 
 def per_call(f, repeat, number):
@@ -130,7 +132,22 @@ def parts(repeat):
     st0 = sys_.kin.evaluate(tr.q.reshape(-1, 4), order=2)
     h = 1e-3
     bp, gp, cmu = 1.0 / (0.25 * h * h), 0.5 / (0.25 * h), 0.5 * h
-    return dict(
+    # one step from a saved state with the iteration matrix kept (no
+    # refresh): the iteration path alone, with and without the gust field
+    s0, lu = tr.state, tr._lu
+
+    def one_step():
+        tr._state, tr._lu, tr._lu_h = s0, lu, h
+        tr.step(h)
+    step_gust = per_call(one_step, repeat, 100)
+    evals_gust = tr.stats["iterations"]
+    tr.set_inputs(gust=None)
+    step_still = per_call(one_step, repeat, 100)
+    evals_still = tr.stats["iterations"]
+    tr.set_inputs(gust=gust)
+    tr._state, tr._lu, tr._lu_h = s0, lu, h
+    return dict(step_gust=step_gust, evals_gust=evals_gust, step_still=step_still,
+                evals_still=evals_still, kernel_iteration=kernel_iteration(tr, h), 
         strip_loads=per_call(lambda: aero.strip_loads(H, Hd[nd], acc[nd], tr.mu, v_gust=vg,
                                                       vdot_gust=vgd, body=body), repeat, 500),
         node_jacobians=per_call(lambda: aero.node_jacobians(
@@ -146,11 +163,43 @@ def parts(repeat):
         n_strips=int(aero.n), n_states=int(aero.n_states), n_strain=int(sys_.ns))
 
 
+def kernel_iteration(tr, h):
+    """One iteration (residual and correction) of the compiled aeroelastic
+    Newton loop (beam/aero_step.py) at the current state without a gust
+    field [s], or None (a revision without it): the kernel called with
+    max_iter 2 minus max_iter 1 (the dispatch cancels)."""
+    try:
+        from strainbeam_ros.beam import aero_step
+    except ImportError:
+        return None
+    eom, aero = tr._eom, tr.aero
+    bufs, sb = aero_step._buffers(tr)
+    terms = eom.load_terms(tr.loads, tr.t, tr.body_state(tr.t))
+    strips = aero.kernel_args(tr._flaps(tr.t), tr._air(tr.t))
+    fac = aero_step._factors(tr._lu, aero, tr.sys.ns)
+    am, af, gamma, beta = tr.am, tr.af, tr.gamma, tr.beta
+    bp, gp = (1 - am) / (beta * h * h * (1 - af)), gamma / (beta * h)
+    cmu = h * gamma * (1 - af) / (1 - am)
+
+    def run(max_iter):
+        s = tr.state
+        info = np.array([1.0, 0.0, np.inf, 0.0, 0.0, 0.0, 0.0])
+        aero.newton_kernel(*eom.newton_topo, *terms, *eom.mass, *strips, False, s.q.copy(),
+                           s.v.copy(), s.qdd.copy(), s.mu.copy(), s.mud.copy(), *fac, True,
+                           bp, gp, cmu, 1.0, 1e-12, 0.0, max_iter, np.inf, info, *bufs, *sb)
+    best = []
+    for _ in range(5):
+        best.append(timeit_once(lambda: run(2), 200) - timeit_once(lambda: run(1), 200))
+    return max(min(best), 0.0)
+
+
 def measure(duration, repeat):
     out = dict(machine=machine(), parts=parts(repeat))
     for dt in (1e-3, 2.5e-3):
         runs = [run_steps(dt, duration) for _ in range(repeat)]
         out[f"{dt:g}"] = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
+    runs = [run_steps(4e-3, 4 * duration, AIRCRAFT) for _ in range(repeat)]
+    out["aircraft"] = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
     return out
 
 
@@ -187,37 +236,52 @@ def main(argv=None):
         print(f"reference: {args.reference} (same script, second process, numba "
               f"{ref['machine']['numba']}, load {ref['machine']['load']:.1f}); x = reference / this")
     print()
-    hdr = (f"{'dt [ms]':>7} | {'step [ms]':>9} {'mean':>6} {'max':>6} {'RTF':>5} {'evals':>5} "
-           f"{'tangents':>8}" + (f" | {'ref step':>8} {'ref mean':>8} {'ref tang':>8} {'x':>5}"
-                                 if ref else ""))
+    hdr = (f"{'case':<14} | {'step [ms]':>9} {'mean':>6} {'p99':>6} {'max':>6} {'RTF':>5} "
+           f"{'evals':>5} {'tangents':>8}"
+           + (f" | {'ref step':>8} {'ref mean':>8} {'ref p99':>8} {'ref tang':>8} {'x med':>5} "
+              f"{'x mean':>6}" if ref else ""))
     print(hdr)
     print("-" * len(hdr))
-    for dt in (1e-3, 2.5e-3):
-        r = res[f"{dt:g}"]
-        line = (f"{dt * 1e3:>7.1f} | {r['step'] * 1e3:>9.3f} {r['mean'] * 1e3:>6.2f} "
-                f"{r['worst'] * 1e3:>6.1f} {dt / r['mean']:>5.2f} {r['evals']:>5.2f} "
-                f"{r['tangents']:>8.3f}")
+    cases = [(f"wing dt {dt * 1e3:g} ms", f"{dt:g}", dt) for dt in (1e-3, 2.5e-3)]
+    cases.append(("aircraft 4 ms", "aircraft", 4e-3))
+    for label, key, dt in cases:
+        r = res[key]
+        line = (f"{label:<14} | {r['step'] * 1e3:>9.3f} {r['mean'] * 1e3:>6.3f} "
+                f"{r['p99'] * 1e3:>6.2f} {r['worst'] * 1e3:>6.1f} {dt / r['mean']:>5.2f} "
+                f"{r['evals']:>5.2f} {r['tangents']:>8.3f}")
         if ref:
-            o = ref[f"{dt:g}"]
-            line += (f" | {o['step'] * 1e3:>8.3f} {o['mean'] * 1e3:>8.2f} {o['tangents']:>8.3f} "
-                     f"{o['mean'] / r['mean']:>5.1f}")
+            o = ref[key]
+            line += (f" | {o['step'] * 1e3:>8.3f} {o['mean'] * 1e3:>8.3f} "
+                     f"{o.get('p99', float('nan')) * 1e3:>8.2f} {o['tangents']:>8.3f} "
+                     f"{o['step'] / r['step']:>5.1f} {o['mean'] / r['mean']:>6.1f}")
         print(line)
-    print("step = median step, mean and max over the run [ms]; RTF = dt / mean step; "
-          "evals = residual evaluations per step; tangents = iteration-matrix refreshes per step")
+    print("step = median step, mean, 99th percentile and max over the run [ms]; RTF = dt / "
+          "mean step; evals = residual evaluations per step; tangents = iteration-matrix "
+          "refreshes per step (wing: hale_wing_flight.yaml; aircraft: hale_aircraft.yaml, "
+          f"both wings and the tail, {4 * args.duration:g} s simulated per run)")
     print()
-    names = (("strip_loads", "AeroModel.strip_loads (every residual)"),
+    names = (("step_gust", "Transient.step, no refresh, gust field (evals: {evals_gust})"),
+             ("step_still", "Transient.step, no refresh, no gust (evals: {evals_still})"),
+             ("kernel_iteration", "one iteration of the compiled aero Newton loop (no gust)"),
+             ("strip_loads", "AeroModel.strip_loads (Python API, one call)"),
              ("node_jacobians", "AeroModel.node_jacobians (H, H', H'', mu)"),
              ("linear_blocks", "AeroModel.linear_blocks, moving, no inputs (tangent refresh)"),
              ("linear_blocks_rest", "AeroModel.linear_blocks at rest with inputs (flutter)"),
-             ("residual", "Transient._residual (structure + air)"),
+             ("residual", "Transient._residual (structure + air, Python driven)"),
              ("tangent", "Transient._tangent_aero (whole refresh, coupled LU)"))
-    hdr = f"{'one call':<62} | {'[ms]':>8}" + (f" | {'ref [ms]':>8} {'x':>6}" if ref else "")
+    hdr = f"{'one call (flying wing, dt 1 ms)':<62} | {'[ms]':>8}" + (
+        f" | {'ref [ms]':>8} {'x':>6}" if ref else "")
     print(hdr)
     print("-" * len(hdr))
+
+    def ms(x):
+        return f"{x * 1e3:>8.3f}" if x is not None else f"{'-':>8}"
     for k, label in names:
-        line = f"{label:<62} | {p[k] * 1e3:>8.3f}"
+        x = p.get(k)
+        line = f"{label.format(**p) if k in p else label:<62} | {ms(x)}"
         if ref:
-            line += f" | {ref['parts'][k] * 1e3:>8.3f} {ref['parts'][k] / p[k]:>6.1f}"
+            o = ref["parts"].get(k)
+            line += f" | {ms(o)} " + (f"{o / x:>6.1f}" if o and x else f"{'-':>6}")
         print(line)
 
 

@@ -130,9 +130,11 @@ class CondensedInflow:
         Dinv = np.linalg.inv(diag)
         DinvW = np.einsum("sij,sjk->sik", Dinv, W.reshape(n, N, ns)).reshape(nm, ns)
         Sc = S - G @ DinvW
-        # C order throughout: the compiled solve is typed (and cached) for it
-        return cls(np.ascontiguousarray(Dinv), np.ascontiguousarray(G),
-                   np.ascontiguousarray(DinvW), factor(Sc))
+        # G and D^-1 W in Fortran order: the compiled solve runs down their
+        # columns (axpy loops, which vectorize; a row dot product is a
+        # serial reduction); it is typed (and cached) for these layouts
+        return cls(np.ascontiguousarray(Dinv), np.asfortranarray(G),
+                   np.asfortranarray(DinvW), factor(Sc))
 
     def solve(self, b, out=None):
         """x = T^-1 b (b (n_s + n_mu,); compiled: condensed_solve_kernel,
@@ -218,7 +220,8 @@ def lu_solve_kernel(lu, piv, kind, b, x):
 def condensed_solve_kernel(lu, piv, kind, Dinv, G, DinvW, b, y, x):
     """x = T^-1 b for the condensed coupled matrix of :class:`CondensedInflow`
     (lu, piv, kind: the factors of S - G D^-1 W; Dinv (n, N, N) the strips'
-    inverted inflow blocks; G (n_s, n_mu); DinvW (n_mu, n_s)): y = D^-1 b2
+    inverted inflow blocks; G (n_s, n_mu), DinvW (n_mu, n_s), Fortran order):
+    y = D^-1 b2
     strip by strip, x1 = (S - G D^-1 W)^-1 (b1 + G y), x2 = y + D^-1 W x1.
     y (n_mu,) scratch; x may be b (in place).  n = 0: the plain solve."""
     ns = G.shape[0]
@@ -232,14 +235,17 @@ def condensed_solve_kernel(lu, piv, kind, Dinv, G, DinvW, b, y, x):
             y[s * N + i] = acc
     nm = n * N
     for i in range(ns):
-        acc = b[i]
-        for k in range(nm):
-            acc += G[i, k] * y[k]
-        x[i] = acc
+        x[i] = b[i]
+    for k in range(nm):             # b1 + G y, column by column
+        yk = y[k]
+        for i in range(ns):
+            x[i] += G[i, k] * yk
     x1 = x[:ns]
     lu_solve_kernel(lu, piv, kind, x1, x1)
+    x2 = x[ns:]
     for k in range(nm):
-        acc = y[k]
-        for i in range(ns):
-            acc += DinvW[k, i] * x1[i]
-        x[ns + k] = acc
+        x2[k] = y[k]
+    for i in range(ns):             # y + D^-1 W x1, column by column
+        xi = x1[i]
+        for k in range(nm):
+            x2[k] += DinvW[k, i] * xi

@@ -14,8 +14,9 @@ It composes those kernels, the only implementations of the formulas; what
 is here is the loop (its constants: beam/newton.py's policy).
 
 Two things the kernel cannot do return to Python and resume:
-``NEED_TANGENT`` (refactor the coupled iteration matrix at the iterate:
-``Transient._tangent_aero``) and ``NEED_GUST`` (a gust field is a Python
+``NEED_TANGENT`` (refactor the coupled iteration matrix at the iterate,
+beam/aero_step.py; on resume info[3] > 0 when that matrix may not be
+refreshed again in this step) and ``NEED_GUST`` (a gust field is a Python
 callable of the strip positions: after the kinematics of every iterate the
 caller evaluates it at ``Hs[:, 0]`` into ``vg``, ``vgd``).  ``stage``
 (info[6]) says where to resume: 0 a new iterate, 1 after a refresh (the
@@ -155,8 +156,10 @@ def aero_newton_kernel(order, parent, joint_of, joint_node, joint_start, emap, T
             if not has_lu or (rate > refresh_rate and not fresh):
                 _save(info, it, rel, rel_prev, fresh, rate, 1)
                 return NEED_TANGENT
-        else:               # stage 1: resumed with a fresh matrix at this iterate
-            fresh = True
+        else:
+            # stage 1: resumed with a new matrix at this iterate; info[3]:
+            # the caller's word whether it may be refreshed again this step
+            fresh = info[3] > 0.0
         stage = 0
         rel_prev = rel
         condensed_solve_kernel(lu, piv, kind, Dinv, G, DinvW, rr, y, rr)

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import SolverError
 from . import _eom_kernels as _eom
-from .linalg import NO_FACTORS, CondensedInflow, Factors
+from .linalg import NO_FACTORS, CondensedInflow, Factors, factor
 from .step_inputs import UniformGust
 
 __all__ = ["iterate"]
@@ -81,6 +81,42 @@ def _gust_mode(sim, t1, H, vg, vgd):
     return kind
 
 
+def _mass(sim, q, bp):
+    """beta' M_FF (n_s, n_s) at the strains q."""
+    sys = sim.sys
+    M = sys.M_FF(sys.kin.evaluate(q.reshape(-1, 4), order=1))
+    M *= bp
+    return M
+
+
+def _refresh(sim, q, v, qdd, mu, h, bp, gp, cmu, mass_done):
+    """A new iteration matrix at the iterate, in two levels.  The matrix
+    goes stale mostly through its structural mass: in a moving body
+    frame the strains drift and beta' M_FF(q), by far the largest term,
+    changes by about 2e-4 of itself per millisecond of the flying wing,
+    while the air blocks (M_A, C_A, K_A, G_mu, W, D) stay good for tens of
+    steps (docs/theory/time-integration.md Sec. 3).  So the first refresh
+    of a step re-forms only the mass part, ``Sc - beta' M_FF(q_0) +
+    beta' M_FF(q)`` on the air blocks of the last full refresh at q_0, and
+    refactors that; only when the iteration still contracts too slowly in
+    the same step (or there is no such matrix: first step, new step size,
+    new state) is the whole matrix rebuilt (Transient._tangent_aero).
+    Returns True after the mass-only refresh (the step may refresh again)."""
+    cache = sim.__dict__.get("_aero_mass")
+    if (not mass_done and cache is not None and sim._lu is not None
+            and cache[0] is sim._lu and cache[1] == h):
+        fac = sim._lu
+        Sc = cache[2] + _mass(sim, q, bp)
+        new = CondensedInflow(fac.Dinv, fac.G, fac.DinvW, factor(Sc))
+        sim._refactor(new, h)
+        sim._aero_mass = (new, h, cache[2])
+        return True
+    fac = sim._tangent_aero(q, v, qdd, mu, h, bp, gp, cmu)
+    sim._refactor(fac, h)
+    sim._aero_mass = (fac, h, fac.Sc - _mass(sim, q, bp)) if hasattr(fac, "Sc") else None
+    return False
+
+
 def iterate(sim, q, v, qdd, mu, mud, h, bp, gp):
     """Newton iterations of the step of ``h`` [s] of the Transient ``sim``
     from the predictor q, v, qdd (n_s,), mu, mud (n, N) (new arrays,
@@ -105,6 +141,7 @@ def iterate(sim, q, v, qdd, mu, mud, h, bp, gp):
     gust = _gust_mode(sim, t1, H, vg, vgd)
     info = np.array([1.0, 0.0, np.inf, 0.0, 0.0, 0.0, 0.0])
     kernel = aero.newton_kernel
+    mass_done = False
     while True:
         has_lu = sim._lu is not None
         fac = _factors(sim._lu if has_lu else NO_FACTORS, aero, sim.sys.ns, has_lu)
@@ -114,7 +151,8 @@ def iterate(sim, q, v, qdd, mu, mud, h, bp, gp):
         if status == aero.NEED_GUST:
             vg[:], vgd[:] = sim._gust(t1, H)
         elif status == _eom.NEED_TANGENT:
-            sim._refactor(sim._tangent_aero(q, v, qdd, mu, h, bp, gp, cmu), h)
+            mass_done = _refresh(sim, q, v, qdd, mu, h, bp, gp, cmu, mass_done)
+            info[3] = 0.0 if mass_done else 1.0
         else:
             break
     it, rel = int(info[0]), float(info[1])

@@ -133,8 +133,14 @@ class CondensedInflow:
         # G and D^-1 W in Fortran order: the compiled solve runs down their
         # columns (axpy loops, which vectorize; a row dot product is a
         # serial reduction); it is typed (and cached) for these layouts
-        return cls(np.ascontiguousarray(Dinv), np.asfortranarray(G),
-                   np.asfortranarray(DinvW), factor(Sc))
+        keep = Sc.copy()
+        out = cls(np.ascontiguousarray(Dinv), np.asfortranarray(G),
+                  np.asfortranarray(DinvW), factor(Sc))
+        #: the condensed matrix S - G D^-1 W before factoring (the
+        #: aeroelastic step refactors it with a new mass part alone,
+        #: beam/aero_step.py)
+        out.Sc = keep
+        return out
 
     def solve(self, b, out=None):
         """x = T^-1 b (b (n_s + n_mu,); compiled: condensed_solve_kernel,

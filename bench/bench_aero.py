@@ -93,6 +93,7 @@ def run_steps(dt, duration, model_file=MODEL):
     for _ in range(20):                 # leave the start (first factorization, compiles)
         tr.step(dt)
     count["tangent"] = 0
+    f0 = tr.stats["factorizations"]
     n = int(round(duration / dt))
     steps, its = [], []
     for _ in range(n):
@@ -102,7 +103,8 @@ def run_steps(dt, duration, model_file=MODEL):
         its.append(tr.stats["iterations"])
     return dict(step=float(np.median(steps)), mean=float(np.mean(steps)),
                 p99=float(np.percentile(steps, 99)), worst=float(np.max(steps)),
-                evals=float(np.mean(its)), tangents=count["tangent"] / n)
+                evals=float(np.mean(its)), tangents=count["tangent"] / n,
+                refactors=(tr.stats["factorizations"] - f0) / n)
 
 
 def per_call(f, repeat, number):
@@ -135,9 +137,12 @@ def parts(repeat):
     # one step from a saved state with the iteration matrix kept (no
     # refresh): the iteration path alone, with and without the gust field
     s0, lu = tr.state, tr._lu
+    mass = tr.__dict__.get("_aero_mass")    # (beam/aero_step.py's refresh cache)
 
     def one_step():
         tr._state, tr._lu, tr._lu_h = s0, lu, h
+        if mass is not None:
+            tr._aero_mass = mass
         tr.step(h)
     step_gust = per_call(one_step, repeat, 100)
     evals_gust = tr.stats["iterations"]
@@ -145,6 +150,7 @@ def parts(repeat):
     step_still = per_call(one_step, repeat, 100)
     evals_still = tr.stats["iterations"]
     tr.set_inputs(gust=gust)
+    one_step()
     tr._state, tr._lu, tr._lu_h = s0, lu, h
     return dict(step_gust=step_gust, evals_gust=evals_gust, step_still=step_still,
                 evals_still=evals_still, kernel_iteration=kernel_iteration(tr, h), 
@@ -237,7 +243,7 @@ def main(argv=None):
               f"{ref['machine']['numba']}, load {ref['machine']['load']:.1f}); x = reference / this")
     print()
     hdr = (f"{'case':<14} | {'step [ms]':>9} {'mean':>6} {'p99':>6} {'max':>6} {'RTF':>5} "
-           f"{'evals':>5} {'tangents':>8}"
+           f"{'evals':>5} {'tangents':>8} {'refac':>5}"
            + (f" | {'ref step':>8} {'ref mean':>8} {'ref p99':>8} {'ref tang':>8} {'x med':>5} "
               f"{'x mean':>6}" if ref else ""))
     print(hdr)
@@ -248,7 +254,7 @@ def main(argv=None):
         r = res[key]
         line = (f"{label:<14} | {r['step'] * 1e3:>9.3f} {r['mean'] * 1e3:>6.3f} "
                 f"{r['p99'] * 1e3:>6.2f} {r['worst'] * 1e3:>6.1f} {dt / r['mean']:>5.2f} "
-                f"{r['evals']:>5.2f} {r['tangents']:>8.3f}")
+                f"{r['evals']:>5.2f} {r['tangents']:>8.3f} {r['refactors']:>5.3f}")
         if ref:
             o = ref[key]
             line += (f" | {o['step'] * 1e3:>8.3f} {o['mean'] * 1e3:>8.3f} "
@@ -257,7 +263,8 @@ def main(argv=None):
         print(line)
     print("step = median step, mean, 99th percentile and max over the run [ms]; RTF = dt / "
           "mean step; evals = residual evaluations per step; tangents = iteration-matrix "
-          "refreshes per step (wing: hale_wing_flight.yaml; aircraft: hale_aircraft.yaml, "
+          "refreshes (Transient._tangent_aero) per step; refac = factorizations per step (with "
+          "the mass-only refreshes of beam/aero_step.py) (wing: hale_wing_flight.yaml; aircraft: hale_aircraft.yaml, "
           f"both wings and the tail, {4 * args.duration:g} s simulated per run)")
     print()
     names = (("step_gust", "Transient.step, no refresh, gust field (evals: {evals_gust})"),

@@ -117,6 +117,18 @@ def _refresh(sim, q, v, qdd, mu, h, bp, gp, cmu, mass_done):
     return False
 
 
+def _inflow_scale(sim):
+    """(V / b_min [1/s], the inflow rows' scale floor [m/s^2]: a wing at
+    rest at zero incidence, NewtonPolicy.inflow_floor), per air data."""
+    aero = sim.aero
+    key = (aero.air, sim.policy.inflow_floor)
+    cache = sim.__dict__.get("_inflow_scale")
+    if cache is None or cache[0] != key:
+        vb = aero.speed / aero.b.min()
+        sim._inflow_scale = cache = (key, (vb, sim.policy.inflow_floor * vb * aero.speed))
+    return cache[1]
+
+
 def iterate(sim, q, v, qdd, mu, mud, h, bp, gp):
     """Newton iterations of the step of ``h`` [s] of the Transient ``sim``
     from the predictor q, v, qdd (n_s,), mu, mud (n, N) (new arrays,
@@ -130,9 +142,7 @@ def iterate(sim, q, v, qdd, mu, mud, h, bp, gp):
     am, af, gamma = sim.am, sim.af, sim.gamma
     t1 = sim.t + h
     cmu = h * gamma * (1 - af) / (1 - am)
-    # inflow residual floor: a wing at rest at zero incidence
-    vb = aero.speed / aero.b.min()
-    smu_floor = P.inflow_floor * vb * aero.speed
+    vb, smu_floor = _inflow_scale(sim)
     terms = eom.load_terms(sim.loads, t1, sim.body_state(t1))
     strips = aero.kernel_args(sim._flaps(t1), sim._air(t1))
     bufs, sb = _buffers(sim)
@@ -142,12 +152,18 @@ def iterate(sim, q, v, qdd, mu, mud, h, bp, gp):
     info = np.array([1.0, 0.0, np.inf, 0.0, 0.0, 0.0, 0.0])
     kernel = aero.newton_kernel
     mass_done = False
+    # the arguments before and after the matrix, built once per step
+    head = (*eom.newton_topo, *terms, *eom.mass, *strips, gust == 1, q, v, qdd, mu, mud)
+    tail = (bp, gp, cmu, vb, smu_floor, sim.tol, sim.max_iter, P.refresh_rate, info,
+            *bufs, *sb)
+    fac, args = None, None
     while True:
-        has_lu = sim._lu is not None
-        fac = _factors(sim._lu if has_lu else NO_FACTORS, aero, sim.sys.ns, has_lu)
-        status = kernel(*eom.newton_topo, *terms, *eom.mass, *strips, gust == 1, q, v, qdd,
-                        mu, mud, *fac, has_lu, bp, gp, cmu, vb, smu_floor, sim.tol,
-                        sim.max_iter, P.refresh_rate, info, *bufs, *sb)
+        if args is None or fac is not sim._lu:
+            fac = sim._lu
+            has_lu = fac is not None
+            args = (*head, *_factors(fac if has_lu else NO_FACTORS, aero, sim.sys.ns, has_lu),
+                    has_lu, *tail)
+        status = kernel(*args)
         if status == aero.NEED_GUST:
             vg[:], vgd[:] = sim._gust(t1, H)
         elif status == _eom.NEED_TANGENT:

@@ -44,6 +44,11 @@ class StepState:
     mud: np.ndarray = None
     bmu: np.ndarray = None
     flight: object = None
+    #: the accelerations of the step before the last when it had the same
+    #: size, and an aero model's last inflow rates (the aeroelastic
+    #: predictor: docs/theory/time-integration.md Sec. 3; None without)
+    qdd_prev2: np.ndarray = None
+    mud_prev: np.ndarray = None
 
 
 def mass_null_space(sys, q):

@@ -53,7 +53,10 @@ iterate (``H, H', H''`` of the nodes: apparent mass enters through
     c_mu = h gamma (1 - alpha_f) / (1 - alpha_m)
 
 from :meth:`AeroModel.linear_blocks` at the iterate, plus the body-motion
-blocks of a moving body frame.  The body frame's rotation (w, alpha of the
+blocks of a moving body frame.  The iteration runs in one compiled call
+(beam/aero_step.py), with a quadratic acceleration and linear inflow-rate
+predictor and a mass-only refresh of that matrix before a full one
+(docs/theory/time-integration.md Sec. 3).  The body frame's rotation (w, alpha of the
 BodyMotion) enters the strips' air velocities (``w x p``), so a rolling
 wing gets its roll damping.  Aeroelastic steps accept on the residual only
 (no a-posteriori shortcut); constrained aeroelastic models are refused.
@@ -557,18 +560,23 @@ class Transient(StepperInputs):
         D = np.eye(nm) / cmu - blk["A_mu"]
         return CondensedInflow.factor(S, blk["G_mu"], W, D, aero.N)
 
-    def _predict(self, h):
+    def _predict(self, h, quadratic=False):
         """The step's predictor from ``self.state``: (q, v, qdd, extrapolate)
         with the acceleration extrapolated linearly from the last two steps
         of the same size (``extrapolate``; constant acceleration after a
-        change of h), one compiled kernel for every model."""
+        change of h), one compiled kernel for every model; ``quadratic``
+        (aero models): from the last three when there are (3 qdd_n - 3
+        qdd_n-1 + qdd_n-2, passed to the kernel's linear form 2 qdd_n - p
+        as p; docs/theory/time-integration.md Sec. 3)."""
         s = self.state
         extrapolate = s.qdd_prev is not None and _same_step(s.h_prev, h)
         ns = self.sys.ns
         q, v, qdd = np.empty(ns), np.empty(ns), np.empty(ns)
-        _eom.predict_kernel(s.q, s.v, s.a, s.qdd, s.qdd_prev if extrapolate else s.qdd,
-                            extrapolate, h, self.am, self.af, self.gamma, self.beta,
-                            q, v, qdd)
+        prev = s.qdd_prev if extrapolate else s.qdd
+        if quadratic and extrapolate and s.qdd_prev2 is not None:
+            prev = 3.0 * s.qdd_prev - s.qdd_prev2 - s.qdd
+        _eom.predict_kernel(s.q, s.v, s.a, s.qdd, prev, extrapolate, h, self.am, self.af,
+                            self.gamma, self.beta, q, v, qdd)
         return q, v, qdd, extrapolate
 
     def _step(self, h):
@@ -584,15 +592,18 @@ class Transient(StepperInputs):
         P = self.policy
         s = self.state
         t1 = s.t + h
-        q, v, qdd, _ = self._predict(h)
+        q, v, qdd, extrapolate = self._predict(h, quadratic=aero is not None)
         lam = s.lam.copy()
         bp = (1 - am) / (beta * h * h * (1 - af))
         gp = gamma / (beta * h)
         if self._lu is not None and not _same_step(self._lu_h, h):
             self._lu = None
         if aero is not None:
-            # inflow states: constant-rate predictor, first-order alpha form
-            mud = s.mud.copy()
+            # inflow states: the rate extrapolated linearly (with the
+            # quadratic acceleration: one correction less per step, Sec. 3
+            # of docs/theory/time-integration.md), first-order alpha form
+            mud = (2.0 * s.mud - s.mud_prev if extrapolate and s.mud_prev is not None
+                   else s.mud.copy())
             b1 = np.empty(mud.size)
             _eom.alpha_rate_kernel(af, am, s.mud.ravel(), s.bmu.ravel(), mud.ravel(), b1)
             mu = s.mu + h * ((1 - gamma) * s.bmu + gamma * b1.reshape(mud.shape))
@@ -682,7 +693,9 @@ class Transient(StepperInputs):
             _eom.alpha_rate_kernel(self.af, self.am, s.mud.ravel(), s.bmu.ravel(),
                                    mud.ravel(), bmu)
             bmu = bmu.reshape(mud.shape)
-        self._state = StepState(s.t + h, q, v, qdd, a, lam, s.qdd, h, mu, mud, bmu)
+        self._state = StepState(s.t + h, q, v, qdd, a, lam, s.qdd, h, mu, mud, bmu,
+                                qdd_prev2=s.qdd_prev if _same_step(s.h_prev, h) else None,
+                                mud_prev=s.mud)
         self._st = st
         self._balance_cache = None if bufs is None else (self._balance_key(), bufs)
         self.stats["residual"] = rel

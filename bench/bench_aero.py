@@ -7,9 +7,15 @@ static aeroelastic equilibrium, with a held body motion (roll 0.5 rad/s,
 pitch -0.3 rad/s), a vertical sine gust (1 m/s, 1 Hz, convected with the
 freestream) and the aileron at 2 deg:
 
-* the step time (median over repeats; and the largest step) at dt = 1 ms
-  and 2.5 ms, the real-time factor, Newton residual evaluations and
-  tangent (iteration matrix) refreshes per step;
+* the step time (median, mean, 99th percentile and largest step, wall
+  clock; median and 99th percentile of the thread CPU time) at dt = 1 ms
+  and 2.5 ms, the real-time factor, Newton residual evaluations, full
+  tangent refreshes and factorizations (with beam/aero_step.py's mass-only
+  refreshes) per step; the same for the one-node aircraft
+  (config/hale_aircraft.yaml: both wings and the tail, air loads on, the
+  same motion, gust and 2 deg on every flap) at dt = 4 ms (250 Hz);
+* one step from a saved state without a refresh (with and without the
+  gust field) and one iteration of the compiled aeroelastic Newton loop;
 * the cost of one ``AeroModel.strip_loads`` call (every residual
   evaluation), one ``node_jacobians`` (H, H', H'', mu), one
   ``linear_blocks`` at the moving state without input columns (what the
@@ -95,14 +101,17 @@ def run_steps(dt, duration, model_file=MODEL):
     count["tangent"] = 0
     f0 = tr.stats["factorizations"]
     n = int(round(duration / dt))
-    steps, its = [], []
+    steps, cpu, its = [], [], []
     for _ in range(n):
+        c0 = time.thread_time()
         t0 = time.perf_counter()
         tr.step(dt)
         steps.append(time.perf_counter() - t0)
+        cpu.append(time.thread_time() - c0)
         its.append(tr.stats["iterations"])
     return dict(step=float(np.median(steps)), mean=float(np.mean(steps)),
                 p99=float(np.percentile(steps, 99)), worst=float(np.max(steps)),
+                cpu_step=float(np.median(cpu)), cpu_p99=float(np.percentile(cpu, 99)),
                 evals=float(np.mean(its)), tangents=count["tangent"] / n,
                 refactors=(tr.stats["factorizations"] - f0) / n)
 
@@ -113,10 +122,12 @@ def per_call(f, repeat, number):
 
 
 def timeit_once(f, number):
-    t0 = time.perf_counter()
+    """Thread CPU time per call [s] (a busy machine's preemption does not
+    enter; the same clock for the reference revision)."""
+    t0 = time.thread_time()
     for _ in range(number):
         f()
-    return (time.perf_counter() - t0) / number
+    return (time.thread_time() - t0) / number
 
 
 def parts(repeat):
@@ -242,10 +253,11 @@ def main(argv=None):
         print(f"reference: {args.reference} (same script, second process, numba "
               f"{ref['machine']['numba']}, load {ref['machine']['load']:.1f}); x = reference / this")
     print()
-    hdr = (f"{'case':<14} | {'step [ms]':>9} {'mean':>6} {'p99':>6} {'max':>6} {'RTF':>5} "
+    hdr = (f"{'case':<14} | {'step [ms]':>9} {'mean':>6} {'p99':>6} {'max':>6} {'cpu':>6} "
+           f"{'cpu p99':>7} {'RTF':>5} "
            f"{'evals':>5} {'tangents':>8} {'refac':>5}"
-           + (f" | {'ref step':>8} {'ref mean':>8} {'ref p99':>8} {'ref tang':>8} {'x med':>5} "
-              f"{'x mean':>6}" if ref else ""))
+           + (f" | {'ref step':>8} {'ref mean':>8} {'ref p99':>8} {'ref cpu99':>9} "
+              f"{'ref tang':>8} {'x med':>5} {'x mean':>6}" if ref else ""))
     print(hdr)
     print("-" * len(hdr))
     cases = [(f"wing dt {dt * 1e3:g} ms", f"{dt:g}", dt) for dt in (1e-3, 2.5e-3)]
@@ -253,15 +265,19 @@ def main(argv=None):
     for label, key, dt in cases:
         r = res[key]
         line = (f"{label:<14} | {r['step'] * 1e3:>9.3f} {r['mean'] * 1e3:>6.3f} "
-                f"{r['p99'] * 1e3:>6.2f} {r['worst'] * 1e3:>6.1f} {dt / r['mean']:>5.2f} "
+                f"{r['p99'] * 1e3:>6.2f} {r['worst'] * 1e3:>6.1f} {r['cpu_step'] * 1e3:>6.3f} "
+                f"{r['cpu_p99'] * 1e3:>7.3f} {dt / r['mean']:>5.2f} "
                 f"{r['evals']:>5.2f} {r['tangents']:>8.3f} {r['refactors']:>5.3f}")
         if ref:
             o = ref[key]
             line += (f" | {o['step'] * 1e3:>8.3f} {o['mean'] * 1e3:>8.3f} "
-                     f"{o.get('p99', float('nan')) * 1e3:>8.2f} {o['tangents']:>8.3f} "
+                     f"{o.get('p99', float('nan')) * 1e3:>8.2f} "
+                     f"{o.get('cpu_p99', float('nan')) * 1e3:>9.3f} {o['tangents']:>8.3f} "
                      f"{o['step'] / r['step']:>5.1f} {o['mean'] / r['mean']:>6.1f}")
         print(line)
-    print("step = median step, mean, 99th percentile and max over the run [ms]; RTF = dt / "
+    print("step = median step, mean, 99th percentile and max over the run [ms] (wall clock); "
+          "cpu, cpu p99 = median and 99th percentile of the step's thread CPU time [ms] (what a "
+          "busy machine's preemption does not inflate); RTF = dt / "
           "mean step; evals = residual evaluations per step; tangents = iteration-matrix "
           "refreshes (Transient._tangent_aero) per step; refac = factorizations per step (with "
           "the mass-only refreshes of beam/aero_step.py) (wing: hale_wing_flight.yaml; aircraft: hale_aircraft.yaml, "
@@ -276,7 +292,7 @@ def main(argv=None):
              ("linear_blocks_rest", "AeroModel.linear_blocks at rest with inputs (flutter)"),
              ("residual", "Transient._residual (structure + air, Python driven)"),
              ("tangent", "Transient._tangent_aero (whole refresh, coupled LU)"))
-    hdr = f"{'one call (flying wing, dt 1 ms)':<62} | {'[ms]':>8}" + (
+    hdr = f"{'one call (flying wing, dt 1 ms; thread CPU time)':<62} | {'[ms]':>8}" + (
         f" | {'ref [ms]':>8} {'x':>6}" if ref else "")
     print(hdr)
     print("-" * len(hdr))

@@ -137,8 +137,9 @@ class Transient(StepperInputs):
     policy = POLICY
     #: unconstrained structural models iterate in compiled code
     #: (_eom_kernels.newton_kernel, the same iteration as the Python loop
-    #: of _step, which constrained and aeroelastic models take); False
-    #: makes every model take the Python loop
+    #: of _step, which constrained models take); False makes them take the
+    #: Python loop.  Aeroelastic models always iterate in compiled code
+    #: (beam/aero_step.py)
     compiled_loop = True
 
     def __init__(self, model, loads: LoadSet = None, rho_inf: float = 0.9,

@@ -81,15 +81,16 @@ def _gust_mode(sim, t1, H, vg, vgd):
     return kind
 
 
-def _mass(sim, q, bp):
-    """beta' M_FF (n_s, n_s) at the strains q."""
-    sys = sim.sys
-    M = sys.M_FF(sys.kin.evaluate(q.reshape(-1, 4), order=1))
+def _mass(sim, q, v, bp, bufs):
+    """beta' M_FF (n_s, n_s) at the strains q, from the kinematics the
+    kernel left in ``bufs`` at q (it asks for a refresh right after the
+    residual there)."""
+    M = sim.sys.M_FF(sim._eom.state(q, v, bufs))
     M *= bp
     return M
 
 
-def _refresh(sim, q, v, qdd, mu, h, bp, gp, cmu, mass_done):
+def _refresh(sim, q, v, qdd, mu, h, bp, gp, cmu, mass_done, bufs):
     """A new iteration matrix at the iterate, in two levels.  The matrix
     goes stale mostly through its structural mass: in a moving body
     frame the strains drift and beta' M_FF(q), by far the largest term,
@@ -106,14 +107,15 @@ def _refresh(sim, q, v, qdd, mu, h, bp, gp, cmu, mass_done):
     if (not mass_done and cache is not None and sim._lu is not None
             and cache[0] is sim._lu and cache[1] == h):
         fac = sim._lu
-        Sc = cache[2] + _mass(sim, q, bp)
+        Sc = cache[2] + _mass(sim, q, v, bp, bufs)
         new = CondensedInflow(fac.Dinv, fac.G, fac.DinvW, factor(Sc))
         sim._refactor(new, h)
         sim._aero_mass = (new, h, cache[2])
         return True
     fac = sim._tangent_aero(q, v, qdd, mu, h, bp, gp, cmu)
     sim._refactor(fac, h)
-    sim._aero_mass = (fac, h, fac.Sc - _mass(sim, q, bp)) if hasattr(fac, "Sc") else None
+    sim._aero_mass = ((fac, h, fac.Sc - _mass(sim, q, v, bp, bufs)) if hasattr(fac, "Sc")
+                      else None)
     return False
 
 
@@ -167,7 +169,7 @@ def iterate(sim, q, v, qdd, mu, mud, h, bp, gp):
         if status == aero.NEED_GUST:
             vg[:], vgd[:] = sim._gust(t1, H)
         elif status == _eom.NEED_TANGENT:
-            mass_done = _refresh(sim, q, v, qdd, mu, h, bp, gp, cmu, mass_done)
+            mass_done = _refresh(sim, q, v, qdd, mu, h, bp, gp, cmu, mass_done, bufs)
             info[3] = 0.0 if mass_done else 1.0
         else:
             break

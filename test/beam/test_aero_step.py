@@ -115,3 +115,22 @@ def test_quadratic_predictor_of_aero_steps():
     # a new step size: no history of that size, the acceleration held
     _, _, qdd, extrapolate = tr._predict(2 * h, quadratic=True)
     assert not extrapolate and np.array_equal(qdd, s.qdd)
+
+
+def test_quasi_steady_strips_take_the_plain_factors():
+    # no inflow states: the kernel solves with the structure's factors alone
+    from strainbeam_ros.formats.checker import read_yaml
+    from strainbeam_ros.formats.model_file import model_from_dict
+    data, _ = read_yaml(CONFIG / "hale_wing_flight.yaml")
+    for surf in data["aero"]["surfaces"]:
+        surf["model"] = "quasi_steady"
+    tr = Transient(model_from_dict(data, "hale_wing_flight.yaml (quasi-steady)"),
+                   loads=LoadSet(), rho_inf=0.9, gust=(0.0, 0.0, 0.5))
+    tr.solve_static()
+    tr.set_body_motion((0.5, -0.3, 0.0))
+    for _ in range(20):
+        tr.step(1e-3)
+    assert tr.aero.n_states == 0
+    assert not isinstance(tr._lu, CondensedInflow)
+    r, scale = tr.residual(tr.q, tr.v, tr.qdd, tr.t)
+    assert np.abs(r).max() / scale < tr.tol

@@ -57,7 +57,8 @@ def aero_newton_kernel(order, parent, joint_of, joint_node, joint_start, emap, T
                        s_joint, f_grav, Fd, Md, Ff, Mf, body_on, P, Om, a0,
                        m_indptr, m_indices, m_data, Kb, Cb, damped, eps0,
                        nodes, ss, Ps, cld, cmd, air, pet, Ainv, h_inf, rho, delta, gust_on,
-                       q, v, qdd, mu, mud, lu, piv, kind, Dinv, G, DinvW, has_lu,
+                       q, v, qdd, mu, mud, lu, piv, kind, Dinv, G, DinvW, rptr, rlo, rhi,
+                       has_lu,
                        bp, gp, cmu, vb, smu_floor, tol, max_iter, refresh_rate, info,
                        E, dE, dEv, d2Ev, T, Gb, H, Hd, acc, tmp, acct, f, inert, Y, r,
                        Hs, Hds, accs, vg, vgd, fs, mudm, det, fa, rr, y):
@@ -70,9 +71,9 @@ def aero_newton_kernel(order, parent, joint_of, joint_node, joint_start, emap, T
     [rad] held over the step, ``gust_on``: evaluate the gust per iterate
     (NEED_GUST; else vg = vgd = 0).  Iterate q, v, qdd (n_s,) and mu, mud
     (n, N) [m/s, m/s^2], updated in place (dq moves v by gp dq and qdd by
-    bp dq; dmu moves mud by dmu / cmu).  lu, piv, kind, Dinv, G, DinvW: the
-    condensed iteration matrix (linalg.CondensedInflow; Dinv of zero
-    strips without inflow states).  vb = V / b_min [1/s] and smu_floor
+    bp dq; dmu moves mud by dmu / cmu).  lu, piv, kind, Dinv, G, DinvW,
+    rptr, rlo, rhi: the condensed iteration matrix (linalg.CondensedInflow
+    with its runs; Dinv of zero strips without inflow states).  vb = V / b_min [1/s] and smu_floor
     [m/s^2]: the inflow rows' scale (NewtonPolicy.inflow_floor).  info
     float64[7]: iteration, rel, rel_prev, fresh, rate, scale, stage; read
     on resume, written on return.  Buffers: the structure's (Eom.buffers),
@@ -162,7 +163,7 @@ def aero_newton_kernel(order, parent, joint_of, joint_node, joint_start, emap, T
             fresh = info[3] > 0.0
         stage = 0
         rel_prev = rel
-        condensed_solve_kernel(lu, piv, kind, Dinv, G, DinvW, rr, y, rr)
+        condensed_solve_kernel(lu, piv, kind, Dinv, G, DinvW, rptr, rlo, rhi, rr, y, rr)
         for i in range(ns):
             di = -rr[i]
             q[i] += di

@@ -52,11 +52,15 @@ def _factors(fac, aero, ns, has_lu=True):
     inflow states (quasi-steady strips only; ``has_lu`` False: the
     placeholder NO_FACTORS, never solved with)."""
     if isinstance(fac, CondensedInflow):
-        return (*fac.fac, fac.Dinv, fac.G, fac.DinvW)
+        return (*fac.fac, fac.Dinv, fac.G, fac.DinvW, *fac.runs)
     if not isinstance(fac, Factors) or (aero.n_states and has_lu):
         raise TypeError(f"aeroelastic iteration matrix: expected the condensed inflow form, "
                         f"got {type(fac).__name__}")
-    return (*fac, np.zeros((0, aero.N, aero.N)), np.zeros((ns, 0)), np.zeros((0, ns)))
+    # (no strips: G and D^-1 W are never read; two unused columns keep them
+    # Fortran-only, the layout the kernel is compiled for)
+    e = np.zeros(0, np.int64)
+    return (*fac, np.zeros((0, aero.N, aero.N)), np.zeros((ns, 2), order="F"),
+            np.zeros((2, ns), order="F"), np.zeros(1, np.int64), e, e)
 
 
 def _gust_mode(sim, t1, H, vg, vgd):
@@ -108,7 +112,7 @@ def _refresh(sim, q, v, qdd, mu, h, bp, gp, cmu, mass_done, bufs):
             and cache[0] is sim._lu and cache[1] == h):
         fac = sim._lu
         Sc = cache[2] + _mass(sim, q, v, bp, bufs)
-        new = CondensedInflow(fac.Dinv, fac.G, fac.DinvW, factor(Sc))
+        new = CondensedInflow(fac.Dinv, fac.G, fac.DinvW, factor(Sc), fac.runs)
         sim._refactor(new, h)
         sim._aero_mass = (new, h, cache[2])
         return True

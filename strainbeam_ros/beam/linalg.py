@@ -102,9 +102,14 @@ class CondensedInflow:
     :meth:`factor`, which falls back to the whole matrix (:class:`Factors`)
     when D is not block diagonal."""
 
-    def __init__(self, Dinv, G, DinvW, fac):
+    def __init__(self, Dinv, G, DinvW, fac, runs=None):
         self.Dinv, self.G, self.DinvW, self.fac = Dinv, G, DinvW, fac
         self.ns = G.shape[0]
+        #: (ptr, lo, hi): per strip s the runs lo[r]:hi[r], r in
+        #: ptr[s]:ptr[s+1], of the structure rows its columns of G and rows
+        #: of D^-1 W can reach (the strains between the root and its node);
+        #: the solve skips the rest, which are zero
+        self.runs = _strip_runs(G, DinvW, Dinv.shape[0]) if runs is None else runs
 
     @property
     def method(self) -> str:
@@ -146,9 +151,25 @@ class CondensedInflow:
         """x = T^-1 b (b (n_s + n_mu,); compiled: condensed_solve_kernel,
         which the aeroelastic Newton loop calls directly)."""
         x = np.empty_like(b) if out is None else out
-        condensed_solve_kernel(*self.fac, self.Dinv, self.G, self.DinvW,
+        condensed_solve_kernel(*self.fac, self.Dinv, self.G, self.DinvW, *self.runs,
                                np.ascontiguousarray(b, float), np.empty(self.G.shape[1]), x)
         return x
+
+
+def _strip_runs(G, DinvW, n):
+    """The row runs of CondensedInflow.runs from the nonzero pattern of G
+    (n_s, n N) and D^-1 W (n N, n_s)."""
+    ns = G.shape[0]
+    N = G.shape[1] // n if n else 0
+    nz = ((G.reshape(ns, n, N) != 0.0).any(axis=2).T
+          | (DinvW.reshape(n, N, ns) != 0.0).any(axis=1))        # (n, n_s)
+    ptr, lo, hi = [0], [], []
+    for row in nz:
+        d = np.diff(np.concatenate([[0], row.astype(np.int8), [0]]))
+        lo.extend(np.flatnonzero(d == 1))
+        hi.extend(np.flatnonzero(d == -1))
+        ptr.append(len(lo))
+    return (np.array(ptr, np.int64), np.array(lo, np.int64), np.array(hi, np.int64))
 
 
 def solve_correction(T, r):
@@ -223,13 +244,15 @@ def lu_solve_kernel(lu, piv, kind, b, x):
 
 
 @_jit
-def condensed_solve_kernel(lu, piv, kind, Dinv, G, DinvW, b, y, x):
+def condensed_solve_kernel(lu, piv, kind, Dinv, G, DinvW, ptr, lo, hi, b, y, x):
     """x = T^-1 b for the condensed coupled matrix of :class:`CondensedInflow`
     (lu, piv, kind: the factors of S - G D^-1 W; Dinv (n, N, N) the strips'
-    inverted inflow blocks; G (n_s, n_mu), DinvW (n_mu, n_s), Fortran order):
-    y = D^-1 b2
-    strip by strip, x1 = (S - G D^-1 W)^-1 (b1 + G y), x2 = y + D^-1 W x1.
-    y (n_mu,) scratch; x may be b (in place).  n = 0: the plain solve."""
+    inverted inflow blocks; G (n_s, n_mu), DinvW (n_mu, n_s), Fortran order;
+    ptr, lo, hi: CondensedInflow.runs, the rows of each strip's block that
+    can be nonzero): y = D^-1 b2 strip by strip, x1 = (S - G D^-1 W)^-1
+    (b1 + G y), x2 = y + D^-1 W x1, each product summed in the order of
+    the dense one.  y (n_mu,) scratch; x may be b (in place).  n = 0: the
+    plain solve."""
     ns = G.shape[0]
     n = Dinv.shape[0]
     N = Dinv.shape[1]
@@ -242,16 +265,20 @@ def condensed_solve_kernel(lu, piv, kind, Dinv, G, DinvW, b, y, x):
     nm = n * N
     for i in range(ns):
         x[i] = b[i]
-    for k in range(nm):             # b1 + G y, column by column
-        yk = y[k]
-        for i in range(ns):
-            x[i] += G[i, k] * yk
+    for s in range(n):              # b1 + G y, column by column
+        for k in range(s * N, (s + 1) * N):
+            yk = y[k]
+            for r in range(ptr[s], ptr[s + 1]):
+                for i in range(lo[r], hi[r]):
+                    x[i] += G[i, k] * yk
     x1 = x[:ns]
     lu_solve_kernel(lu, piv, kind, x1, x1)
     x2 = x[ns:]
     for k in range(nm):
         x2[k] = y[k]
-    for i in range(ns):             # y + D^-1 W x1, column by column
-        xi = x1[i]
-        for k in range(nm):
-            x2[k] += DinvW[k, i] * xi
+    for s in range(n):              # y + D^-1 W x1, strip by strip
+        for r in range(ptr[s], ptr[s + 1]):
+            for i in range(lo[r], hi[r]):
+                xi = x1[i]
+                for k in range(s * N, (s + 1) * N):
+                    x2[k] += DinvW[k, i] * xi

@@ -25,6 +25,11 @@ def test_condensed_solve_matches_the_dense_block_matrix():
     D = np.zeros((n * N, n * N))
     for s in range(n):
         D[s * N:(s + 1) * N, s * N:(s + 1) * N] = rng.normal(size=(N, N)) + 6 * np.eye(N)
+    # strip s reaches the strains up to 2 s + 3 (root to node; the rest of
+    # its columns of G and rows of W are zero: the solve skips them)
+    for s in range(n):
+        G[2 * s + 3:, s * N:(s + 1) * N] = 0.0
+        W[s * N:(s + 1) * N, 2 * s + 3:] = 0.0
     T = np.block([[S, -G], [-W, D]])
     b = rng.normal(size=ns + n * N)
     fac = CondensedInflow.factor(S.copy(), G, W, D, N)
@@ -34,7 +39,10 @@ def test_condensed_solve_matches_the_dense_block_matrix():
     assert np.abs(x - ref).max() < 1e-12 * np.abs(ref).max()
     # in place (the Newton loop solves into its residual buffer)
     y = b.copy()
-    condensed_solve_kernel(*fac.fac, fac.Dinv, fac.G, fac.DinvW, y, np.empty(n * N), y)
+    ptr, lo, hi = fac.runs
+    assert list(zip(lo, hi)) == [(0, 2 * s + 3) for s in range(n)]
+    condensed_solve_kernel(*fac.fac, fac.Dinv, fac.G, fac.DinvW, *fac.runs, y, np.empty(n * N),
+                           y)
     assert np.abs(y - x).max() < 1e-14 * np.abs(x).max()
     # Sc: the condensed matrix before factoring
     assert np.allclose(fac.Sc, S - G @ np.linalg.solve(D, W), rtol=0, atol=1e-12)

@@ -24,8 +24,9 @@ freestream) and the aileron at 2 deg:
   one ``Transient._tangent_aero`` (the whole refresh: air and structural
   blocks, the coupled dense LU);
 * with ``--reference DIR`` (a checkout of an earlier revision, e.g.
-  ``git worktree add /tmp/aero-ref 666d870``) the same figures measured in a
-  second process that imports that checkout, and the speed-up ratios.
+  ``git worktree add /tmp/aero-ref 80c9aa2``) the same figures measured in a
+  second process that imports that checkout, run at the same time as this
+  one (both under the same machine load), and the speed-up ratios.
 
 The machine is described first (CPU, cores, load, BLAS, Python, numpy,
 numba).  Usage:
@@ -204,10 +205,9 @@ def kernel_iteration(tr, h):
         aero.newton_kernel(*eom.newton_topo, *terms, *eom.mass, *strips, False, s.q.copy(),
                            s.v.copy(), s.qdd.copy(), s.mu.copy(), s.mud.copy(), *fac, True,
                            bp, gp, cmu, 1.0, 1e-12, 0.0, max_iter, np.inf, info, *bufs, *sb)
-    best = []
-    for _ in range(5):
-        best.append(timeit_once(lambda: run(2), 200) - timeit_once(lambda: run(1), 200))
-    return max(min(best), 0.0)
+    one = min(timeit_once(lambda: run(1), 200) for _ in range(5))
+    two = min(timeit_once(lambda: run(2), 200) for _ in range(5))
+    return max(two - one, 0.0)
 
 
 def measure(duration, repeat):
@@ -229,18 +229,27 @@ def main(argv=None):
     ap.add_argument("--root", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--json", action="store_true", help="the figures as JSON")
     args = ap.parse_args(argv)
+    proc = None
+    if args.reference and not args.json:
+        # the reference runs at the same time, in a second process: both see
+        # the same machine load (on a shared machine, one after the other
+        # does not: unchanged functions differed by 1.5x between the two)
+        cmd = [sys.executable, os.path.abspath(__file__), "--json", "--root",
+               os.path.abspath(args.reference), "--repeat", str(args.repeat),
+               "--duration", str(args.duration)]
+        env = dict(os.environ, PYTHONPATH=os.path.abspath(args.reference))
+        proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE,
+                                stderr=subprocess.DEVNULL, text=True)
     res = measure(args.duration, args.repeat)
     if args.json:
         print(json.dumps(res))
         return
     ref = None
-    if args.reference:
-        cmd = [sys.executable, os.path.abspath(__file__), "--json", "--root",
-               os.path.abspath(args.reference), "--repeat", str(args.repeat),
-               "--duration", str(args.duration)]
-        env = dict(os.environ, PYTHONPATH=os.path.abspath(args.reference))
-        ref = json.loads(subprocess.run(cmd, env=env, check=True, capture_output=True,
-                                        text=True).stdout.splitlines()[-1])
+    if proc is not None:
+        out, _ = proc.communicate()
+        if proc.returncode != 0:
+            raise SystemExit(f"reference run failed (exit {proc.returncode})")
+        ref = json.loads(out.splitlines()[-1])
     mc = res["machine"]
     p = res["parts"]
     print(f"strainbeam_ros aero benchmark: {mc['cpu']}, {mc['cores']} cores "
@@ -250,7 +259,7 @@ def main(argv=None):
           f"{p['n_states']} inflow states; roll 0.5 + pitch -0.3 rad/s, 1 m/s 1 Hz gust, "
           f"aileron 2 deg; {args.duration:g} s simulated per run")
     if ref is not None:
-        print(f"reference: {args.reference} (same script, second process, numba "
+        print(f"reference: {args.reference} (same script, second process at the same time, numba "
               f"{ref['machine']['numba']}, load {ref['machine']['load']:.1f}); x = reference / this")
     print()
     hdr = (f"{'case':<14} | {'step [ms]':>9} {'mean':>6} {'p99':>6} {'max':>6} {'cpu':>6} "

@@ -7,9 +7,15 @@ static aeroelastic equilibrium, with a held body motion (roll 0.5 rad/s,
 pitch -0.3 rad/s), a vertical sine gust (1 m/s, 1 Hz, convected with the
 freestream) and the aileron at 2 deg:
 
-* the step time (median over repeats; and the largest step) at dt = 1 ms
-  and 2.5 ms, the real-time factor, Newton residual evaluations and
-  tangent (iteration matrix) refreshes per step;
+* the step time (median, mean, 99th percentile and largest step, wall
+  clock; median and 99th percentile of the thread CPU time) at dt = 1 ms
+  and 2.5 ms, the real-time factor, Newton residual evaluations, full
+  tangent refreshes and factorizations (with beam/aero_step.py's mass-only
+  refreshes) per step; the same for the one-node aircraft
+  (config/hale_aircraft.yaml: both wings and the tail, air loads on, the
+  same motion, gust and 2 deg on every flap) at dt = 4 ms (250 Hz);
+* one step from a saved state without a refresh (with and without the
+  gust field) and one iteration of the compiled aeroelastic Newton loop;
 * the cost of one ``AeroModel.strip_loads`` call (every residual
   evaluation), one ``node_jacobians`` (H, H', H'', mu), one
   ``linear_blocks`` at the moving state without input columns (what the
@@ -18,8 +24,9 @@ freestream) and the aileron at 2 deg:
   one ``Transient._tangent_aero`` (the whole refresh: air and structural
   blocks, the coupled dense LU);
 * with ``--reference DIR`` (a checkout of an earlier revision, e.g.
-  ``git worktree add /tmp/aero-ref 666d870``) the same figures measured in a
-  second process that imports that checkout, and the speed-up ratios.
+  ``git worktree add /tmp/aero-ref 80c9aa2``) the same figures measured in a
+  second process that imports that checkout, run at the same time as this
+  one (both under the same machine load), and the speed-up ratios.
 
 The machine is described first (CPU, cores, load, BLAS, Python, numpy,
 numba).  Usage:
@@ -54,6 +61,8 @@ from strainbeam_ros.beam.transient import Transient  # noqa: E402
 from strainbeam_ros.formats.model_file import load_model  # noqa: E402
 
 MODEL = os.path.join(HERE, "..", "config", "hale_wing_flight.yaml")
+#: the one-node aircraft (node/aircraft.py, test/node/test_aircraft_node.py)
+AIRCRAFT = os.path.join(HERE, "..", "config", "hale_aircraft.yaml")
 
 
 def gust(t, p, V=25.0):
@@ -67,10 +76,10 @@ def gust(t, p, V=25.0):
     return vg, vgd
 
 
-def flying(count=None):
-    """The trimmed flying wing, moving; ``count``: a dict that counts
-    tangent refreshes (key 'tangent')."""
-    model = load_model(MODEL)
+def flying(count=None, model_file=MODEL):
+    """The trimmed flying wing (or the aircraft of ``model_file``), moving;
+    ``count``: a dict that counts tangent refreshes (key 'tangent')."""
+    model = load_model(model_file)
     tr = Transient(model, loads=LoadSet(), rho_inf=0.9, gust=gust)
     tr.set_inputs(flaps=np.full(len(tr.aero.flap_names), np.radians(2.0)))
     tr.solve_static()                   # (pending inputs take effect here)
@@ -85,22 +94,27 @@ def flying(count=None):
     return tr
 
 
-def run_steps(dt, duration):
+def run_steps(dt, duration, model_file=MODEL):
     count = dict(tangent=0)
-    tr = flying(count)
+    tr = flying(count, model_file)
     for _ in range(20):                 # leave the start (first factorization, compiles)
         tr.step(dt)
     count["tangent"] = 0
+    f0 = tr.stats["factorizations"]
     n = int(round(duration / dt))
-    steps, its = [], []
+    steps, cpu, its = [], [], []
     for _ in range(n):
+        c0 = time.thread_time()
         t0 = time.perf_counter()
         tr.step(dt)
         steps.append(time.perf_counter() - t0)
+        cpu.append(time.thread_time() - c0)
         its.append(tr.stats["iterations"])
     return dict(step=float(np.median(steps)), mean=float(np.mean(steps)),
-                worst=float(np.max(steps)), evals=float(np.mean(its)),
-                tangents=count["tangent"] / n)
+                p99=float(np.percentile(steps, 99)), worst=float(np.max(steps)),
+                cpu_step=float(np.median(cpu)), cpu_p99=float(np.percentile(cpu, 99)),
+                evals=float(np.mean(its)), tangents=count["tangent"] / n,
+                refactors=(tr.stats["factorizations"] - f0) / n)
 
 
 def per_call(f, repeat, number):
@@ -109,10 +123,12 @@ def per_call(f, repeat, number):
 
 
 def timeit_once(f, number):
-    t0 = time.perf_counter()
+    """Thread CPU time per call [s] (a busy machine's preemption does not
+    enter; the same clock for the reference revision)."""
+    t0 = time.thread_time()
     for _ in range(number):
         f()
-    return (time.perf_counter() - t0) / number
+    return (time.thread_time() - t0) / number
 
 
 def parts(repeat):
@@ -130,7 +146,26 @@ def parts(repeat):
     st0 = sys_.kin.evaluate(tr.q.reshape(-1, 4), order=2)
     h = 1e-3
     bp, gp, cmu = 1.0 / (0.25 * h * h), 0.5 / (0.25 * h), 0.5 * h
-    return dict(
+    # one step from a saved state with the iteration matrix kept (no
+    # refresh): the iteration path alone, with and without the gust field
+    s0, lu = tr.state, tr._lu
+    mass = tr.__dict__.get("_aero_mass")    # (beam/aero_step.py's refresh cache)
+
+    def one_step():
+        tr._state, tr._lu, tr._lu_h = s0, lu, h
+        if mass is not None:
+            tr._aero_mass = mass
+        tr.step(h)
+    step_gust = per_call(one_step, repeat, 100)
+    evals_gust = tr.stats["iterations"]
+    tr.set_inputs(gust=None)
+    step_still = per_call(one_step, repeat, 100)
+    evals_still = tr.stats["iterations"]
+    tr.set_inputs(gust=gust)
+    one_step()
+    tr._state, tr._lu, tr._lu_h = s0, lu, h
+    return dict(step_gust=step_gust, evals_gust=evals_gust, step_still=step_still,
+                evals_still=evals_still, kernel_iteration=kernel_iteration(tr, h), 
         strip_loads=per_call(lambda: aero.strip_loads(H, Hd[nd], acc[nd], tr.mu, v_gust=vg,
                                                       vdot_gust=vgd, body=body), repeat, 500),
         node_jacobians=per_call(lambda: aero.node_jacobians(
@@ -146,11 +181,42 @@ def parts(repeat):
         n_strips=int(aero.n), n_states=int(aero.n_states), n_strain=int(sys_.ns))
 
 
+def kernel_iteration(tr, h):
+    """One iteration (residual and correction) of the compiled aeroelastic
+    Newton loop (beam/aero_step.py) at the current state without a gust
+    field [s], or None (a revision without it): the kernel called with
+    max_iter 2 minus max_iter 1 (the dispatch cancels)."""
+    try:
+        from strainbeam_ros.beam import aero_step
+    except ImportError:
+        return None
+    eom, aero = tr._eom, tr.aero
+    bufs, sb = aero_step._buffers(tr)
+    terms = eom.load_terms(tr.loads, tr.t, tr.body_state(tr.t))
+    strips = aero.kernel_args(tr._flaps(tr.t), tr._air(tr.t))
+    fac = aero_step._factors(tr._lu, aero, tr.sys.ns)
+    am, af, gamma, beta = tr.am, tr.af, tr.gamma, tr.beta
+    bp, gp = (1 - am) / (beta * h * h * (1 - af)), gamma / (beta * h)
+    cmu = h * gamma * (1 - af) / (1 - am)
+
+    def run(max_iter):
+        s = tr.state
+        info = np.array([1.0, 0.0, np.inf, 0.0, 0.0, 0.0, 0.0])
+        aero.newton_kernel(*eom.newton_topo, *terms, *eom.mass, *strips, False, s.q.copy(),
+                           s.v.copy(), s.qdd.copy(), s.mu.copy(), s.mud.copy(), *fac, True,
+                           bp, gp, cmu, 1.0, 1e-12, 0.0, max_iter, np.inf, info, *bufs, *sb)
+    one = min(timeit_once(lambda: run(1), 200) for _ in range(5))
+    two = min(timeit_once(lambda: run(2), 200) for _ in range(5))
+    return max(two - one, 0.0)
+
+
 def measure(duration, repeat):
     out = dict(machine=machine(), parts=parts(repeat))
     for dt in (1e-3, 2.5e-3):
         runs = [run_steps(dt, duration) for _ in range(repeat)]
         out[f"{dt:g}"] = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
+    runs = [run_steps(4e-3, 4 * duration, AIRCRAFT) for _ in range(repeat)]
+    out["aircraft"] = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
     return out
 
 
@@ -163,18 +229,27 @@ def main(argv=None):
     ap.add_argument("--root", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--json", action="store_true", help="the figures as JSON")
     args = ap.parse_args(argv)
+    proc = None
+    if args.reference and not args.json:
+        # the reference runs at the same time, in a second process: both see
+        # the same machine load (on a shared machine, one after the other
+        # does not: unchanged functions differed by 1.5x between the two)
+        cmd = [sys.executable, os.path.abspath(__file__), "--json", "--root",
+               os.path.abspath(args.reference), "--repeat", str(args.repeat),
+               "--duration", str(args.duration)]
+        env = dict(os.environ, PYTHONPATH=os.path.abspath(args.reference))
+        proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE,
+                                stderr=subprocess.DEVNULL, text=True)
     res = measure(args.duration, args.repeat)
     if args.json:
         print(json.dumps(res))
         return
     ref = None
-    if args.reference:
-        cmd = [sys.executable, os.path.abspath(__file__), "--json", "--root",
-               os.path.abspath(args.reference), "--repeat", str(args.repeat),
-               "--duration", str(args.duration)]
-        env = dict(os.environ, PYTHONPATH=os.path.abspath(args.reference))
-        ref = json.loads(subprocess.run(cmd, env=env, check=True, capture_output=True,
-                                        text=True).stdout.splitlines()[-1])
+    if proc is not None:
+        out, _ = proc.communicate()
+        if proc.returncode != 0:
+            raise SystemExit(f"reference run failed (exit {proc.returncode})")
+        ref = json.loads(out.splitlines()[-1])
     mc = res["machine"]
     p = res["parts"]
     print(f"strainbeam_ros aero benchmark: {mc['cpu']}, {mc['cores']} cores "
@@ -184,40 +259,61 @@ def main(argv=None):
           f"{p['n_states']} inflow states; roll 0.5 + pitch -0.3 rad/s, 1 m/s 1 Hz gust, "
           f"aileron 2 deg; {args.duration:g} s simulated per run")
     if ref is not None:
-        print(f"reference: {args.reference} (same script, second process, numba "
+        print(f"reference: {args.reference} (same script, second process at the same time, numba "
               f"{ref['machine']['numba']}, load {ref['machine']['load']:.1f}); x = reference / this")
     print()
-    hdr = (f"{'dt [ms]':>7} | {'step [ms]':>9} {'mean':>6} {'max':>6} {'RTF':>5} {'evals':>5} "
-           f"{'tangents':>8}" + (f" | {'ref step':>8} {'ref mean':>8} {'ref tang':>8} {'x':>5}"
-                                 if ref else ""))
+    hdr = (f"{'case':<14} | {'step [ms]':>9} {'mean':>6} {'p99':>6} {'max':>6} {'cpu':>6} "
+           f"{'cpu p99':>7} {'RTF':>5} "
+           f"{'evals':>5} {'tangents':>8} {'refac':>5}"
+           + (f" | {'ref step':>8} {'ref mean':>8} {'ref p99':>8} {'ref cpu99':>9} "
+              f"{'ref tang':>8} {'x med':>5} {'x mean':>6}" if ref else ""))
     print(hdr)
     print("-" * len(hdr))
-    for dt in (1e-3, 2.5e-3):
-        r = res[f"{dt:g}"]
-        line = (f"{dt * 1e3:>7.1f} | {r['step'] * 1e3:>9.3f} {r['mean'] * 1e3:>6.2f} "
-                f"{r['worst'] * 1e3:>6.1f} {dt / r['mean']:>5.2f} {r['evals']:>5.2f} "
-                f"{r['tangents']:>8.3f}")
+    cases = [(f"wing dt {dt * 1e3:g} ms", f"{dt:g}", dt) for dt in (1e-3, 2.5e-3)]
+    cases.append(("aircraft 4 ms", "aircraft", 4e-3))
+    for label, key, dt in cases:
+        r = res[key]
+        line = (f"{label:<14} | {r['step'] * 1e3:>9.3f} {r['mean'] * 1e3:>6.3f} "
+                f"{r['p99'] * 1e3:>6.2f} {r['worst'] * 1e3:>6.1f} {r['cpu_step'] * 1e3:>6.3f} "
+                f"{r['cpu_p99'] * 1e3:>7.3f} {dt / r['mean']:>5.2f} "
+                f"{r['evals']:>5.2f} {r['tangents']:>8.3f} {r['refactors']:>5.3f}")
         if ref:
-            o = ref[f"{dt:g}"]
-            line += (f" | {o['step'] * 1e3:>8.3f} {o['mean'] * 1e3:>8.2f} {o['tangents']:>8.3f} "
-                     f"{o['mean'] / r['mean']:>5.1f}")
+            o = ref[key]
+            line += (f" | {o['step'] * 1e3:>8.3f} {o['mean'] * 1e3:>8.3f} "
+                     f"{o.get('p99', float('nan')) * 1e3:>8.2f} "
+                     f"{o.get('cpu_p99', float('nan')) * 1e3:>9.3f} {o['tangents']:>8.3f} "
+                     f"{o['step'] / r['step']:>5.1f} {o['mean'] / r['mean']:>6.1f}")
         print(line)
-    print("step = median step, mean and max over the run [ms]; RTF = dt / mean step; "
-          "evals = residual evaluations per step; tangents = iteration-matrix refreshes per step")
+    print("step = median step, mean, 99th percentile and max over the run [ms] (wall clock); "
+          "cpu, cpu p99 = median and 99th percentile of the step's thread CPU time [ms] (what a "
+          "busy machine's preemption does not inflate); RTF = dt / "
+          "mean step; evals = residual evaluations per step; tangents = iteration-matrix "
+          "refreshes (Transient._tangent_aero) per step; refac = factorizations per step (with "
+          "the mass-only refreshes of beam/aero_step.py) (wing: hale_wing_flight.yaml; aircraft: hale_aircraft.yaml, "
+          f"both wings and the tail, {4 * args.duration:g} s simulated per run)")
     print()
-    names = (("strip_loads", "AeroModel.strip_loads (every residual)"),
+    names = (("step_gust", "Transient.step, no refresh, gust field (evals: {evals_gust})"),
+             ("step_still", "Transient.step, no refresh, no gust (evals: {evals_still})"),
+             ("kernel_iteration", "one iteration of the compiled aero Newton loop (no gust)"),
+             ("strip_loads", "AeroModel.strip_loads (Python API, one call)"),
              ("node_jacobians", "AeroModel.node_jacobians (H, H', H'', mu)"),
              ("linear_blocks", "AeroModel.linear_blocks, moving, no inputs (tangent refresh)"),
              ("linear_blocks_rest", "AeroModel.linear_blocks at rest with inputs (flutter)"),
-             ("residual", "Transient._residual (structure + air)"),
+             ("residual", "Transient._residual (structure + air, Python driven)"),
              ("tangent", "Transient._tangent_aero (whole refresh, coupled LU)"))
-    hdr = f"{'one call':<62} | {'[ms]':>8}" + (f" | {'ref [ms]':>8} {'x':>6}" if ref else "")
+    hdr = f"{'one call (flying wing, dt 1 ms; thread CPU time)':<62} | {'[ms]':>8}" + (
+        f" | {'ref [ms]':>8} {'x':>6}" if ref else "")
     print(hdr)
     print("-" * len(hdr))
+
+    def ms(x):
+        return f"{x * 1e3:>8.3f}" if x is not None else f"{'-':>8}"
     for k, label in names:
-        line = f"{label:<62} | {p[k] * 1e3:>8.3f}"
+        x = p.get(k)
+        line = f"{label.format(**p) if k in p else label:<62} | {ms(x)}"
         if ref:
-            line += f" | {ref['parts'][k] * 1e3:>8.3f} {ref['parts'][k] / p[k]:>6.1f}"
+            o = ref["parts"].get(k)
+            line += f" | {ms(o)} " + (f"{o / x:>6.1f}" if o and x else f"{'-':>6}")
         print(line)
 
 

@@ -53,7 +53,10 @@ iterate (``H, H', H''`` of the nodes: apparent mass enters through
     c_mu = h gamma (1 - alpha_f) / (1 - alpha_m)
 
 from :meth:`AeroModel.linear_blocks` at the iterate, plus the body-motion
-blocks of a moving body frame.  The body frame's rotation (w, alpha of the
+blocks of a moving body frame.  The iteration runs in one compiled call
+(beam/aero_step.py), with a quadratic acceleration and linear inflow-rate
+predictor and a mass-only refresh of that matrix before a full one
+(docs/theory/time-integration.md Sec. 3).  The body frame's rotation (w, alpha of the
 BodyMotion) enters the strips' air velocities (``w x p``), so a rolling
 wing gets its roll damping.  Aeroelastic steps accept on the residual only
 (no a-posteriori shortcut); constrained aeroelastic models are refused.
@@ -72,7 +75,7 @@ import warnings
 import numpy as np
 
 from ..errors import ModelError, SolverError
-from . import _eom_kernels as _eom
+from . import _eom_kernels as _eom, aero_step
 from .body_motion import body_tangent, gyroscopic
 from .initial_state import StepState, initial_acceleration, settle_massless
 from . import articulated as _articulated
@@ -135,8 +138,9 @@ class Transient(StepperInputs):
     policy = POLICY
     #: unconstrained structural models iterate in compiled code
     #: (_eom_kernels.newton_kernel, the same iteration as the Python loop
-    #: of _step, which constrained and aeroelastic models take); False
-    #: makes every model take the Python loop
+    #: of _step, which constrained models take); False makes them take the
+    #: Python loop.  Aeroelastic models always iterate in compiled code
+    #: (beam/aero_step.py)
     compiled_loop = True
     #: unconstrained structural models from this many elements on solve
     #: the Newton matrix by the O(n) recursion of beam/articulated.py (the
@@ -577,18 +581,23 @@ class Transient(StepperInputs):
         D = np.eye(nm) / cmu - blk["A_mu"]
         return CondensedInflow.factor(S, blk["G_mu"], W, D, aero.N)
 
-    def _predict(self, h):
+    def _predict(self, h, quadratic=False):
         """The step's predictor from ``self.state``: (q, v, qdd, extrapolate)
         with the acceleration extrapolated linearly from the last two steps
         of the same size (``extrapolate``; constant acceleration after a
-        change of h), one compiled kernel for every model."""
+        change of h), one compiled kernel for every model; ``quadratic``
+        (aero models): from the last three when there are (3 qdd_n - 3
+        qdd_n-1 + qdd_n-2, passed to the kernel's linear form 2 qdd_n - p
+        as p; docs/theory/time-integration.md Sec. 3)."""
         s = self.state
         extrapolate = s.qdd_prev is not None and _same_step(s.h_prev, h)
         ns = self.sys.ns
         q, v, qdd = np.empty(ns), np.empty(ns), np.empty(ns)
-        _eom.predict_kernel(s.q, s.v, s.a, s.qdd, s.qdd_prev if extrapolate else s.qdd,
-                            extrapolate, h, self.am, self.af, self.gamma, self.beta,
-                            q, v, qdd)
+        prev = s.qdd_prev if extrapolate else s.qdd
+        if quadratic and extrapolate and s.qdd_prev2 is not None:
+            prev = 3.0 * s.qdd_prev - s.qdd_prev2 - s.qdd
+        _eom.predict_kernel(s.q, s.v, s.a, s.qdd, prev, extrapolate, h, self.am, self.af,
+                            self.gamma, self.beta, q, v, qdd)
         return q, v, qdd, extrapolate
 
     def _step(self, h):
@@ -604,29 +613,30 @@ class Transient(StepperInputs):
         P = self.policy
         s = self.state
         t1 = s.t + h
-        q, v, qdd, _ = self._predict(h)
+        q, v, qdd, extrapolate = self._predict(h, quadratic=aero is not None)
         lam = s.lam.copy()
         bp = (1 - am) / (beta * h * h * (1 - af))
         gp = gamma / (beta * h)
-        mu = mud = None
+        if self._lu is not None and not _same_step(self._lu_h, h):
+            self._lu = None
         if aero is not None:
-            # inflow states: constant-rate predictor, first-order alpha form
-            ss = aero.state_strips
-            mud = s.mud.copy()
+            # inflow states: the rate extrapolated linearly (with the
+            # quadratic acceleration: one correction less per step, Sec. 3
+            # of docs/theory/time-integration.md), first-order alpha form
+            mud = (2.0 * s.mud - s.mud_prev if extrapolate and s.mud_prev is not None
+                   else s.mud.copy())
             b1 = np.empty(mud.size)
             _eom.alpha_rate_kernel(af, am, s.mud.ravel(), s.bmu.ravel(), mud.ravel(), b1)
             mu = s.mu + h * ((1 - gamma) * s.bmu + gamma * b1.reshape(mud.shape))
-            cmu = h * gamma * (1 - af) / (1 - am)
-            # inflow residual floor: a wing at rest at zero incidence
-            vb = aero.speed / aero.b.min()
-            smu_floor = P.inflow_floor * vb * aero.speed
-        if self._lu is not None and not _same_step(self._lu_h, h):
-            self._lu = None
+            # the whole iteration in compiled code (beam/aero_step.py)
+            it, rel, st, bufs = aero_step.iterate(self, q, v, qdd, mu, mud, h, bp, gp)
+            self._accept(h, rel, st, q, v, qdd, lam, bufs, mu, mud)
+            return it
         # a-posteriori acceptance (below) only where the residual is the
         # whole story: unconstrained structural models, which take the
         # compiled loop (the same iteration; this one with compiled_loop
         # off, as the test comparing the two does)
-        shortcut = not m and aero is None
+        shortcut = not m
         if shortcut and self.compiled_loop:
             it, rel, st, bufs, q, v, qdd = self._iterate_compiled(q, v, qdd, h, bp, gp)
             self._accept(h, rel, st, q, v, qdd, lam, bufs)
@@ -635,21 +645,13 @@ class Transient(StepperInputs):
         rel_prev = np.inf
         accepted = False
         for it in range(1, self.max_iter + 1):
-            st, r, scale = self._residual(q, v, qdd, t1, mu)
+            st, r, scale = self._residual(q, v, qdd, t1)
             if m:
                 Phi, A = self.cons.evaluate(st)
                 r = np.concatenate([r + A.T @ lam, bp * Phi])
-            if aero is not None:
-                rmu = (mud - self._mud_model)[ss].ravel()
-                smu = max(float(np.abs(self._mud_model[ss]).max(initial=0.0)),
-                          float(np.abs(mud[ss]).max(initial=0.0)),
-                          vb * float(np.abs(mu[ss]).max(initial=0.0)), smu_floor)
-                r = np.concatenate([r, rmu])
             if not np.all(np.isfinite(r)):
                 raise SolverError("non-finite residual", iterations=it)
             rel = step_residual(r[:ns], scale)
-            if aero is not None and rmu.size:
-                rel = max(rel, float(np.abs(rmu).max() / smu))
             cviol = float(np.abs(r[ns:]).max() / bp / self.cons.span) if m else 0.0
             if rel < self.tol and cviol < P.constraint_tol_transient:
                 accepted = True
@@ -658,8 +660,7 @@ class Transient(StepperInputs):
             # modified Newton: keep the factorization while it contracts fast
             rate = rel / rel_prev
             if self._lu is None or P.refresh(rate, fresh):
-                self._refactor(self._iteration_factors(q, h, bp, gp) if aero is None else
-                               self._tangent_aero(q, v, qdd, mu, h, bp, gp, cmu), h)
+                self._refactor(self._iteration_factors(q, h, bp, gp), h)
                 fresh = True
             rel_prev = rel
             d = solve(self._lu, r)
@@ -670,12 +671,6 @@ class Transient(StepperInputs):
             qdd = qdd + bp * dq
             if m:
                 lam = lam + bp * d[ns:]
-            if aero is not None and ss.size:
-                dmu = d[ns:].reshape(len(ss), -1)
-                mu = mu.copy()
-                mud = mud.copy()
-                mu[ss] += dmu
-                mud[ss] += dmu / cmu
             # Accept without another residual evaluation when the iteration
             # contracts fast: the residual after this correction is then
             # about rate * rel (linear convergence of modified Newton),
@@ -691,7 +686,7 @@ class Transient(StepperInputs):
             self._not_converged(rel)
         if st is None:
             bufs = None
-        self._accept(h, rel, st, q, v, qdd, lam, bufs, mu, mud)
+        self._accept(h, rel, st, q, v, qdd, lam, bufs)
         return it
 
     def _refactor(self, fac, h):
@@ -719,7 +714,9 @@ class Transient(StepperInputs):
             _eom.alpha_rate_kernel(self.af, self.am, s.mud.ravel(), s.bmu.ravel(),
                                    mud.ravel(), bmu)
             bmu = bmu.reshape(mud.shape)
-        self._state = StepState(s.t + h, q, v, qdd, a, lam, s.qdd, h, mu, mud, bmu)
+        self._state = StepState(s.t + h, q, v, qdd, a, lam, s.qdd, h, mu, mud, bmu,
+                                qdd_prev2=s.qdd_prev if _same_step(s.h_prev, h) else None,
+                                mud_prev=s.mud)
         self._st = st
         self._balance_cache = None if bufs is None else (self._balance_key(), bufs)
         self.stats["residual"] = rel

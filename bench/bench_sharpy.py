@@ -18,10 +18,13 @@ along z (Eq. 71), dt = 1 ms, ``--duration`` simulated seconds from rest.
   DynamicCoupled runs for a structural-only case (the tip force from the
   .dyn.h5 file into the step's unsteady_applied_forces, then
   NonLinearDynamicPrescribedStep.run, then add_step) is timed per step.
-  Printed: the whole loop per step, and NonLinearDynamicPrescribedStep.run
-  alone (the xbeam call cbeam3_solv_nlndyn_step plus SHARPy's own
-  state-to-displacement and position integration); the ratios use run()
-  alone (the smaller SHARPy figure, so the ratio is the conservative one).
+  Printed per step: the whole loop, NonLinearDynamicPrescribedStep.run
+  alone (the xbeam call plus SHARPy's own state-to-displacement and
+  position integration in Python), and the xbeam library call
+  (cbeam3_solv_nlndyn_step_python, the Fortran Newton iterations) alone;
+  the ratios are given for run() and for the xbeam call (the smallest
+  SHARPy figure, so the conservative ratio), in wall and CPU time (CPU
+  time of the process, less disturbed by other jobs on a shared machine).
   SHARPy's sharpy.solvers package imports every solver, among them the
   aerodynamic ones (UVLM library) and modal/plot ones (mayavi's tvtk); the
   structural run needs neither, so the two modules it uses are imported
@@ -35,9 +38,13 @@ along z (Eq. 71), dt = 1 ms, ``--duration`` simulated seconds from rest.
   counts: SHARPy runs with 20 elements (41 nodes, 240 unknowns: same
   element count) and with 10 elements (21 nodes, 120 unknowns: same node
   count); ours has 20 elements, 21 nodes, 80 unknowns.  Time integration:
-  xbeam's Newmark with gamma = 1/2 + ``--newmark-damp`` (default 0.0526,
-  beta = (gamma + 1/2)^2 / 4: spectral radius at infinity
-  (1 - damp) / (1 + damp) = 0.9, the rho_inf of ours); Newton until the
+  xbeam's Newmark with gamma = 1/2 + ``--newmark-damp``, beta = (gamma +
+  1/2)^2 / 4; default SHARPy's own 1e-4 (nearly the trapezoidal rule,
+  second order like our generalized-alpha at rho_inf 0.9).  0.0526 gives
+  the same spectral radius at infinity as ours, (1 - damp) / (1 + damp) =
+  0.9, but Newmark with gamma > 1/2 is first order and damps the bending
+  modes: the tip histories then differ by about 1.6 % instead of 0.4 %,
+  at the same speed.  Newton until the
   correction falls below ``--min-delta`` (1e-6) times the first one
   (xbeam's criterion; ours: relative residual 1e-6).  Loads: SHARPy's
   structural step takes follower forces only (nodal forces in the
@@ -98,7 +105,7 @@ def parse(argv=None):
     p.add_argument("--duration", type=float, default=0.5, help="simulated time [s]")
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--ga", type=float, default=1e8, help="SHARPy shear stiffness [N]")
-    p.add_argument("--newmark-damp", type=float, default=0.1 / 1.9)
+    p.add_argument("--newmark-damp", type=float, default=1e-4)
     p.add_argument("--min-delta", type=float, default=1e-6)
     p.add_argument("--json", action="store_true")
     p.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
@@ -164,6 +171,7 @@ def sharpy_child(args):
     """Runs inside SHARPy's Python; prints one JSON line."""
     import configobj
     si, PreSharpy = _import_structural(os.path.abspath(args.sharpy))
+    import sharpy.structure.utils.xbeamlib as xbeamlib
     n_steps = int(round(args.duration / args.dt))
     out = {"version": __import__("sharpy.version", fromlist=["x"]).__version__,
            "numpy": np.__version__, "cases": []}
@@ -193,6 +201,20 @@ def sharpy_child(args):
                 t_setup = time.perf_counter() - t_setup
                 beam = data.structure
                 tip = beam.num_node - 1
+                # the xbeam call alone: a timer around the library function
+                # (cbeam3_step_nlndyn looks it up on the CDLL at every call)
+                xb_time = [0.0, 0.0]
+                xb_lib = xbeamlib.xbeamlib
+                if "cbeam3_solv_nlndyn_step_python" in xb_lib.__dict__:
+                    del xb_lib.cbeam3_solv_nlndyn_step_python
+                xb_fn = xb_lib.cbeam3_solv_nlndyn_step_python
+
+                def timed(*a, _fn=xb_fn, _acc=xb_time):
+                    t, c = time.perf_counter(), time.process_time()
+                    _fn(*a)
+                    _acc[0] += time.perf_counter() - t
+                    _acc[1] += time.process_time() - c
+                xb_lib.cbeam3_solv_nlndyn_step_python = timed
                 hist = np.zeros((n_steps, 3))
                 t_run = c_run = 0.0
                 t0 = time.perf_counter()
@@ -214,13 +236,17 @@ def sharpy_child(args):
                 t_loop = time.perf_counter() - t0
             if not np.all(np.isfinite(hist)):
                 raise RuntimeError(f"SHARPy ({ne} elements) diverged")
-            runs.append((t_loop / n_steps, t_run / n_steps, t_setup, hist, c_run / n_steps))
+            del xb_lib.cbeam3_solv_nlndyn_step_python
+            runs.append((t_loop / n_steps, t_run / n_steps, t_setup, hist, c_run / n_steps,
+                         xb_time[0] / n_steps, xb_time[1] / n_steps))
         out["cases"].append({
             "elements": ne, "nodes": 2 * ne + 1, "unknowns": 6 * 2 * ne,
             "loop": statistics.median(r[0] for r in runs),
             "run": statistics.median(r[1] for r in runs),
             "setup": statistics.median(r[2] for r in runs),
             "run_cpu": statistics.median(r[4] for r in runs),
+            "xbeam": statistics.median(r[5] for r in runs),
+            "xbeam_cpu": statistics.median(r[6] for r in runs),
             "tip": runs[-1][3].tolist()})
     print("JSON " + json.dumps(out))
 
@@ -253,7 +279,7 @@ def run_sharpy(args, elements):
 def ours(args, follower):
     """Median step time [s] and the tip position history (n_steps, 3) [m]
     of our Transient on the Table 1 beam (bench.py's table1/tip_sine, or the
-    same load as a follower one)."""
+    same load as a follower one); only ``step`` is timed."""
     sys.path.insert(0, os.path.abspath(args.root))
     sys.path.insert(0, HERE)
     from bench import table1, tip_sine
@@ -274,11 +300,14 @@ def ours(args, follower):
     for _ in range(args.repeat):
         sim = Transient(model, loads, rho_inf=0.9)
         h = np.zeros((n, 3))
-        t0, c0 = time.perf_counter(), time.process_time()
+        wall = cpu = 0.0
         for i in range(n):
+            t0, c0 = time.perf_counter(), time.process_time()
             sim.step(args.dt)
-            h[i] = sim.H[tipn, 0]
-        times.append(((time.perf_counter() - t0) / n, (time.process_time() - c0) / n))
+            wall += time.perf_counter() - t0
+            cpu += time.process_time() - c0
+            h[i] = sim.H[tipn, 0]         # not timed (may evaluate the kinematics)
+        times.append((wall / n, cpu / n))
         hist = h
     return times, hist
 
@@ -314,7 +343,7 @@ def main():
           f"rho_inf 0.9, tol 1e-6): dead load (bench.py) {dead * 1e3:.4f} [{dead_cpu * 1e3:.4f}], "
           f"follower load {fol * 1e3:.4f} [{fol_cpu * 1e3:.4f}]")
     print(f"  SHARPy {sh['version']} NonLinearDynamicPrescribedStep (xbeam cbeam3, Newmark "
-          f"damp {args.newmark_damp:.4f}, min_delta {args.min_delta:g}, GA {args.ga:g} N, "
+          f"damp {args.newmark_damp:g}, min_delta {args.min_delta:g}, GA {args.ga:g} N, "
           f"follower load; numpy {sh['numpy']}):")
     res = {"ours_dead_ms": dead * 1e3, "ours_follower_ms": fol * 1e3,
            "ours_dead_cpu_ms": dead_cpu * 1e3, "ours_follower_cpu_ms": fol_cpu * 1e3,
@@ -326,10 +355,14 @@ def main():
         dx = np.max(np.abs(h[:, 0] - fol_h[:, 0])) / tz
         rms = np.sqrt(np.mean((h[:, 2] - fol_h[:, 2]) ** 2)) / tz
         print(f"    {c['elements']:3d} elements, {c['nodes']} nodes, {c['unknowns']} unknowns: "
-              f"run() {c['run'] * 1e3:.3f} [{c['run_cpu'] * 1e3:.3f}], whole loop "
-              f"{c['loop'] * 1e3:.3f} (setup {c['setup'] * 1e3:.0f} ms, not counted)")
-        print(f"        SHARPy run() / ours: {c['run'] / dead:.0f}x [{c['run_cpu'] / dead_cpu:.0f}x]"
-              f" dead, {c['run'] / fol:.0f}x [{c['run_cpu'] / fol_cpu:.0f}x] follower")
+              f"xbeam call {c['xbeam'] * 1e3:.3f} [{c['xbeam_cpu'] * 1e3:.3f}], run() "
+              f"{c['run'] * 1e3:.3f} [{c['run_cpu'] * 1e3:.3f}], whole loop {c['loop'] * 1e3:.3f}"
+              f" (setup {c['setup'] * 1e3:.0f} ms, not counted)")
+        print(f"        SHARPy / ours (dead load): xbeam call {c['xbeam'] / dead:.0f}x "
+              f"[{c['xbeam_cpu'] / dead_cpu:.0f}x], run() {c['run'] / dead:.0f}x "
+              f"[{c['run_cpu'] / dead_cpu:.0f}x]; (follower load): xbeam call "
+              f"{c['xbeam'] / fol:.0f}x [{c['xbeam_cpu'] / fol_cpu:.0f}x], run() "
+              f"{c['run'] / fol:.0f}x [{c['run_cpu'] / fol_cpu:.0f}x]")
         print(f"        tip vs ours (follower): max |dz| {100 * dz:.2f} % (rms {100 * rms:.2f} %),"
               f" max |dx| {100 * dx:.2f} % of max |z_tip| {tz:.4f} m; z({args.duration:g} s) "
               f"SHARPy {h[-1, 2]:.5f} m, ours {fol_h[-1, 2]:.5f} m")
@@ -338,7 +371,15 @@ def main():
                                   loop_ms=c["loop"] * 1e3,
                                   ratio_dead=c["run"] / dead, ratio_follower=c["run"] / fol,
                                   ratio_dead_cpu=c["run_cpu"] / dead_cpu,
+                                  xbeam_ms=c["xbeam"] * 1e3, xbeam_cpu_ms=c["xbeam_cpu"] * 1e3,
+                                  ratio_xbeam_dead=c["xbeam"] / dead,
+                                  ratio_xbeam_dead_cpu=c["xbeam_cpu"] / dead_cpu,
                                   tip_dz_rel=dz, tip_dz_rms=rms, tip_dx_rel=dx))
+    if len(sh["cases"]) > 1:
+        h0, h1 = (np.asarray(c["tip"]) for c in sh["cases"][:2])
+        print(f"  (SHARPy, {sh['cases'][0]['elements']} vs {sh['cases'][1]['elements']} "
+              f"elements: max |dz| {100 * np.max(np.abs(h0[:, 2] - h1[:, 2])) / tz:.4f} % "
+              f"of max |z_tip|)")
     print(f"  (ours, dead vs follower load: max |dz| "
           f"{100 * np.max(np.abs(dead_h[:, 2] - fol_h[:, 2])) / tz:.2f} % of max |z_tip|)")
     if args.json:

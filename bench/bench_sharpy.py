@@ -4,7 +4,7 @@
 Printed figures only (no pass/fail).  SHARPy (Imperial College London, the
 geometrically exact displacement-based beam of its Fortran library xbeam)
 is NOT part of this repository: build it outside (docs/performance.md,
-"Peer: SHARPy") and point this script at it with ``--sharpy DIR`` or
+"Peer: SHARPy 2.4") and point this script at it with ``--sharpy DIR`` or
 ``SHARPY_DIR``; without it the script says so and exits 0.
 
 The case (bench/bench.py ``table1`` / ``tip_sine``): the paper's Table 1
@@ -44,9 +44,9 @@ along z (Eq. 71), dt = 1 ms, ``--duration`` simulated seconds from rest.
   the same spectral radius at infinity as ours, (1 - damp) / (1 + damp) =
   0.9, but Newmark with gamma > 1/2 is first order and damps the bending
   modes: the tip histories then differ by about 1.6 % instead of 0.4 %,
-  at the same speed.  Newton until the
-  correction falls below ``--min-delta`` (1e-6) times the first one
-  (xbeam's criterion; ours: relative residual 1e-6).  Loads: SHARPy's
+  at the same speed.  Newton until the correction falls below
+  ``--min-delta`` (1e-6) times the first one (xbeam's criterion; 3
+  iterations per step, 1 % of the steps 4; ours: relative residual 1e-6).  Loads: SHARPy's
   structural step takes follower forces only (nodal forces in the
   material frame B), so the SHARPy case has a follower tip load; ours is
   measured with both the dead load of bench.py (the issue's target case)
@@ -61,7 +61,9 @@ Agreement: the tip displacement (x, z) histories of the two codes under the
 follower load; the largest difference over the run relative to the largest
 tip z excursion.  They are independent codes with different beam theories
 (displacement-based with shear, 3-noded elements, Newmark vs strain-based,
-constant-strain elements, generalized-alpha): a few % is expected.
+constant-strain elements, generalized-alpha): a few % would not be
+surprising; measured 0.36 % (SHARPy's 20- and 10-element answers agree to
+0.004 %, so the difference is mostly our 20-element mesh).
 
 Usage:
     python3 bench/bench_sharpy.py [--sharpy DIR] [--sharpy-python PY] [--root DIR]

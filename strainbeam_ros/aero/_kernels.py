@@ -8,12 +8,14 @@ docstring (docs/theory/aerodynamics.md Secs. 2-3).
 
 One strip's loads depend only on its own node's H, H', H'', its own inflow
 states, the flap deflections, the gust at the strip and the (real) body
-motion, so the derivatives are taken strip by strip: a complex step
-(``x + i h``, ``h = 1e-30``: exact to round-off, no subtractive
-cancellation) through the same compiled strip function, over the
-``36 + N + n_flaps + 6`` inputs of that strip, instead of a numpy pass
-over all strips per input.  numba compiles :func:`_strip` once for float64
-and once for complex128 arguments (``cache=True``: kept on disk).
+motion, so the derivatives are taken strip by strip: :func:`strip_tangents`
+differentiates the load function by hand (forward-mode chain rule through
+the section kinematics, the strip loads, the flaps and the inflow,
+docs/theory/aerodynamics.md Sec. 5.1) over the ``36 + N + n_flaps + 6``
+inputs of that strip, in one pass.  :func:`_strip` is compiled for float64
+and, through the public ``strip_loads``, for complex128 arguments (complex
+steps: the tests' reference for the analytic tangent); ``cache=True``
+keeps both on disk.
 
 Packed arguments (built once per call by :class:`.strips.AeroModel`):
 
@@ -42,8 +44,6 @@ DETAILS = ("U_T", "U_P", "V", "alpha", "q", "lift", "drag", "normal_apparent", "
            "w34", "lambda0", "omega")
 #: squared airspeed floor [m^2/s^2] (1e-12 m/s: changes no load above 1e-6 m/s)
 V_FLOOR2 = 1e-24
-#: complex step
-_H = 1e-30
 
 
 @_nb.njit(cache=True, nogil=True, inline="always")
@@ -179,102 +179,235 @@ def strip_loads(H, Hd, Hdd, mu, delta, vg, vgd, P, cld, cmd, air, pet, Ainv, h_i
                steady, f, mud, det, i)
 
 
+#: rows of the tangent kernel's work array: the gradients of the strip's
+#: intermediate quantities with respect to its inputs (strip_tangents)
+(_G_UT, _G_UP, _G_V, _G_AL, _G_OM, _G_OMD, _G_VR, _G_AP, _G_W34, _G_WDM, _G_LAM,
+ _G_GAM, _G_L, _G_D, _G_NNC, _G_COS, _G_SIN, _G_M, _G_FY, _G_FZ, _G_Q) = (
+    0, 1, 2, 3, 4, 5, 6, 9, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24)
+_G_ROWS = 25
+
+
+@_nb.njit(cache=True, nogil=True, inline="always")
+def _lin(g, dst, a, x, b, y, m):
+    """g[dst] = a g[x] + b g[y] (gradient rows of length m)."""
+    for k in range(m):
+        g[dst, k] = a * g[x, k] + b * g[y, k]
+
+
+@_nb.njit(cache=True, nogil=True, inline="always")
+def _add(g, dst, a, x, m):
+    """g[dst] += a g[x]."""
+    for k in range(m):
+        g[dst, k] += a * g[x, k]
+
+
 @_jit
-def strip_jacobians(H, Hd, Hdd, mu, delta, vg, vgd, P, cld, cmd, air, pet, Ainv, h_inf, rho,
-                    steady, groups, df, dm):
-    """Complex-step derivatives of every strip's (f, mud) with respect to
-    its own inputs, column groups (in this order) H, Hd, Hdd (12 each, H's
-    row-major entries), mu (N), delta (n_flaps), gust (3), gust rate (3);
-    ``groups`` (7,) flags which groups to fill (the other columns, and the
-    H'' rows 1 and 3 that no load depends on, are left as they are).  Real inputs; df (n, 12, m), dm (n, N, m) with m = 36 +
-    N + n_flaps + 6."""
+def strip_tangents(H, Hd, Hdd, mu, delta, vg, vgd, P, cld, cmd, air, pet, Ainv, h_inf, rho,
+                   steady, df, dm):
+    """Analytic derivatives of every strip's (f, mud) with respect to its
+    own inputs (docs/theory/aerodynamics.md Sec. 5.1): forward-mode chain
+    rule through the section kinematics, the strip loads, the flaps and
+    the inflow, one pass per strip.  Column groups (in this order) H, Hd,
+    Hdd (12 each, H's row-major entries), mu (N), delta (n_flaps), gust
+    (3), gust rate (3): df (n, 12, m), dm (n, N, m) with m = 36 + N +
+    n_flaps + 6, every column written.  Real inputs as :func:`strip_loads`;
+    the values of the loads come from the one load function
+    :func:`_strip`, the intermediates it does not return are formed here."""
     n = H.shape[0]
     N = mu.shape[1]
     nf = delta.shape[0]
-    # one strip's inputs and outputs as complex rows (row 0)
-    cH = np.empty((1, 4, 3), np.complex128)
-    cHd = np.empty((1, 4, 3), np.complex128)
-    cHdd = np.empty((1, 4, 3), np.complex128)
-    cmu = np.empty((1, N), np.complex128)
-    cAmu = np.empty((1, N), np.complex128)
+    m = 36 + N + nf + 6
+    oHd, oHdd, omu = 12, 24, 36
+    odl = 36 + N
+    ovg = odl + nf
+    ovgd = ovg + 3
     Amu = _times_transpose(mu, Ainv)
-    cdl = np.empty(nf, np.complex128)
-    cvg = np.empty((1, 3), np.complex128)
-    cvgd = np.empty((1, 3), np.complex128)
-    f = np.empty((1, 4, 3), np.complex128)
-    md = np.empty((1, N), np.complex128)
-    det = np.empty((1, 12), np.complex128)
-    sizes = (12, 12, 12, N, nf, 3, 3)
+    f = np.empty((1, 4, 3))
+    md = np.empty((1, N))
+    det = np.empty((1, 12))
+    g = np.empty((_G_ROWS, m))
+    vr = np.empty(3)
+    ap = np.empty(3)
+    X = np.empty((3, 3))
+    w0, w1, w2 = air[1, 0], air[1, 1], air[1, 2]
+    e0, e1, e2 = air[2, 0], air[2, 1], air[2, 2]        # w_B'
     for i in range(n):
-        for r in range(4):
-            for j in range(3):
-                cH[0, r, j] = H[i, r, j]
-                cHd[0, r, j] = Hd[i, r, j]
-                cHdd[0, r, j] = Hdd[i, r, j]
-        for j in range(N):
-            cmu[0, j] = mu[i, j]
-            cAmu[0, j] = Amu[i, j]
-        for j in range(nf):
-            cdl[j] = delta[j]
+        _strip(H, Hd, Hdd, mu, Amu, delta, vg, vgd, i, P, cld, cmd, i, air, pet, h_inf, rho,
+               steady, f, md, det, 0)
+        UT, UP, V, alpha, q = det[0, 0], det[0, 1], det[0, 2], det[0, 3], det[0, 4]
+        L, D, Nnc, M, w34, lam0, omega = (det[0, 5], det[0, 6], det[0, 7], det[0, 8],
+                                          det[0, 9], det[0, 10], det[0, 11])
+        s = P[i, _P_SIGN]
+        b = P[i, _P_B]
+        a = P[i, _P_A]
+        cla = P[i, _P_CLA]
+        w = P[i, _P_WIDTH]
+        quasi = P[i, _P_QUASI] != 0.0
+        c = 2.0 * b
+        g[:, :] = 0.0
+        # --- kinematics: v_rel = V_inf - v_B + v_g - w_B x p - p'
+        # d(w_B x p)_j / dp: rows of the cross-product matrix of w_B
+        p0, p1, p2 = H[i, 0, 0], H[i, 0, 1], H[i, 0, 2]
+        pd0, pd1, pd2 = Hd[i, 0, 0], Hd[i, 0, 1], Hd[i, 0, 2]
+        vr[0] = air[0, 0] - (w1 * p2 - w2 * p1) - pd0 + vg[i, 0]
+        vr[1] = air[0, 1] - (w2 * p0 - w0 * p2) - pd1 + vg[i, 1]
+        vr[2] = air[0, 2] - (w0 * p1 - w1 * p0) - pd2 + vg[i, 2]
+        v = _G_VR
+        g[v, 1] += w2
+        g[v, 2] -= w1
+        g[v + 1, 2] += w0
+        g[v + 1, 0] -= w2
+        g[v + 2, 0] += w1
+        g[v + 2, 1] -= w0
         for j in range(3):
-            cvg[0, j] = vg[i, j]
-            cvgd[0, j] = vgd[i, j]
-        col = 0
-        for grp in range(7):
-            m = sizes[grp]
-            if groups[grp]:
-                for k in range(m):
-                    # perturb input k of the group, evaluate, restore
-                    r, j = k // 3, k % 3
-                    if grp == 2 and (r == 1 or r == 3):
-                        continue        # H'' enters through p'' and w_y'' only: zero
-                    if grp == 0:
-                        x0 = cH[0, r, j]
-                        cH[0, r, j] = x0 + 1j * _H
-                    elif grp == 1:
-                        x0 = cHd[0, r, j]
-                        cHd[0, r, j] = x0 + 1j * _H
-                    elif grp == 2:
-                        x0 = cHdd[0, r, j]
-                        cHdd[0, r, j] = x0 + 1j * _H
-                    elif grp == 3:
-                        x0 = cmu[0, k]
-                        cmu[0, k] = x0 + 1j * _H
-                        for jj in range(N):
-                            cAmu[0, jj] = Amu[i, jj] + 1j * _H * Ainv[jj, k]
-                    elif grp == 4:
-                        x0 = cdl[k]
-                        cdl[k] = x0 + 1j * _H
-                    elif grp == 5:
-                        x0 = cvg[0, k]
-                        cvg[0, k] = x0 + 1j * _H
-                    else:
-                        x0 = cvgd[0, k]
-                        cvgd[0, k] = x0 + 1j * _H
-                    _strip(cH, cHd, cHdd, cmu, cAmu, cdl, cvg, cvgd, 0, P, cld, cmd, i, air,
-                           pet, h_inf, rho, steady, f, md, det, 0)
-                    for rr in range(4):
-                        for jj in range(3):
-                            df[i, 3 * rr + jj, col + k] = f[0, rr, jj].imag / _H
-                    for jj in range(N):
-                        dm[i, jj, col + k] = md[0, jj].imag / _H
-                    if grp == 0:
-                        cH[0, r, j] = x0
-                    elif grp == 1:
-                        cHd[0, r, j] = x0
-                    elif grp == 2:
-                        cHdd[0, r, j] = x0
-                    elif grp == 3:
-                        cmu[0, k] = x0
-                        for jj in range(N):
-                            cAmu[0, jj] = Amu[i, jj]
-                    elif grp == 4:
-                        cdl[k] = x0
-                    elif grp == 5:
-                        cvg[0, k] = x0
-                    else:
-                        cvgd[0, k] = x0
-            col += m
+            g[v + j, oHd + j] = -1.0
+            g[v + j, ovg + j] = 1.0
+        # U_T = -v_rel . a_y (a_y = H row 2), U_P = v_rel . a_z (a_z = s H row 3)
+        for j in range(3):
+            ay = H[i, 2, j]
+            az = s * H[i, 3, j]
+            _add(g, _G_UT, -ay, v + j, m)
+            _add(g, _G_UP, az, v + j, m)
+            g[_G_UT, 6 + j] -= vr[j]
+            g[_G_UP, 9 + j] += s * vr[j]
+        _lin(g, _G_V, UT / V, _G_UT, UP / V, _G_UP, m)
+        # alpha = atan2(U_P, U_T) (the kernel's half-angle form differs by
+        # the airspeed floor only)
+        _lin(g, _G_AL, UT / (V * V), _G_UP, -UP / (V * V), _G_UT, m)
+        # omega = w_B . a_x + H'_2 . a_z
+        # omega' = w_B' . a_x + s w_B . H'_1 + H''_2 . a_z + s H'_2 . H'_3
+        for j in range(3):
+            az = s * H[i, 3, j]
+            wj = air[1, j]
+            g[_G_OM, 3 + j] += s * wj
+            g[_G_OM, oHd + 6 + j] += az
+            g[_G_OM, 9 + j] += s * Hd[i, 2, j]
+            g[_G_OMD, 3 + j] += s * air[2, j]
+            g[_G_OMD, oHd + 3 + j] += s * wj
+            g[_G_OMD, oHdd + 6 + j] += az
+            g[_G_OMD, 9 + j] += s * Hdd[i, 2, j]
+            g[_G_OMD, oHd + 6 + j] += s * Hd[i, 3, j]
+            g[_G_OMD, oHd + 9 + j] += s * Hd[i, 2, j]
+        # A_p = A_0 + w_B' x p + w_B x (w_B x p) + 2 w_B x p' + p''
+        wp0 = w1 * p2 - w2 * p1
+        wp1 = w2 * p0 - w0 * p2
+        wp2 = w0 * p1 - w1 * p0
+        ap[0] = (air[3, 0] + (e1 * p2 - e2 * p1) + (w1 * wp2 - w2 * wp1)
+                 + 2.0 * (w1 * pd2 - w2 * pd1) + Hdd[i, 0, 0])
+        ap[1] = (air[3, 1] + (e2 * p0 - e0 * p2) + (w2 * wp0 - w0 * wp2)
+                 + 2.0 * (w2 * pd0 - w0 * pd2) + Hdd[i, 0, 1])
+        ap[2] = (air[3, 2] + (e0 * p1 - e1 * p0) + (w0 * wp1 - w1 * wp0)
+                 + 2.0 * (w0 * pd1 - w1 * pd0) + Hdd[i, 0, 2])
+        # d A_p / d p = [w_B']x + [w_B]x [w_B]x, d A_p / d p' = 2 [w_B]x
+        X[0, 0], X[0, 1], X[0, 2] = 0.0, -e2, e1
+        X[1, 0], X[1, 1], X[1, 2] = e2, 0.0, -e0
+        X[2, 0], X[2, 1], X[2, 2] = -e1, e0, 0.0
+        ww = w0 * w0 + w1 * w1 + w2 * w2
+        wv = (w0, w1, w2)
+        for r in range(3):
+            for k in range(3):
+                X[r, k] += wv[r] * wv[k] - (ww if r == k else 0.0)
+        ap_ = _G_AP
+        for r in range(3):
+            for k in range(3):
+                g[ap_ + r, k] = X[r, k]
+            g[ap_ + r, oHdd + r] = 1.0
+        g[ap_ + 0, oHd + 1] = -2.0 * w2
+        g[ap_ + 0, oHd + 2] = 2.0 * w1
+        g[ap_ + 1, oHd + 0] = 2.0 * w2
+        g[ap_ + 1, oHd + 2] = -2.0 * w0
+        g[ap_ + 2, oHd + 0] = -2.0 * w1
+        g[ap_ + 2, oHd + 1] = 2.0 * w0
+        # w34 = U_P + b (1/2 - a) omega
+        _lin(g, _G_W34, 1.0, _G_UP, b * (0.5 - a), _G_OM, m)
+        # wdot_m = -A_p . a_z + U_T omega - a b omega' + v_g' . a_z
+        _lin(g, _G_WDM, omega, _G_UT, UT, _G_OM, m)
+        _add(g, _G_WDM, -a * b, _G_OMD, m)
+        for j in range(3):
+            az = s * H[i, 3, j]
+            _add(g, _G_WDM, -az, ap_ + j, m)
+            g[_G_WDM, 9 + j] += s * (vgd[i, j] - ap[j])
+            g[_G_WDM, ovgd + j] += az
+        # lambda_0 = b . mu / 2 + h_inf w34 (unsteady, not steady)
+        if not (steady or quasi):
+            _add(g, _G_LAM, h_inf, _G_W34, m)
+            for j in range(N):
+                g[_G_LAM, omu + j] += 0.5 * pet[0, j]
+        cl_d = 0.0
+        cm_d = 0.0
+        for k in range(nf):
+            cl_d += cld[i, k] * delta[k]
+            cm_d += cmd[i, k] * delta[k]
+        # q = rho V^2 / 2
+        _add(g, _G_Q, rho * V, _G_V, m)
+        # Gamma = V (alpha - alpha_0) + b (1/2 - a) omega - lambda_0
+        Gam = V * (alpha - P[i, _P_ALPHA0]) + b * (0.5 - a) * omega - lam0
+        _lin(g, _G_GAM, alpha - P[i, _P_ALPHA0], _G_V, V, _G_AL, m)
+        _lin(g, _G_GAM, 1.0, _G_GAM, b * (0.5 - a), _G_OM, m)
+        _add(g, _G_GAM, -1.0, _G_LAM, m)
+        # L = rho b cl_a V Gamma + q c cl_d;  D = q c cd0;  Nnc = pi rho b^2 wdot_m
+        k0 = rho * b * cla
+        _lin(g, _G_L, k0 * Gam, _G_V, k0 * V, _G_GAM, m)
+        _add(g, _G_L, c * cl_d, _G_Q, m)
+        for k in range(nf):
+            g[_G_L, odl + k] += q * c * cld[i, k]
+        _add(g, _G_D, c * P[i, _P_CD0], _G_Q, m)
+        _add(g, _G_NNC, math.pi * rho * b * b, _G_WDM, m)
+        cosa = UT / V
+        sina = UP / V
+        _lin(g, _G_COS, 1.0 / V, _G_UT, -UT / (V * V), _G_V, m)
+        _lin(g, _G_SIN, 1.0 / V, _G_UP, -UP / (V * V), _G_V, m)
+        # M = q c^2 (cm0 + cm_d) + b (1/2 + a)(L cos + D sin) + a b Nnc
+        #     - pi rho b^3 (U_T omega / 2 + b omega' / 8)
+        e = b * (0.5 + a)
+        pr = math.pi * rho * b ** 3
+        _lin(g, _G_M, c * c * (P[i, _P_CM0] + cm_d), _G_Q, e * cosa, _G_L, m)
+        _add(g, _G_M, e * L, _G_COS, m)
+        _add(g, _G_M, e * sina, _G_D, m)
+        _add(g, _G_M, e * D, _G_SIN, m)
+        _add(g, _G_M, a * b, _G_NNC, m)
+        _add(g, _G_M, -0.5 * pr * omega, _G_UT, m)
+        _add(g, _G_M, -0.5 * pr * UT, _G_OM, m)
+        _add(g, _G_M, -0.125 * pr * b, _G_OMD, m)
+        for k in range(nf):
+            g[_G_M, odl + k] += q * c * c * cmd[i, k]
+        # F_y = w (sin L - cos D), F_z = w (cos L + sin D + Nnc)
+        _lin(g, _G_FY, w * L, _G_SIN, w * sina, _G_L, m)
+        _add(g, _G_FY, -w * D, _G_COS, m)
+        _add(g, _G_FY, -w * cosa, _G_D, m)
+        _lin(g, _G_FZ, w * L, _G_COS, w * cosa, _G_L, m)
+        _add(g, _G_FZ, w * D, _G_SIN, m)
+        _add(g, _G_FZ, w * sina, _G_D, m)
+        _add(g, _G_FZ, w, _G_NNC, m)
+        fy = w * (sina * L - cosa * D)
+        fz = w * (cosa * L + sina * D + Nnc)
+        wM = w * M
+        # f_p = F_y a_y + F_z a_z, f_wy = w M a_z
+        for j in range(3):
+            ay = H[i, 2, j]
+            az = s * H[i, 3, j]
+            for k in range(m):
+                df[i, j, k] = ay * g[_G_FY, k] + az * g[_G_FZ, k]
+                df[i, 6 + j, k] = az * w * g[_G_M, k]
+                df[i, 3 + j, k] = 0.0
+                df[i, 9 + j, k] = 0.0
+            df[i, j, 6 + j] += fy
+            df[i, j, 9 + j] += s * fz
+            df[i, 6 + j, 9 + j] += s * wM
+        # mu' = -(V/b) (A^-1 mu + g w34)
+        if quasi:
+            for k in range(N):
+                for j in range(m):
+                    dm[i, k, j] = 0.0
+        else:
+            r = -V / b
+            for k in range(N):
+                ck = -(Amu[i, k] + w34 * pet[2, k]) / b
+                pk = r * pet[2, k]
+                for j in range(m):
+                    dm[i, k, j] = ck * g[_G_V, j] + pk * g[_G_W34, j]
+                for j in range(N):
+                    dm[i, k, omu + j] += r * Ainv[k, j]
 
 
 @_jit

@@ -69,12 +69,11 @@ Tangent
 -------
 All derivatives of the node-level load function (with respect to a node's
 H, its rate H', its acceleration H'', its inflow states and the inputs)
-are taken by complex-step differentiation, which is exact to round-off
-(no subtractive cancellation): strip by strip in compiled code, since a
-strip's loads depend only on its own node's H, H', H'', its own inflow
-states, the flaps, its gust and the body motion (36 + N + n_flaps + 6
-inputs, each one complex evaluation of the same strip function).  They
-are chained with ``J_he`` (:mod:`strainbeam_ros.beam.kinematics`) into the generalized
+are analytic (docs/theory/aerodynamics.md Sec. 5.1): compiled, strip by
+strip, since a strip's loads depend only on its own node's H, H', H'', its
+own inflow states, the flaps, its gust and the body motion (36 + N +
+n_flaps + 6 inputs, one forward-mode pass per strip).  They are chained
+with ``J_he`` (:mod:`strainbeam_ros.beam.kinematics`) into the generalized
 stiffness, damping, apparent mass and inflow couplings.  About a state at
 rest (every static equilibrium, every flutter linearization) the result is
 the exact Jacobian of the generalized aerodynamic force; in motion the
@@ -651,37 +650,49 @@ class AeroModel:
         mu[self.quasi] = 0.0
         return mu
 
-    # ---------------------------------------------- complex-step Jacobians
+    # ---------------------------------------------- node-level tangent
     #: the input groups of node_jacobians, in the kernel's column order
     _GROUPS = ("H", "Hd", "Hdd", "mu", "delta", "gust", "gust_rate")
+
+    def _node_tangent(self, H, Hd, Hdd, mu, steady, delta, v_gust, vdot_gust, body):
+        """df (n, 12, m), dm (n, N, m): every strip's derivatives over all
+        its inputs (columns in the order of :attr:`_GROUPS`; compiled:
+        :func:`~strainbeam_ros.aero._kernels.strip_tangents`)."""
+        P = self._packed()
+        args = self._inputs(H, Hd, Hdd, mu, delta, v_gust, vdot_gust, np.dtype(float))
+        m = 36 + self.N + len(self.delta) + 6
+        df = np.empty((self.n, 12, m))
+        dm = np.empty((self.n, self.N, m))
+        _ak.strip_tangents(*args, P, self._cld, self._cmd, self._air_vectors(body), self._pet,
+                           self._Ainv_c, self.h_inf, self.rho, bool(steady), df, dm)
+        return df, dm
+
+    def _group_slices(self):
+        sizes = (12, 12, 12, self.N, len(self.delta), 3, 3)
+        offs = np.concatenate([[0], np.cumsum(sizes)])
+        return {name: slice(int(offs[k]), int(offs[k + 1]))
+                for k, name in enumerate(self._GROUPS)}
 
     def node_jacobians(self, H, Hd=None, Hdd=None, mu=None, steady=False, wrt=("H",),
                        delta=None, v_gust=None, vdot_gust=None, body: BodyVelocity = None):
         """Derivatives of (f, mu_dot) of every strip with respect to its own
-        node quantities, by complex step (exact to round-off), strip by
-        strip in compiled code
-        (:func:`~strainbeam_ros.aero._kernels.strip_jacobians`).
+        node quantities, analytic (docs/theory/aerodynamics.md Sec. 5.1),
+        strip by strip in compiled code
+        (:func:`~strainbeam_ros.aero._kernels.strip_tangents`).
 
         wrt: any of 'H', 'Hd', 'Hdd' (each 12 inputs, H's row-major
         entries), 'mu' (N), 'delta' (n_flaps), 'gust' (3), 'gust_rate' (3);
         body: the air-relative body motion (default ``self.body``).  Returns
-        a dict name -> (df (n, 12, m), dmud (n, N, m)).
+        a dict name -> (df (n, 12, m), dmud (n, N, m)) [loads conjugate to H
+        and inflow rates per unit of the input].
         """
         for name in wrt:
             if name not in self._GROUPS:
                 raise ValueError(name)
-        P = self._packed()
-        args = self._inputs(H, Hd, Hdd, mu, delta, v_gust, vdot_gust, np.dtype(float))
-        sizes = (12, 12, 12, self.N, len(self.delta), 3, 3)
-        m = sum(sizes)
-        groups = np.array([g in wrt for g in self._GROUPS])
-        df = np.zeros((self.n, 12, m))
-        dm = np.zeros((self.n, self.N, m))
-        _ak.strip_jacobians(*args, P, self._cld, self._cmd, self._air_vectors(body), self._pet,
-                            self._Ainv_c, self.h_inf, self.rho, bool(steady), groups, df, dm)
-        offs = np.concatenate([[0], np.cumsum(sizes)])
-        return {name: (df[:, :, offs[k]:offs[k + 1]], dm[:, :, offs[k]:offs[k + 1]])
-                for k, name in enumerate(self._GROUPS) if name in wrt}
+        df, dm = self._node_tangent(H, Hd, Hdd, mu, steady, delta, v_gust, vdot_gust, body)
+        sl = self._group_slices()
+        return {name: (df[:, :, sl[name]], dm[:, :, sl[name]])
+                for name in self._GROUPS if name in wrt}
 
     # ------------------------------------------------ generalized forces
     def full_loads(self, f_strips, N_nodes):

@@ -1,9 +1,10 @@
 """The compiled strip kernels (aero/_kernels.py) behind AeroModel:
-their per-strip complex-step derivatives in motion, every input group,
+their per-strip analytic derivatives in motion, every input group,
 against central differences of the loads themselves (the definition of the
-derivative; nothing here is shared with the kernel's complex step but the
-load function), the complex specialization of the public strip_loads, and
-the scatter of strip loads onto repeated nodes.
+derivative) and against complex steps through the complex specialization
+of the public strip_loads (exact to round-off: the reference the analytic
+tangent must meet to 1e-10), and the scatter of strip loads onto repeated
+nodes.
 
 The physics of the load function (Theodorsen, Wagner, Peters, steady strip
 theory, roll damping...) is validated in test_aero.py, test_aero_body.py,
@@ -111,36 +112,94 @@ def test_node_jacobians_in_motion_match_central_differences(moving, steady):
             assert np.abs(df).max() > 0, g
 
 
-def test_complex_strip_loads_agree_with_the_compiled_jacobian(moving):
-    """The public strip_loads accepts complex inputs (its complex
-    specialization): a complex step in one entry of H, H' and mu of every
-    strip gives the same derivative as node_jacobians' per-strip step
-    (round-off)."""
+GROUPS = ("H", "Hd", "Hdd", "mu", "delta", "gust", "gust_rate")
+
+
+def complex_step_tangent(aero, x, body, steady, h=1e-30):
+    """Test-only reference for the analytic tangent: complex-step
+    derivatives (Im f(x + i h) / h, exact to round-off: no subtractive
+    cancellation) of every strip's (f, mu_dot) through the complex
+    specialization of the public strip_loads, one input column of every
+    strip at a time (a strip's loads depend on its own inputs only; the
+    flap deflections are shared, so their column is each strip's own
+    derivative too).  Returns node_jacobians' layout: name -> (df (n, 12,
+    m), dm (n, N, m))."""
+    n = aero.n
+    out = {}
+    for g in GROUPS:
+        base = np.asarray(x[g])
+        m = base.size if g == "delta" else base[0].size
+        df = np.empty((n, 12, m))
+        dm = np.empty((n, aero.N, m))
+        for k in range(m):
+            z = np.array(base, complex)
+            if g == "delta":
+                z[k] += 1j * h
+            else:
+                z.reshape(n, -1)[:, k] += 1j * h
+            f, mud = _loads(aero, dict(x, **{g: z}), body, steady)
+            df[:, :, k] = f.imag.reshape(n, 12) / h
+            dm[:, :, k] = mud.imag / h
+        out[g] = (df, dm)
+    return out
+
+
+@pytest.fixture(scope="module")
+def quasi_steady(moving):
+    """The same wing with quasi-steady strips (lambda_0 = 0, no inflow
+    rates), at the same inputs."""
+    import dataclasses
+    from strainbeam_ros.aero.strips import AeroModel, AeroSpec
     aero, x, body = moving
-    jac = aero.node_jacobians(x["H"], x["Hd"], x["Hdd"], x["mu"], wrt=("H", "Hd", "mu"),
+    spec = aero.spec
+    qs = AeroSpec(spec.air_density, spec.freestream,
+                  tuple(dataclasses.replace(sf, model="quasi_steady") for sf in spec.surfaces))
+    q = AeroModel(aero.model, qs)
+    assert q.quasi.all()
+    return q, x, body
+
+
+@pytest.mark.parametrize("case", ["unsteady", "steady", "quasi_steady"])
+def test_analytic_tangent_matches_complex_step(moving, quasi_steady, case):
+    """The analytic strip tangent (node_jacobians, aero/_kernels.py
+    strip_tangents, docs/theory/aerodynamics.md Sec. 5.1) against complex
+    steps of the load function at a deformed, rolling and pitching,
+    gusty, flapped state with perturbed rates and inflow states: every
+    block (d f and d mu_dot with respect to H, H', H'', mu, the flaps,
+    the gust and its rate) agrees to 1e-10 of the block's largest entry,
+    and to 1e-10 per entry relative where the entry is not negligible
+    (above 1e-6 of the block's scale).  Steady (lambda_0 = 0) and
+    quasi-steady strips take the other branches of the load function."""
+    aero, x, body = quasi_steady if case == "quasi_steady" else moving
+    steady = case == "steady"
+    jac = aero.node_jacobians(x["H"], x["Hd"], x["Hdd"], x["mu"], steady=steady, wrt=GROUPS,
                               delta=x["delta"], v_gust=x["gust"], vdot_gust=x["gust_rate"],
                               body=body)
-    n = aero.n
-    for g, (r, c) in (("H", (3, 2)), ("Hd", (2, 0)), ("mu", (0, 3))):
-        xc = dict(x)
-        z = np.array(x[g], complex)
-        if g == "mu":
-            z[:, c] += 1e-30j
-            col = c
-        else:
-            z[:, r, c] += 1e-30j
-            col = 3 * r + c
-        xc[g] = z
-        f, mud = _loads(aero, xc, body, False)
-        df, dm = jac[g]
-        assert np.allclose(f.imag.reshape(n, 12) / 1e-30, df[:, :, col], rtol=1e-12,
-                           atol=1e-12 * np.abs(df).max())
-        assert np.allclose(mud.imag / 1e-30, dm[:, :, col], rtol=1e-12,
-                           atol=1e-12 * np.abs(dm).max())
-        # and the real parts are the real loads (complex sqrt/atan: round-off)
-        f0, m0 = _loads(aero, x, body, False)
-        assert np.allclose(f.real, f0, rtol=1e-13, atol=1e-13 * np.abs(f0).max())
-        assert np.allclose(mud.real, m0, rtol=1e-13, atol=1e-13 * np.abs(m0).max())
+    ref = complex_step_tangent(aero, x, body, steady)
+    nonzero = set()
+    for g in GROUPS:
+        for k, name in ((0, "f"), (1, "mu_dot")):
+            got, want = jac[g][k], ref[g][k]
+            assert got.shape == want.shape, (g, name)
+            scale = float(np.abs(want).max())
+            err = float(np.abs(got - want).max())
+            if scale == 0.0:
+                assert err == 0.0, (g, name)
+                continue
+            nonzero.add((g, name))
+            assert err <= 1e-10 * scale, (g, name, err, scale)
+            big = np.abs(want) > 1e-6 * scale
+            assert np.all(np.abs(got - want)[big] <= 1e-10 * np.abs(want)[big]), (g, name)
+    # the blocks that must carry a derivative: every load block (but d f /
+    # d mu when lambda_0 = 0); mu_dot depends on V and w34 (H, H', the
+    # gust) and on mu, not on H'', the flaps or the gust rate
+    want = {(g, "f") for g in GROUPS} - ({("mu", "f")} if steady or case == "quasi_steady"
+                                          else set())
+    if case != "quasi_steady":
+        want |= {(g, "mu_dot") for g in ("H", "Hd", "mu", "gust")}
+    assert nonzero == want
+    if case == "quasi_steady":
+        assert not any(jac[g][1].any() for g in GROUPS)
 
 
 def test_full_loads_accumulate_repeated_nodes(moving):

@@ -418,3 +418,90 @@ def scatter_add(f_nodes, nodes, f_strips):
         for r in range(f_strips.shape[1]):
             for j in range(f_strips.shape[2]):
                 f_nodes[nd, r, j] += f_strips[i, r, j]
+
+
+#: the rows of a strip's f (4, 3), row-major, that can be nonzero (a force
+#: on the node's position, a moment through a_z: f[1] = f[3] = 0)
+F_ROWS = np.array([0, 1, 2, 6, 7, 8])
+
+
+@_jit
+def column_support(J, nodes, lo, hi):
+    """lo[i], hi[i]: the range of strain columns outside which the node
+    Jacobian rows J[nodes[i]] (., 12, n_s) vanish (the strains between the
+    root and the node; lo = hi = 0 for a node that moves with nothing)."""
+    ns = J.shape[2]
+    for i in range(nodes.shape[0]):
+        nd = nodes[i]
+        a, b = ns, 0
+        for c in range(ns):
+            for r in range(12):
+                if J[nd, r, c] != 0.0:
+                    if c < a:
+                        a = c
+                    b = c + 1
+                    break
+        lo[i] = a if b > 0 else 0
+        hi[i] = b
+
+
+@_jit
+def chain_kernel(J, nodes, lo, hi, D, out):
+    """out (n_s, n_s) += sum_i J_i[F_ROWS]^T D_i J_i: the generalized
+    matrix of node-level load derivatives D (n, 6, 12) (rows F_ROWS of the
+    loads, columns the 12 entries of H or a rate of H), J_i = J[nodes[i]]
+    (12, n_s), over each node's column support [lo, hi) only."""
+    ns = J.shape[2]
+    T = np.empty((6, ns))
+    for i in range(nodes.shape[0]):
+        nd, a, b = nodes[i], lo[i], hi[i]
+        for r in range(6):
+            for c in range(a, b):
+                T[r, c] = 0.0
+            for k in range(12):
+                d = D[i, r, k]
+                if d != 0.0:
+                    for c in range(a, b):
+                        T[r, c] += d * J[nd, k, c]
+        for c1 in range(a, b):
+            for r in range(6):
+                x = J[nd, F_ROWS[r], c1]
+                if x != 0.0:
+                    for c in range(a, b):
+                        out[c1, c] += x * T[r, c]
+
+
+@_jit
+def rows_kernel(J, nodes, lo, hi, ss, Dm, out):
+    """out (len(ss) N, n_s) = stacked Dm_i J_i over the strips ss: the
+    inflow rows of node-level inflow-rate derivatives Dm (n, N, 12)."""
+    N = Dm.shape[1]
+    out[:, :] = 0.0
+    for t in range(ss.shape[0]):
+        i = ss[t]
+        nd, a, b = nodes[i], lo[i], hi[i]
+        for r in range(N):
+            o = t * N + r
+            for k in range(12):
+                d = Dm[i, r, k]
+                if d != 0.0:
+                    for c in range(a, b):
+                        out[o, c] += d * J[nd, k, c]
+
+
+@_jit
+def cols_kernel(J, nodes, lo, hi, ss, Dmu, out):
+    """out (n_s, len(ss) N) = J_i[F_ROWS]^T Dmu_i side by side over the
+    strips ss: the generalized columns of node-level load derivatives with
+    respect to a strip's own states Dmu (n, 6, N)."""
+    N = Dmu.shape[2]
+    out[:, :] = 0.0
+    for t in range(ss.shape[0]):
+        i = ss[t]
+        nd, a, b = nodes[i], lo[i], hi[i]
+        for c in range(a, b):
+            for r in range(6):
+                x = J[nd, F_ROWS[r], c]
+                if x != 0.0:
+                    for k in range(N):
+                        out[c, t * N + k] += x * Dmu[i, r, k]

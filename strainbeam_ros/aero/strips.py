@@ -92,6 +92,7 @@ import numpy as np
 from ..errors import ModelError
 from ..beam.kinematics import Kinematics
 from . import _kernels as _ak
+from . import tangent as _tg
 
 #: Peters inflow states per strip unless the surface says otherwise (docs/theory/
 #: aerodynamics.md Sec. 3: N = 6-8; the truncation stops improving near N = 10)
@@ -302,20 +303,6 @@ def peters_lift_deficiency(k, N: int = DEFAULT_INFLOW_STATES):
 # --------------------------------------------------------------------------
 # the aerodynamic model of one beam model
 # --------------------------------------------------------------------------
-
-#: the entries of a strip's f (4, 3), row-major, that can be nonzero: a
-#: force on the node's position and a moment through a_z (f[:, 1] and
-#: f[:, 3] are zero: module docstring)
-_F_ROWS = np.array([0, 1, 2, 6, 7, 8])
-
-
-def _chain(Jn, D):
-    """sum_n Jn_n^T D_n Jn_n for per-strip node Jacobians D (n, 12, 12) and
-    Jn (n, 12, n_s): the generalized matrix of a node-level derivative."""
-    X = D @ Jn                                           # (n, 12, n_s)
-    ns = Jn.shape[2]
-    return Jn.transpose(2, 0, 1).reshape(ns, -1) @ X.reshape(-1, ns)
-
 
 class AeroModel:
     """Strips, inflow states and loads of a model with an ``aero`` spec.
@@ -548,7 +535,7 @@ class AeroModel:
         """sum_n Jn_n^T D_n Jn_n (n_s, n_s) for per-strip node Jacobians D
         (n, 12, 12) and Jn (n, 12, n_s): the generalized matrix of a
         node-level derivative."""
-        return _chain(Jn, D)
+        return _tg.chain(Jn, D)
 
     # ------------------------------------------------------ node level
     def _packed(self):
@@ -714,9 +701,10 @@ class AeroModel:
         R = st.adjoint(f)
         if not tangent:
             return R, None
-        jac = self.node_jacobians(H, steady=True, wrt=("H",), delta=delta, body=body)
-        Jn = st.J[self.nodes].reshape(self.n, 12, -1)
-        dR = st.hessian_contract(f) + _chain(Jn, jac["H"][0])
+        df, _ = self._node_tangent(H, None, None, None, True, delta, None, None, body)
+        Jn, sup = _tg.strip_jacobian_rows(self, st)
+        dR = st.hessian_contract(f) + _tg.chain(Jn, df[:, _tg.F_ROWS, self._group_slices()["H"]],
+                                                sup)
         return R, dR
 
     def linear_blocks(self, st, mu0=None, Hd=None, Hdd=None, inputs=True, delta=None,
@@ -732,49 +720,24 @@ class AeroModel:
         and its rate (``B_gust_rate``: apparent mass only).
         With node rates ``Hd``, ``Hdd`` (n, 4, 3) of a moving state: the same
         derivatives there, without the d(J eps')/d eps products (the Newton
-        tangent of the transient).
+        tangent of the transient takes the combination
+        :meth:`iteration_blocks`).  Implemented in :mod:`.tangent`.
         """
-        H = st.H[self.nodes]
-        mu0 = self.steady_states(H, body=body) if mu0 is None else mu0
-        wrt = ("H", "Hd", "Hdd", "mu") + (("delta", "gust", "gust_rate") if inputs else ())
-        jac = self.node_jacobians(H, Hd, Hdd, mu=mu0, wrt=wrt, delta=delta, v_gust=v_gust,
-                                  vdot_gust=vdot_gust, body=body)
-        fs, _ = self.strip_loads(H, Hd, Hdd, mu=mu0, delta=delta, v_gust=v_gust,
-                                 vdot_gust=vdot_gust, body=body)
-        f = self.full_loads(fs, st.H.shape[0])
-        Jn = st.J[self.nodes].reshape(self.n, 12, -1)
-        n, ns = self.n, Jn.shape[2]
-        # K, C, M in one product: sum_n Jn^T [dF/dH, dF/dH', dF/dH''] Jn,
-        # over the rows of f that carry load (f[:, 1] = f[:, 3] = 0)
-        fr = _F_ROWS
-        D3 = np.concatenate([jac[g][0][:, fr] for g in ("H", "Hd", "Hdd")], axis=1)
-        Y = (D3 @ Jn).reshape(n, 3, 6, ns).transpose(0, 2, 1, 3).reshape(6 * n, 3 * ns)
-        Jt = np.ascontiguousarray(Jn[:, fr].reshape(6 * n, ns).T)
-        KCM = Jt @ Y
-        KA = st.hessian_contract(f) + KCM[:, :ns]
-        CA = KCM[:, ns:2 * ns]
-        MA = -KCM[:, 2 * ns:]
-        ss = self.state_strips
-        N = self.N
-        nss = len(ss)
-        Js = Jn[ss]
-        # G_mu: columns (strip, state)
-        G = (Js.transpose(0, 2, 1) @ jac["mu"][0][ss]).transpose(1, 0, 2).reshape(ns, -1)
-        Weps = (jac["H"][1][ss] @ Js).reshape(-1, ns)
-        Wepsd = (jac["Hd"][1][ss] @ Js).reshape(-1, ns)
-        Amu = np.zeros((nss, N, nss, N))
-        ar = np.arange(nss)
-        Amu[ar, :, ar, :] = jac["mu"][1][ss]
-        Amu = Amu.reshape(nss * N, nss * N)
-        out = dict(K_A=KA, C_A=CA, M_A=MA, G_mu=G, W_eps=Weps, W_epsd=Wepsd, A_mu=Amu,
-                   mu0=mu0, f=f)
-        if inputs:
-            out["B_delta"] = Jt @ jac["delta"][0][:, fr].reshape(6 * n, -1)
-            out["Bmu_delta"] = jac["delta"][1][ss].reshape(nss * N, len(self.delta))
-            out["B_gust"] = Jt @ jac["gust"][0][:, fr].reshape(6 * n, -1)
-            out["Bmu_gust"] = jac["gust"][1][ss].reshape(-1, 3)
-            out["B_gust_rate"] = Jt @ jac["gust_rate"][0][:, fr].reshape(6 * n, -1)
-        return out
+        return _tg.linear_blocks(self, st, mu0, Hd, Hdd, inputs, delta, v_gust, vdot_gust,
+                                 body)
+
+    def iteration_blocks(self, st, mu, Hd, Hdd, bp, gp, delta=None, v_gust=None,
+                         vdot_gust=None, body: BodyVelocity = None):
+        """The air blocks of the transient's iteration matrix at the iterate
+        ``st`` (order 2) with strip-node rates ``Hd``, ``Hdd`` (n, 4, 3) and
+        inflow states ``mu`` (n, N) [m/s], along the Newton increment whose
+        strains, rates and accelerations move as (1, gp, bp) [1, 1/s,
+        1/s^2]: ``T_A = K_A + gp C_A - bp M_A`` (n_s, n_s) [N], ``G_mu``
+        (n_s, n_mu), ``W = W_eps + gp W_epsd`` (n_mu, n_s) and the diagonal
+        blocks ``A_mu_blocks`` (n_unsteady, N, N) [1/s] of A_mu (the blocks
+        of :meth:`linear_blocks`; implemented in :mod:`.tangent`)."""
+        return _tg.iteration_blocks(self, st, mu, Hd, Hdd, bp, gp, delta, v_gust, vdot_gust,
+                                    body)
 
     def distribution(self, st, delta=None, body: BodyVelocity = None):
         """Steady air loads at the static state ``st``: the strip loads

@@ -542,19 +542,28 @@ class Transient(StepperInputs):
         acc = st.forward(qdd) + st.accel_quadratic(Hdot=Hd)
         _, dR, _ = sys.external_force(st, self.loads, t1, tangent=True)
         vg, vgd = self._gust(t1, st.H)
-        blk = aero.linear_blocks(st, mu, Hd[aero.nodes], acc[aero.nodes], inputs=False,
-                                 delta=self._flaps(t1), v_gust=vg, vdot_gust=vgd,
-                                 body=self._air(t1))
-        S = bp * (sys.M_FF(st) + blk["M_A"]) + gp * (sys.C - blk["C_A"]) + sys.K - dR - blk["K_A"]
+        # the air blocks along the Newton increment (eps, eps', eps'') =
+        # (1, gp, bp): T_A = K_A + gp C_A - bp M_A in one chain
+        blk = aero.iteration_blocks(st, mu, Hd[aero.nodes], acc[aero.nodes], bp, gp,
+                                    delta=self._flaps(t1), v_gust=vg, vdot_gust=vgd,
+                                    body=self._air(t1))
+        S = bp * sys.M_FF(st) + gp * sys.C + sys.K - dR - blk["T_A"]
         body = self.body_state(t1)
         if body is not None:
             # as in _tangent, at the iterate's rate
             S = S + body_tangent(sys, st, body, Hd)
             if body.rotating:
                 S = S + gp * gyroscopic(sys, st, body)
-        nm = blk["A_mu"].shape[0]
-        W = blk["W_eps"] + gp * blk["W_epsd"]
-        D = np.eye(nm) / cmu - blk["A_mu"]
+        Ab = blk["A_mu_blocks"]
+        nss, N = Ab.shape[0], aero.N
+        nm = nss * N
+        W = blk["W"]
+        # D = I / cmu - A_mu, block diagonal
+        D = np.zeros((nss, N, nss, N))
+        ar = np.arange(nss)
+        D[ar, :, ar, :] = -Ab
+        D = D.reshape(nm, nm)
+        D[np.diag_indices(nm)] += 1.0 / cmu
         return CondensedInflow.factor(S, blk["G_mu"], W, D, aero.N)
 
     def _predict(self, h):

@@ -217,3 +217,80 @@ def test_full_loads_accumulate_repeated_nodes(moving):
     finally:
         aero.nodes = nodes
     assert np.allclose(got, ref, rtol=0, atol=1e-15)
+
+
+@pytest.fixture(scope="module")
+def stepping():
+    """The flying wing stepping in a rolling, pitching motion through a
+    gust with the aileron out (the transient's tangent at such an iterate)."""
+    m = load_model(os.path.join(CONFIG, "hale_wing_flight.yaml"))
+
+    def gust(t, p):
+        vg = np.zeros_like(p)
+        vgd = np.zeros_like(p)
+        vg[:, 2] = np.sin(2 * np.pi * (t + p[:, 0] / 25.0))
+        vgd[:, 2] = 2 * np.pi * np.cos(2 * np.pi * (t + p[:, 0] / 25.0))
+        return vg, vgd
+    tr = Transient(m, loads=LoadSet(), gust=gust)
+    tr.set_inputs(flaps=np.full(len(tr.aero.flap_names), np.radians(2.0)))
+    tr.solve_static()
+    tr.set_body_motion((0.5, -0.3, 0.1), (0.2, 0.1, -0.1))
+    for _ in range(10):
+        tr.step(2.5e-3)
+    return tr
+
+
+def test_iteration_blocks_are_the_linear_blocks_along_the_increment(stepping):
+    """AeroModel.iteration_blocks (one chain of the node derivatives
+    combined along the Newton increment (1, gp, bp)) against the separate
+    blocks of linear_blocks at the same moving, gusty, flapped iterate:
+    T_A = K_A + gp C_A - bp M_A, W = W_eps + gp W_epsd, the diagonal blocks
+    of A_mu, the same G_mu (round-off); and the transient's coupled
+    iteration matrix solves like the dense one assembled from the separate
+    blocks."""
+    tr = stepping
+    aero, sys_ = tr.aero, tr.sys
+    h = 2.5e-3
+    bp, gp, cmu = 1.0 / (0.25 * h * h), 0.5 / (0.25 * h), 0.5 * h
+    rng = np.random.default_rng(5)
+    q = tr.q + 1e-3 * rng.standard_normal(tr.q.shape)
+    v = tr.v + 1e-2 * rng.standard_normal(tr.q.shape)
+    qdd = tr.qdd + 1e-1 * rng.standard_normal(tr.q.shape)
+    mu = tr.mu + 0.05 * rng.standard_normal(tr.mu.shape)
+    t1 = tr.t + h
+    st = sys_.kin.evaluate(q.reshape(-1, 4), order=2, direction=v.reshape(-1, 4))
+    Hd = st.forward(v)
+    acc = st.forward(qdd) + st.accel_quadratic(Hdot=Hd)
+    vg, vgd = tr._gust(t1, st.H)
+    nd = aero.nodes
+    kw = dict(delta=tr._flaps(t1), v_gust=vg, vdot_gust=vgd, body=tr._air(t1))
+    assert np.abs(kw["delta"]).max() > 0 and np.abs(vg).max() > 0
+    lb = aero.linear_blocks(st, mu, Hd[nd], acc[nd], inputs=False, **kw)
+    it = aero.iteration_blocks(st, mu, Hd[nd], acc[nd], bp, gp, **kw)
+
+    def close(a, b):
+        return np.abs(a - b).max() <= 1e-12 * np.abs(b).max()
+    assert close(it["T_A"], lb["K_A"] + gp * lb["C_A"] - bp * lb["M_A"])
+    assert close(it["W"], lb["W_eps"] + gp * lb["W_epsd"])
+    assert close(it["G_mu"], lb["G_mu"])
+    nss, N = it["A_mu_blocks"].shape[:2]
+    Amu = lb["A_mu"].reshape(nss, N, nss, N).copy()
+    ar = np.arange(nss)
+    assert np.array_equal(Amu[ar, :, ar, :], it["A_mu_blocks"])
+    Amu[ar, :, ar, :] = 0.0
+    assert not Amu.any()
+    # the coupled iteration matrix, dense, from the separate blocks
+    from strainbeam_ros.beam.body_motion import body_tangent, gyroscopic
+    _, dR, _ = sys_.external_force(st, tr.loads, t1, tangent=True)
+    S = (bp * (sys_.M_FF(st) + lb["M_A"]) + gp * (sys_.C - lb["C_A"]) + sys_.K - dR
+         - lb["K_A"])
+    body = tr.body_state(t1)
+    assert body is not None and body.rotating
+    S = S + body_tangent(sys_, st, body, Hd) + gp * gyroscopic(sys_, st, body)
+    nm = lb["A_mu"].shape[0]
+    T = np.block([[S, -lb["G_mu"]],
+                  [-(lb["W_eps"] + gp * lb["W_epsd"]), np.eye(nm) / cmu - lb["A_mu"]]])
+    fac = tr._tangent_aero(q, v, qdd, mu, h, bp, gp, cmu)
+    b = rng.standard_normal(T.shape[0])
+    x = fac.solve(b.copy())
+    assert np.abs(T @ x - b).max() <= 1e-9 * np.abs(T).max() * np.abs(x).max()

@@ -13,10 +13,12 @@ freestream) and the aileron at 2 deg:
 * the cost of one ``AeroModel.strip_loads`` call (every residual
   evaluation), one ``node_jacobians`` (H, H', H'', mu), one
   ``linear_blocks`` at the moving state without input columns (what the
-  transient's tangent refresh calls), one with the input columns at rest
-  (what flutter and linear models call), one ``Transient._residual`` and
-  one ``Transient._tangent_aero`` (the whole refresh: air and structural
-  blocks, the coupled dense LU);
+  transient's tangent refresh called before issue 18), one with the input
+  columns at rest (what flutter and linear models call), one
+  ``iteration_blocks`` (the air part of the refresh since issue 18: the
+  analytic strip tangent, docs/theory/aerodynamics.md Sec. 5), one
+  ``Transient._residual`` and one ``Transient._tangent_aero`` (the whole
+  refresh: air and structural blocks, the condensed factorization);
 * with ``--reference DIR`` (a checkout of an earlier revision, e.g.
   ``git worktree add /tmp/aero-ref 666d870``) the same figures measured in a
   second process that imports that checkout, and the speed-up ratios.
@@ -140,6 +142,10 @@ def parts(repeat):
             st, tr.mu, Hd[nd], acc[nd], inputs=False, v_gust=vg, vdot_gust=vgd, body=body),
             repeat, 20),
         linear_blocks_rest=per_call(lambda: aero.linear_blocks(st0), repeat, 20),
+        # the air part of a refresh since issue 18 (absent in earlier revisions)
+        iteration_blocks=(per_call(lambda: aero.iteration_blocks(
+            st, tr.mu, Hd[nd], acc[nd], bp, gp, v_gust=vg, vdot_gust=vgd, body=body),
+            repeat, 20) if hasattr(aero, "iteration_blocks") else None),
         residual=per_call(lambda: tr._residual(tr.q, tr.v, tr.qdd, tr.t, tr.mu), repeat, 200),
         tangent=per_call(lambda: tr._tangent_aero(tr.q, tr.v, tr.qdd, tr.mu, h, bp, gp, cmu),
                          repeat, 10),
@@ -209,16 +215,29 @@ def main(argv=None):
              ("node_jacobians", "AeroModel.node_jacobians (H, H', H'', mu)"),
              ("linear_blocks", "AeroModel.linear_blocks, moving, no inputs (tangent refresh)"),
              ("linear_blocks_rest", "AeroModel.linear_blocks at rest with inputs (flutter)"),
+             ("iteration_blocks", "AeroModel.iteration_blocks (air part of a refresh)"),
              ("residual", "Transient._residual (structure + air)"),
              ("tangent", "Transient._tangent_aero (whole refresh, coupled LU)"))
     hdr = f"{'one call':<62} | {'[ms]':>8}" + (f" | {'ref [ms]':>8} {'x':>6}" if ref else "")
     print(hdr)
     print("-" * len(hdr))
+    def ms(x):
+        return f"{x * 1e3:>8.3f}" if x is not None else f"{'-':>8}"
     for k, label in names:
-        line = f"{label:<62} | {p[k] * 1e3:>8.3f}"
+        x = p.get(k)
+        line = f"{label:<62} | {ms(x)}"
         if ref:
-            line += f" | {ref['parts'][k] * 1e3:>8.3f} {ref['parts'][k] / p[k]:>6.1f}"
+            r = ref["parts"].get(k)
+            line += f" | {ms(r)} " + (f"{r / x:>6.1f}" if r and x else f"{'-':>6}")
         print(line)
+    if ref:
+        # the air part of a tangent refresh: iteration_blocks here,
+        # linear_blocks (moving, no inputs) in a revision without it
+        r = ref["parts"].get("iteration_blocks") or ref["parts"]["linear_blocks"]
+        x = p.get("iteration_blocks") or p["linear_blocks"]
+        print(f"air part of a tangent refresh: {x * 1e3:.3f} ms (reference {r * 1e3:.3f} ms, "
+              f"{r / x:.1f}x); whole refresh {p['tangent'] * 1e3:.3f} ms (reference "
+              f"{ref['parts']['tangent'] * 1e3:.3f} ms, {ref['parts']['tangent'] / p['tangent']:.1f}x)")
 
 
 if __name__ == "__main__":

@@ -136,7 +136,7 @@ def _strip(H, Hd, Hdd, mu, Amu, delta, vg, vgd, u, P, cld, cmd, i, air, pet, h_i
             mud[o, k] = 0.0
     else:
         # mu' = -(V/b) A^-1 (mu + g w34), A^-1 mu given (the caller's: a
-        # complex step in anything but mu leaves it real)
+        # complex step in mu moves it too, one in anything else leaves it real)
         r = -V / b
         for k in range(N):
             mud[o, k] = r * (Amu[u, k] + w34 * pet[2, k])
@@ -450,7 +450,9 @@ def chain_kernel(J, nodes, lo, hi, D, out):
     """out (n_s, n_s) += sum_i J_i[F_ROWS]^T D_i J_i: the generalized
     matrix of node-level load derivatives D (n, 6, 12) (rows F_ROWS of the
     loads, columns the 12 entries of H or a rate of H), J_i = J[nodes[i]]
-    (12, n_s), over each node's column support [lo, hi) only."""
+    (12, n_s), over each node's column support [lo, hi) only.  (Row by row
+    of ``out``, the six products summed before the store: one pass over
+    ``out`` per strip.)"""
     ns = J.shape[2]
     T = np.empty((6, ns))
     for i in range(nodes.shape[0]):
@@ -464,11 +466,15 @@ def chain_kernel(J, nodes, lo, hi, D, out):
                     for c in range(a, b):
                         T[r, c] += d * J[nd, k, c]
         for c1 in range(a, b):
-            for r in range(6):
-                x = J[nd, F_ROWS[r], c1]
-                if x != 0.0:
-                    for c in range(a, b):
-                        out[c1, c] += x * T[r, c]
+            x0 = J[nd, 0, c1]
+            x1 = J[nd, 1, c1]
+            x2 = J[nd, 2, c1]
+            x3 = J[nd, 6, c1]
+            x4 = J[nd, 7, c1]
+            x5 = J[nd, 8, c1]
+            for c in range(a, b):
+                out[c1, c] += (x0 * T[0, c] + x1 * T[1, c] + x2 * T[2, c]
+                               + x3 * T[3, c] + x4 * T[4, c] + x5 * T[5, c])
 
 
 @_jit

@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _eom_kernels as _eom
+from . import _kernels as _k
 
 __all__ = ["BodyMotion", "BodyState", "skew", "body_accel", "body_force", "body_tangent",
            "gyroscopic"]
@@ -182,8 +183,12 @@ def body_accel(bs: BodyState, H, Hdot=None) -> np.ndarray:
 def _jtmj(system, st, X) -> np.ndarray:
     """sum J[n,a,c,t] M[(n,a),(m,b)] J[m,b,d,s] X[c,d]  (n_s, n_s)."""
     N, ns = system.N, system.ns
-    MJ = (system.M4 @ st.J.reshape(4 * N, 3 * ns)).reshape(4 * N, 3, ns)
-    MJX = np.einsum("cd,ads->acs", X, MJ, optimize=True)
+    # the compiled CSR product and a broadcast matmul: scipy's sparse
+    # product and an optimized einsum cost ten times more at this size
+    J = np.ascontiguousarray(st.J, float).reshape(4 * N, 3 * ns)
+    MJ = np.empty_like(J)
+    _k.csr_matmul(*system._M4_csr, J, MJ)
+    MJX = np.matmul(X, MJ.reshape(4 * N, 3, ns))
     return st.J_flat().T @ MJX.reshape(12 * N, ns)
 
 
@@ -194,13 +199,16 @@ def body_force(system, st, bs: BodyState, Hdot=None):
     return st.adjoint(f), f
 
 
-def body_tangent(system, st, bs: BodyState, Hdot=None) -> np.ndarray:
+def body_tangent(system, st, bs: BodyState, Hdot=None, gp: float = 0.0) -> np.ndarray:
     """d(J^T M H_b)/d eps at fixed strain rate (n_s, n_s): the stiffness
     the body motion adds (st of order 2).  The Coriolis load enters the
     d J^T/d eps part; the strain derivative of H' itself (like that of
-    J' eps' in the transient's tangent) is left out."""
+    J' eps' in the transient's tangent) is left out.  With ``gp`` [1/s]
+    (an iteration matrix's gamma'): plus ``gp`` times :func:`gyroscopic`,
+    in the same product (J^T (M x X) J is linear in X)."""
     MHb = system.mass_times(body_accel(bs, st.H, Hdot))
-    return st.hessian_contract(MHb) + _jtmj(system, st, bs.P)
+    X = bs.P + (2.0 * gp) * bs.Omega if gp and bs.rotating else bs.P
+    return st.hessian_contract(MHb) + _jtmj(system, st, X)
 
 
 def gyroscopic(system, st, bs: BodyState) -> np.ndarray:

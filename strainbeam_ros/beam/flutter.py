@@ -11,7 +11,7 @@ rest), the perturbation state ``x = [d eps; d eps'; d mu]`` obeys
 ``K_t`` the structural tangent at eps_s (stiffness minus the load
 stiffness of gravity and the other loads), ``C`` the structural damping;
 ``K_A, C_A, M_A, G_mu`` and the inflow rows from
-:meth:`AeroModel.linear_blocks` (exact, complex-step).  Flutter: an
+:meth:`AeroModel.linear_blocks` (exact, analytic).  Flutter: an
 oscillatory eigenvalue's real part crosses zero; divergence: a real one
 does.  Every speed re-solves the static equilibrium (the linear model of a
 very flexible wing depends on its deflection).

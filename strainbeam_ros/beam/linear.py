@@ -40,7 +40,7 @@ to ``eps''``, so a body acceleration has a direct feedthrough (the wing's
 inertia on the body), as does a body rate into the IMU rate.  Every
 derivative is analytic (node-level chain rule through the kinematics'
 Jacobian J, the mass matrix, the loads' follower terms) or the strips'
-complex-step Jacobians (AeroModel.node_jacobians), except the air loads'
+analytic Jacobians (AeroModel.node_jacobians), except the air loads'
 dependence on the body rotation (``body_rate``, ``body_alpha`` with aero):
 central differences of the strip loads, relative error about 1e-9.
 The other outputs have ``D = 0``.  ``A`` is ``E^-1 F`` of

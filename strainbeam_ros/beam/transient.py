@@ -550,10 +550,9 @@ class Transient(StepperInputs):
         S = bp * sys.M_FF(st) + gp * sys.C + sys.K - dR - blk["T_A"]
         body = self.body_state(t1)
         if body is not None:
-            # as in _tangent, at the iterate's rate
-            S = S + body_tangent(sys, st, body, Hd)
-            if body.rotating:
-                S = S + gp * gyroscopic(sys, st, body)
+            # as in _tangent, at the iterate's rate; the gyroscopic matrix
+            # (times gp) in the same J^T (M x X) J product
+            S += body_tangent(sys, st, body, Hd, gp)
         Ab = blk["A_mu_blocks"]
         nss, N = Ab.shape[0], aero.N
         nm = nss * N

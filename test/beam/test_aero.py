@@ -169,7 +169,7 @@ def test_steady_rigid_wing_lift_drag_and_root_moment():
 
 def test_static_tangent_with_air_loads_is_exact():
     """The static tangent of a flexible wing with air loads (K - dR/d eps,
-    complex-step node derivatives chained with J_he and the load Hessian)
+    analytic node derivatives chained with J_he and the load Hessian)
     against central differences of the residual (relative 1e-7: the
     O(h^2) truncation plus round-off of the differences)."""
     m = wing(theta=0.1)

@@ -203,16 +203,17 @@ def _add(g, dst, a, x, m):
 
 @_jit
 def strip_tangents(H, Hd, Hdd, mu, delta, vg, vgd, P, cld, cmd, air, pet, Ainv, h_inf, rho,
-                   steady, df, dm):
+                   steady, df, dm, fo):
     """Analytic derivatives of every strip's (f, mud) with respect to its
     own inputs (docs/theory/aerodynamics.md Sec. 5.1): forward-mode chain
     rule through the section kinematics, the strip loads, the flaps and
     the inflow, one pass per strip.  Column groups (in this order) H, Hd,
     Hdd (12 each, H's row-major entries), mu (N), delta (n_flaps), gust
     (3), gust rate (3): df (n, 12, m), dm (n, N, m) with m = 36 + N +
-    n_flaps + 6, every column written.  Real inputs as :func:`strip_loads`;
-    the values of the loads come from the one load function
-    :func:`_strip`, the intermediates it does not return are formed here."""
+    n_flaps + 6, every column written; fo (n, 4, 3) the loads themselves.
+    Real inputs as :func:`strip_loads`; the values of the loads come from
+    the one load function :func:`_strip`, the intermediates it does not
+    return are formed here."""
     n = H.shape[0]
     N = mu.shape[1]
     nf = delta.shape[0]
@@ -234,6 +235,9 @@ def strip_tangents(H, Hd, Hdd, mu, delta, vg, vgd, P, cld, cmd, air, pet, Ainv, 
     for i in range(n):
         _strip(H, Hd, Hdd, mu, Amu, delta, vg, vgd, i, P, cld, cmd, i, air, pet, h_inf, rho,
                steady, f, md, det, 0)
+        for r in range(4):
+            for j in range(3):
+                fo[i, r, j] = f[0, r, j]
         UT, UP, V, alpha, q = det[0, 0], det[0, 1], det[0, 2], det[0, 3], det[0, 4]
         L, D, Nnc, M, w34, lam0, omega = (det[0, 5], det[0, 6], det[0, 7], det[0, 8],
                                           det[0, 9], det[0, 10], det[0, 11])

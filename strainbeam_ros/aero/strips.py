@@ -644,15 +644,17 @@ class AeroModel:
     def _node_tangent(self, H, Hd, Hdd, mu, steady, delta, v_gust, vdot_gust, body):
         """df (n, 12, m), dm (n, N, m): every strip's derivatives over all
         its inputs (columns in the order of :attr:`_GROUPS`; compiled:
-        :func:`~strainbeam_ros.aero._kernels.strip_tangents`)."""
+        :func:`~strainbeam_ros.aero._kernels.strip_tangents`), and the
+        strip loads f (n, 4, 3) there."""
         P = self._packed()
         args = self._inputs(H, Hd, Hdd, mu, delta, v_gust, vdot_gust, np.dtype(float))
         m = 36 + self.N + len(self.delta) + 6
         df = np.empty((self.n, 12, m))
         dm = np.empty((self.n, self.N, m))
+        fs = np.empty((self.n, 4, 3))
         _ak.strip_tangents(*args, P, self._cld, self._cmd, self._air_vectors(body), self._pet,
-                           self._Ainv_c, self.h_inf, self.rho, bool(steady), df, dm)
-        return df, dm
+                           self._Ainv_c, self.h_inf, self.rho, bool(steady), df, dm, fs)
+        return df, dm, fs
 
     def _group_slices(self):
         sizes = (12, 12, 12, self.N, len(self.delta), 3, 3)
@@ -676,7 +678,8 @@ class AeroModel:
         for name in wrt:
             if name not in self._GROUPS:
                 raise ValueError(name)
-        df, dm = self._node_tangent(H, Hd, Hdd, mu, steady, delta, v_gust, vdot_gust, body)
+        df, dm, _ = self._node_tangent(H, Hd, Hdd, mu, steady, delta, v_gust, vdot_gust,
+                                       body)
         sl = self._group_slices()
         return {name: (df[:, :, sl[name]], dm[:, :, sl[name]])
                 for name in self._GROUPS if name in wrt}
@@ -696,12 +699,12 @@ class AeroModel:
         R_A (n_s,) and, with ``tangent``, dR_A/d eps (n_s, n_s; ``st`` of
         order 2), exact."""
         H = st.H[self.nodes]
-        fs, _ = self.strip_loads(H, delta=delta, steady=True, body=body)
+        if not tangent:
+            fs, _ = self.strip_loads(H, delta=delta, steady=True, body=body)
+            return st.adjoint(self.full_loads(fs, st.H.shape[0])), None
+        df, _, fs = self._node_tangent(H, None, None, None, True, delta, None, None, body)
         f = self.full_loads(fs, st.H.shape[0])
         R = st.adjoint(f)
-        if not tangent:
-            return R, None
-        df, _ = self._node_tangent(H, None, None, None, True, delta, None, None, body)
         Jn, sup = _tg.strip_jacobian_rows(self, st)
         dR = st.hessian_contract(f) + _tg.chain(Jn, df[:, _tg.F_ROWS, self._group_slices()["H"]],
                                                 sup)

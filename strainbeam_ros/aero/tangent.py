@@ -84,10 +84,8 @@ def linear_blocks(aero, st, mu0=None, Hd=None, Hdd=None, inputs=True, delta=None
     state, chained block by block."""
     H = st.H[aero.nodes]
     mu0 = aero.steady_states(H, body=body) if mu0 is None else mu0
-    df, dm = aero._node_tangent(H, Hd, Hdd, mu0, False, delta, v_gust, vdot_gust, body)
+    df, dm, fs = aero._node_tangent(H, Hd, Hdd, mu0, False, delta, v_gust, vdot_gust, body)
     sl = aero._group_slices()
-    fs, _ = aero.strip_loads(H, Hd, Hdd, mu=mu0, delta=delta, v_gust=v_gust,
-                             vdot_gust=vdot_gust, body=body)
     f = aero.full_loads(fs, st.H.shape[0])
     Jn, sup = strip_jacobian_rows(aero, st)
     n, ns = aero.n, Jn.shape[2]
@@ -125,10 +123,8 @@ def iteration_blocks(aero, st, mu, Hd, Hdd, bp, gp, delta=None, v_gust=None,
     combined node derivative dF/dH + gp dF/dH' + bp dF/dH'' instead of
     three, and the inflow rows of dmu'/dH + gp dmu'/dH'."""
     H = st.H[aero.nodes]
-    df, dm = aero._node_tangent(H, Hd, Hdd, mu, False, delta, v_gust, vdot_gust, body)
+    df, dm, fs = aero._node_tangent(H, Hd, Hdd, mu, False, delta, v_gust, vdot_gust, body)
     sl = aero._group_slices()
-    fs, _ = aero.strip_loads(H, Hd, Hdd, mu=mu, delta=delta, v_gust=v_gust,
-                             vdot_gust=vdot_gust, body=body)
     f = aero.full_loads(fs, st.H.shape[0])
     Jn, sup = strip_jacobian_rows(aero, st)
     dfr = df[:, F_ROWS]

@@ -10,7 +10,8 @@ freestream) and the aileron at 2 deg:
 * the step time (median over repeats; and the largest step) at dt = 1 ms
   and 2.5 ms, the real-time factor, Newton residual evaluations and
   tangent (iteration matrix) refreshes per step;
-* the cost of one ``AeroModel.strip_loads`` call (every residual
+* the cost (this thread's CPU time, least of the repeats: robust to the
+  other processes of a shared machine) of one ``AeroModel.strip_loads`` call (every residual
   evaluation), one ``node_jacobians`` (H, H', H'', mu), one
   ``linear_blocks`` at the moving state without input columns (what the
   transient's tangent refresh called before issue 18), one with the input
@@ -111,10 +112,14 @@ def per_call(f, repeat, number):
 
 
 def timeit_once(f, number):
-    t0 = time.perf_counter()
+    # this thread's CPU time: on a shared, loaded machine the wall clock of
+    # a sub-millisecond call measures the other processes' time slices
+    # (BLAS runs on one thread and the kernels in this one, so nothing is
+    # left out)
+    t0 = time.thread_time()
     for _ in range(number):
         f()
-    return (time.perf_counter() - t0) / number
+    return (time.thread_time() - t0) / number
 
 
 def parts(repeat):
@@ -218,7 +223,8 @@ def main(argv=None):
              ("iteration_blocks", "AeroModel.iteration_blocks (air part of a refresh)"),
              ("residual", "Transient._residual (structure + air)"),
              ("tangent", "Transient._tangent_aero (whole refresh, coupled LU)"))
-    hdr = f"{'one call':<62} | {'[ms]':>8}" + (f" | {'ref [ms]':>8} {'x':>6}" if ref else "")
+    hdr = (f"{'one call (CPU time, least of the repeats)':<62} | {'[ms]':>8}"
+           + (f" | {'ref [ms]':>8} {'x':>6}" if ref else ""))
     print(hdr)
     print("-" * len(hdr))
     def ms(x):

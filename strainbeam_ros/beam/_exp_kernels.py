@@ -36,7 +36,10 @@ except ImportError as exc:  # pragma: no cover - exercised only without numba
         "rosdep install --from-paths . (python3-numba) or 'sudo apt install python3-numba')"
     ) from exc
 
-_jit = _nb.njit(cache=True, nogil=True, fastmath=False)
+from ._kernel_cache import package_cache
+
+# the package's kernel cache (read-only installs, content stamps): _kernel_cache.py
+_jit = package_cache(_nb.njit(cache=True, nogil=True, fastmath=False))
 
 _NSER = 8
 _XSER = 0.25     # series below (phi < 0.5): truncation < 0.25^8 / 16! ~ 1e-18

@@ -8,13 +8,61 @@ Works three ways:
 * ``pip install .``: data files under ``<sys.prefix>/share/strainbeam_ros``.
 * ``pip install -e .``: the files are found in the source checkout.
 :mod:`strainbeam_ros.resources` finds the packaged files in all three cases.
+
+The build compiles the numba kernels ahead of time (``build_py`` below runs
+``python -m strainbeam_ros.node.precompile`` on the built copy), so wheels
+and colcon installs ship their machine code in
+``strainbeam_ros/beam/_numba_cache`` and the first run compiles nothing
+(docs/performance.md, "Start-up").  ``STRAINBEAM_PRECOMPILE=0`` skips it.
 """
 
+import os
+import subprocess
+import sys
 from glob import glob
 
 from setuptools import find_packages, setup
+from setuptools.command.build_py import build_py
 
 PACKAGE = "strainbeam_ros"
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def _runtime_env(build_lib: str) -> dict:
+    """The environment of the precompile run: the built copy first on the
+    path, the checkout's config/ as the share folder, and without pip's
+    isolated build environment (it hides the interpreter's site-packages,
+    where numba is: the cache must match the numba the package runs with)."""
+    env = dict(os.environ)
+    given = [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
+    path = [p for p in given if "pip-build-env-" not in p]
+    if len(path) < len(given):
+        env.pop("PYTHONNOUSERSITE", None)      # pip's too
+    env["PYTHONPATH"] = os.pathsep.join([os.path.abspath(build_lib)] + path)
+    env["STRAINBEAM_ROS_SHARE"] = HERE
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    env.setdefault("OMP_NUM_THREADS", "1")
+    return env
+
+
+class BuildWithKernels(build_py):
+    """build_py, then the kernels compiled into the built package (not for
+    editable installs: those use the checkout, scripts/venv.sh precompiles
+    it).  A failed precompile warns and leaves the kernels to be compiled at
+    first use."""
+
+    def run(self):
+        super().run()
+        if getattr(self, "editable_mode", False) or os.environ.get("STRAINBEAM_PRECOMPILE") == "0":
+            return
+        cmd = [sys.executable, "-m", PACKAGE + ".node.precompile"]
+        print("precompiling the numba kernels:", " ".join(cmd), flush=True)
+        r = subprocess.run(cmd, cwd=self.build_lib, env=_runtime_env(self.build_lib))
+        if r.returncode != 0:
+            print(f"warning: the numba precompile failed (exit {r.returncode}): the kernels "
+                  "will be compiled at first use; run 'python -m strainbeam_ros.node.precompile' "
+                  "after installing", file=sys.stderr, flush=True)
+
 
 setup(
     name=PACKAGE,
@@ -37,6 +85,7 @@ setup(
         "test": ["pytest"],
     },
     zip_safe=False,
+    cmdclass={"build_py": BuildWithKernels},
     maintainer="Strainbeamros maintainers",
     maintainer_email="maintainers@users.noreply.strainbeamros.example",
     license="Apache-2.0",

@@ -247,5 +247,18 @@ def summary() -> str:
     return line
 
 
-__all__ = ["CACHE_DIR", "PACKAGE_ROOT", "PackageCache", "package_cache", "stats", "summary",
-           "user_cache_dir"]
+_reported = [False]
+
+
+def report_once(log) -> None:
+    """``log(summary())`` the first time only (wing_node calls it after each
+    timer tick: after the first one, every kernel a tick needs is loaded or
+    compiled)."""
+    if _reported[0]:
+        return
+    _reported[0] = True
+    log(summary())
+
+
+__all__ = ["CACHE_DIR", "PACKAGE_ROOT", "PackageCache", "package_cache", "report_once", "stats",
+           "summary", "user_cache_dir"]

@@ -164,32 +164,41 @@ def _cli_runs(tmp):
     ]
 
 
-#: a ``strainbeam`` run that prints its kernel-cache counts last (the CLI
-#: runs in a subprocess: the node layer does not import it)
-_CLI_CODE = ("import json, sys\n"
-             "from strainbeam_ros.cli import main\n"
-             "from strainbeam_ros.beam import _kernel_cache as kc\n"
-             "code = main(sys.argv[1:])\n"
-             "print('KERNEL_STATS ' + json.dumps(kc.stats()), file=sys.stderr)\n"
-             "sys.exit(code)\n")
+#: the ``strainbeam`` runs, in one subprocess (the node layer does not
+#: import the CLI): each command's time and exit status, then the process's
+#: kernel-cache counts, as JSON lines on stderr
+_CLI_CODE = """
+import json, sys, time
+from strainbeam_ros.cli import main
+from strainbeam_ros.beam import _kernel_cache as kc
+for args in json.loads(sys.argv[1]):
+    t = time.perf_counter()
+    try:
+        code = main(args)
+    except SystemExit as exc:
+        code = exc.code
+    print('CLI_RUN ' + json.dumps([args[0], code, time.perf_counter() - t]), file=sys.stderr)
+print('KERNEL_STATS ' + json.dumps(kc.stats()), file=sys.stderr)
+"""
 
 
-def _cli(args, tmp):
-    """One ``strainbeam`` run: ("" or its error, its kernel-cache stats)."""
+def _cli(runs, tmp):
+    """The ``strainbeam`` runs: ([(command, exit code, seconds)], kernel-cache
+    stats, stderr of the subprocess)."""
     env = dict(os.environ)
     # this very copy of the package first (an editable install elsewhere
     # may sit on the interpreter's own path)
     env["PYTHONPATH"] = os.pathsep.join([os.path.dirname(kc.PACKAGE_ROOT)] + [
         p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
-    r = subprocess.run([sys.executable, "-c", _CLI_CODE, *args], capture_output=True,
-                       text=True, cwd=tmp, env=env, timeout=1800)
-    stats = {}
+    r = subprocess.run([sys.executable, "-c", _CLI_CODE, json.dumps(runs)], capture_output=True,
+                       text=True, cwd=tmp, env=env, timeout=3600)
+    done, stats = [], {}
     for line in r.stderr.splitlines():
-        if line.startswith("KERNEL_STATS "):
+        if line.startswith("CLI_RUN "):
+            done.append(tuple(json.loads(line.split(" ", 1)[1])))
+        elif line.startswith("KERNEL_STATS "):
             stats = json.loads(line.split(" ", 1)[1])
-    if r.returncode != 0:
-        return f"exit {r.returncode}: {(r.stderr or r.stdout).strip().splitlines()[-1:]}", stats
-    return "", stats
+    return done, stats, r.stderr
 
 
 PARTS = {
@@ -219,15 +228,19 @@ def precompile(parts=None, cli=True, out=print) -> dict:
     total = kc.stats()
     if cli:
         with tempfile.TemporaryDirectory(prefix="strainbeam_precompile_") as tmp:
-            for args in _cli_runs(tmp):
-                t = time.perf_counter()
-                err, stats = _cli(args, tmp)
-                for k, v in stats.items():
-                    total[k] = total[k] + v
-                if err:
-                    failed.append(f"strainbeam {args[0]}: {err}")
-                out(f"  strainbeam {args[0]}: "
-                    f"{'FAILED ' + err if err else f'{time.perf_counter() - t:.1f} s'}")
+            runs = _cli_runs(tmp)
+            done, stats, err = _cli(runs, tmp)
+            for k, v in stats.items():
+                total[k] = total[k] + v
+            for cmd, code, secs in done:
+                out(f"  strainbeam {cmd}: {secs:.1f} s" + (f", FAILED (exit {code})" if code else ""))
+                if code:
+                    failed.append(f"strainbeam {cmd}: exit {code}")
+            if len(done) < len(runs) or not stats:
+                tail = err.strip().splitlines()[-3:]
+                failed.append(f"strainbeam {runs[len(done)][0] if len(done) < len(runs) else ''}: "
+                              f"the CLI process stopped: {tail}")
+                out(f"  strainbeam: FAILED {tail}")
     return {**total, "failed": failed, "seconds": time.perf_counter() - t0}
 
 

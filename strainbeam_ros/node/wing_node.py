@@ -56,6 +56,7 @@ from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
 from . import messages as ros_msgs  # noqa: E402
+from ..beam._kernel_cache import report_once as report_kernels  # noqa: E402
 from ..viz.frame import MirrorFrame  # noqa: E402
 from ..viz.geometry import (default_load_scale, lift_scale, load_arrows,  # noqa: E402
                             model_extent)
@@ -469,6 +470,7 @@ class WingNode(FreeFlightTopics, Node):
         if not self.context.ok():
             return
         self.core.tick(publish=self._publish)
+        report_kernels(self.get_logger().info)     # once: cache hits or compiled kernels
 
     def _wants(self, kind: str) -> bool:
         """The core's ``wants``: the flight outputs (root wrench, IMU

@@ -23,6 +23,12 @@
   <license file="LICENSE">Apache-2.0</license>
 
   <buildtool_depend>ament_python</buildtool_depend>
+  <!-- the build compiles the numba kernels into the package (setup.py
+       build_py: python -m strainbeam_ros.node.precompile, docs/performance.md) -->
+  <build_depend>python3-numpy</build_depend>
+  <build_depend>python3-scipy</build_depend>
+  <build_depend>python3-numba</build_depend>
+  <build_depend>python3-yaml</build_depend>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>

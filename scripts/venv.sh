@@ -4,6 +4,9 @@
 # requirements.txt and the package (editable) into it, and set PY to its
 # python.  The install is skipped when .venv already has it: a stamp file
 # holds a hash of requirements.txt, setup.py, setup.cfg and package.xml.
+# After installing, the numba kernels are compiled into the checkout's
+# kernel cache (python -m strainbeam_ros.node.precompile; docs/performance.md
+# "Start-up"), so the first demo or test run does not compile them.
 #
 # Interpreter: $PYTHON if set, else python3 if it is 3.11, else python3.11
 # on PATH.  3.11 is the version CI runs; the suite also passed on 3.12 with
@@ -66,6 +69,10 @@ if [ "$(cat "$STAMP" 2>/dev/null || true)" != "$(_sb_hash)" ]; then
     echo "$(basename "$0"): installing requirements.txt and the package into $VENV"
     "$PY" -m pip install -q -r requirements.txt
     "$PY" -m pip install -q -e .
+    echo "$(basename "$0"): compiling the numba kernels (python -m strainbeam_ros.node.precompile)"
+    OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 "$PY" -m strainbeam_ros.node.precompile >/dev/null \
+        || echo "$(basename "$0"): warning: the precompile failed; the kernels compile at" \
+                "first use" >&2
     _sb_hash >"$STAMP"
 fi
 export PATH="$PWD/$VENV/bin:$PATH"

@@ -1,8 +1,12 @@
 """``colcon build`` of this package (colcon from PyPI) and the built
 ``install/strainbeam_ros/lib/strainbeam_ros/wing_node``, which is what
 ``ros2 run strainbeam_ros wing_node`` starts.  The node must find the
-default wing in ``install/strainbeam_ros/share/strainbeam_ros/config``."""
+default wing in ``install/strainbeam_ros/share/strainbeam_ros/config``.
+Both builds here (colcon, pip) compile the numba kernels into the package
+(setup.py's build_py; docs/performance.md "Start-up"): the installed copy
+ships them and its first run compiles nothing."""
 
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -19,7 +23,8 @@ PACKAGE_FILES = ["package.xml", "setup.py", "setup.cfg", "LICENSE", "resource",
 def copy_package(dest: Path) -> Path:
     """The files a build needs (no tests, no build leftovers)."""
     dest.mkdir(parents=True)
-    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info", "*.rrd")
+    # (no kernel cache: the build must make its own)
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info", "*.rrd", "_numba_cache")
     for name in PACKAGE_FILES:
         p = REPO / name
         if p.is_dir():
@@ -39,7 +44,7 @@ def colcon_ws(tmp_path_factory):
     env["COLCON_LOG_PATH"] = str(ws / "log")
     r = subprocess.run(["colcon", "build", "--base-paths", "src", "--build-base", "build",
                         "--install-base", "install", "--event-handlers", "console_cohesion+"],
-                       cwd=ws, env=env, capture_output=True, text=True, timeout=600)
+                       cwd=ws, env=env, capture_output=True, text=True, timeout=1800)
     assert r.returncode == 0, r.stdout + r.stderr
     return ws
 
@@ -68,9 +73,8 @@ def test_built_wing_node_runs_with_default_model(probe, start_node, colcon_ws):
     env.pop("STRAINBEAM_ROS_SHARE", None)
     node = start_node(cmd=["bash", "-c", f'. "{setup}" && exec "$0" "$@"', str(exe)], env=env)
     poses = probe.collect("poses", PoseArray)
-    # the installed copy has no kernel cache of its own yet: its first run
-    # compiles every numba kernel (about 30 s here idle, several times that
-    # with other jobs on the two cores; docs/performance.md)
+    # the build compiled the kernels into the install (a few seconds to the
+    # first tick); the timeout leaves room for a loaded machine
     wait_first(probe, poses, node, timeout=300, what="poses from the colcon-built wing_node")
     n_nodes = len(poses[-1][1].poses)
     assert n_nodes > 2
@@ -78,6 +82,9 @@ def test_built_wing_node_runs_with_default_model(probe, start_node, colcon_ws):
     log = node.log()
     share_cfg = colcon_ws / "install" / "strainbeam_ros" / "share" / "strainbeam_ros" / "config"
     assert str(share_cfg / "hale_wing.yaml") in log, log
+    # the kernels came from the cache the build shipped, none compiled
+    assert re.search(r"numba kernels: [1-9]\d* loaded from the package cache, 0 from the user "
+                     r"cache, 0 compiled", log), log
     # the built node runs the installed copy of the package, not the checkout
     r = subprocess.run(["bash", "-c", f'. "{setup}" && python3 -c '
                         '"import strainbeam_ros, sys; print(strainbeam_ros.__file__)"'],
@@ -97,9 +104,12 @@ def test_pip_install_finds_share_config(tmp_path):
     r = subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-I",
                         "--disable-pip-version-check", "-q", "--prefix", str(prefix), str(src)],
                        capture_output=True, text=True, env=child_env(with_repo=False),
-                       timeout=600, cwd=tmp_path)
+                       timeout=1800, cwd=tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
     site = next(prefix.glob("lib/python3*/site-packages"))
+    # the wheel's build compiled the kernels into it (setup.py build_py)
+    cache = site / "strainbeam_ros" / "beam" / "_numba_cache"
+    assert list(cache.glob("beam/*.nbi")) and list(cache.glob("aero/*.nbi")), r.stdout
     env = child_env(with_repo=False)
     env["PYTHONPATH"] = str(site)
     r = subprocess.run([sys.executable, "-c",

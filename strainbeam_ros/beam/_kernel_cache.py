@@ -173,6 +173,48 @@ class PackageCache(_caching.FunctionCache):
             return
 
 
+    def cached_signatures(self, codegen) -> list:
+        """Argument types of every entry (package, then user directory) made
+        for this source, this bytecode and this CPU."""
+        out = []
+        for f in (self._cache_file, self._user_file):
+            try:
+                keys = list(f._load_index())
+            except Exception:             # unreadable or foreign index: a miss
+                continue
+            for key in keys:
+                sig = key[0]
+                if key == self._index_key(sig, codegen) and sig not in out:
+                    out.append(sig)
+        return out
+
+
+#: every kernel made by package_cache, in definition order
+_dispatchers: list = []
+
+
+def preload() -> int:
+    """Load every cached kernel of the modules imported so far now (numba
+    loads each one at its first call, which would fall into a real-time
+    node's first ticks: 0.7 s for the default wing's first tick here).
+    Returns how many signatures it loaded; a kernel with nothing cached is
+    left to compile at its first call."""
+    n = 0
+    for disp in list(_dispatchers):
+        cache = disp._cache
+        if not isinstance(cache, PackageCache):
+            continue
+        for sig in cache.cached_signatures(disp.targetctx.codegen()):
+            if tuple(sig) in disp.overloads:
+                continue
+            try:
+                disp.compile(sig)
+            except Exception:             # stays lazy: compiled at first use
+                continue
+            n += 1
+    return n
+
+
 def _layer_of(py_file: str):
     """``beam`` / ``aero`` for a source file inside this package, else None."""
     rel = os.path.relpath(os.path.abspath(py_file), PACKAGE_ROOT)
@@ -192,6 +234,7 @@ def package_cache(decorator):
         layer = _layer_of(inspect.getfile(func))
         if layer is not None and isinstance(disp._cache, _caching.FunctionCache):
             disp._cache = PackageCache(disp.py_func, layer)
+            _dispatchers.append(disp)
         return disp
 
     return jit
@@ -260,5 +303,5 @@ def report_once(log) -> None:
     log(summary())
 
 
-__all__ = ["CACHE_DIR", "PACKAGE_ROOT", "PackageCache", "package_cache", "report_once", "stats",
-           "summary", "user_cache_dir"]
+__all__ = ["CACHE_DIR", "PACKAGE_ROOT", "PackageCache", "package_cache", "preload", "report_once",
+           "stats", "summary", "user_cache_dir"]

@@ -56,6 +56,7 @@ from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
 from . import messages as ros_msgs  # noqa: E402
+from ..beam._kernel_cache import preload as preload_kernels  # noqa: E402
 from ..beam._kernel_cache import report_once as report_kernels  # noqa: E402
 from ..viz.frame import MirrorFrame  # noqa: E402
 from ..viz.geometry import (default_load_scale, lift_scale, load_arrows,  # noqa: E402
@@ -174,6 +175,7 @@ class WingNode(FreeFlightTopics, Node):
             except ImportError as exc:      # older rclpy releases have none
                 raise StartupError(f"executor events: this rclpy has no EventsExecutor "
                                    f"({first_line(exc)}); use executor single") from exc
+        preload_kernels()        # the cached machine code now, not inside the first ticks
         self.core = core = self.make_core(p)
         # optional outputs are evaluated only when something consumes them
         core.wants = self._wants

@@ -4,7 +4,7 @@ exponential of an element's strain and its strain derivatives
 
 Part of the compiled kinematics (index: :mod:`._kernels`).  Scalar loops
 over elements compiled once (``cache=True``: the machine code is kept on
-disk, next to this file or in ``NUMBA_CACHE_DIR``), so the per-call cost is
+disk, in the package's kernel cache, :mod:`._kernel_cache`), so the per-call cost is
 the call itself (about a microsecond per array argument).  ``_jit`` is the
 one numba decorator of the beam kernels (the tree, mass, equation-of-motion
 and linear-algebra kernels import it from here).

@@ -1,5 +1,5 @@
 """Where the compiled (numba) kernels keep their machine code: a cache that
-ships inside the package (docs/performance.md, "Start-up").
+ships inside the package (docs/performance.md, "Start-up after installing").
 
 numba's own ``cache=True`` keeps the code in ``__pycache__`` beside each
 source file and reads it only when that directory is WRITABLE: from a

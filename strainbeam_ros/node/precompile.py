@@ -1,5 +1,5 @@
 """Compile every numba kernel ahead of time into the package's kernel cache
-(docs/performance.md, "Start-up").
+(docs/performance.md, "Start-up after installing").
 
 ``python -m strainbeam_ros.node.precompile`` runs a short warm-up of the
 real code paths, so that every kernel is compiled with every signature
@@ -12,7 +12,7 @@ they use and saved where :mod:`strainbeam_ros.beam._kernel_cache` finds it:
   mass properties and added mass), the free-flying aircraft
   (``hale_aircraft_free.yaml``, from its trim) and lockstep;
 * the command line (``strainbeam static / modes / transient / linearize /
-  flutter / trim``, short runs, each in a subprocess: the node layer does
+  flutter / trim``, short runs, in one subprocess: the node layer does
   not import the CLI).
 
 Run by ``setup.py``'s build (so ``pip install .`` wheels and ``colcon
@@ -37,12 +37,10 @@ import time
 
 import numpy as np
 
-os.environ.setdefault("STRAINBEAM_PRECOMPILING", "1")   # no "compiling" log line
-
-from ..beam import _kernel_cache as kc  # noqa: E402  (after the environment)
-from ..resources import find_config  # noqa: E402
-from .params import defaults  # noqa: E402
-from .sim import WingSim  # noqa: E402
+from ..beam import _kernel_cache as kc
+from ..resources import find_config
+from .params import defaults
+from .sim import WingSim
 
 
 class _Clock:
@@ -233,7 +231,8 @@ def precompile(parts=None, cli=True, out=print) -> dict:
             for k, v in stats.items():
                 total[k] = total[k] + v
             for cmd, code, secs in done:
-                out(f"  strainbeam {cmd}: {secs:.1f} s" + (f", FAILED (exit {code})" if code else ""))
+                out(f"  strainbeam {cmd}: {secs:.1f} s"
+                    + (f", FAILED (exit {code})" if code else ""))
                 if code:
                     failed.append(f"strainbeam {cmd}: exit {code}")
             if len(done) < len(runs) or not stats:
@@ -251,8 +250,10 @@ def main(argv=None) -> int:
                     help=f"comma-separated warm-up parts (default all: {','.join(PARTS)})")
     ap.add_argument("--no-cli", action="store_true", help="skip the command-line runs")
     ap.add_argument("--check", action="store_true",
-                    help="exit 1 if any kernel had to be compiled (none after a complete precompile)")
+                    help="exit 1 if any kernel had to be compiled (none after a complete "
+                         "precompile)")
     a = ap.parse_args(argv)
+    os.environ.setdefault("STRAINBEAM_PRECOMPILING", "1")   # compiling is the point: no log line
     parts = [p for p in a.parts.split(",") if p]
     bad = sorted(set(parts) - set(PARTS))
     if bad:

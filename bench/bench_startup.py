@@ -81,7 +81,8 @@ def pip_install(src, prefix, extra_env=None):
     dt = time.monotonic() - t
     if r.returncode != 0:
         raise RuntimeError(f"pip install {src} failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}")
-    line = [x.strip() for x in r.stdout.splitlines() if x.strip().startswith("precompile: ")]
+    line = [x.strip() for x in (r.stdout + "\n" + r.stderr).splitlines()
+            if x.strip().startswith("precompile: ")]
     return dt, (line[-1] if line else "")
 
 
@@ -161,7 +162,7 @@ def main():
                  {"STRAINBEAM_PRECOMPILE": "0"}),
                 ("base", f"previous revision {a.base}", a.base, {})]
     variants = [v for v in variants if v[0] in a.only.split(",")]
-    installs = []
+    installs, took = [], {}
     for key, label, rev, env in variants:
         src = os.path.join(work, key, "src")
         if rev:
@@ -170,9 +171,13 @@ def main():
             copy_checkout(src)
         prefix = os.path.join(work, key, "prefix")
         dt, pre = pip_install(src, prefix, env)
+        took[key] = dt
         print(f"{label}: pip install {dt:.1f} s" + (f" (the build's {pre})" if pre else ""))
         make_read_only(prefix)
         installs.append((key, label, prefix))
+    if "cache" in took and "nocache" in took:
+        print(f"precompile at build time: {took['cache'] - took['nocache']:.1f} s "
+              "(the two installs' difference)")
     probe = Probe()
     try:
         for key, label, prefix in installs:

@@ -285,8 +285,9 @@ def summary() -> str:
     line = (f"numba kernels: {s['package']} loaded from the package cache, {s['user']} from "
             f"the user cache, {s['compiled']} compiled")
     if s["compiled"]:
-        line += (f" (saved to {'the package cache' if s['saved_package'] else user_cache_dir()};"
-                 " another CPU or numba version than the build's, or a changed source)")
+        line += (" (nothing cached for this source, numba version and CPU: not precompiled, "
+                 "another CPU or numba than the build's, or a changed source; saved to "
+                 f"{'the package cache' if s['saved_package'] else user_cache_dir()})")
     return line
 
 

@@ -172,7 +172,6 @@ class PackageCache(_caching.FunctionCache):
                 _counts["saved_" + where] += 1
             return
 
-
     def cached_signatures(self, codegen) -> list:
         """Argument types of every entry (package, then user directory) made
         for this source, this bytecode and this CPU."""

@@ -4,7 +4,7 @@ exponential of an element's strain and its strain derivatives
 
 Part of the compiled kinematics (index: :mod:`._kernels`).  Scalar loops
 over elements compiled once (``cache=True``: the machine code is kept on
-disk, next to this file or in ``NUMBA_CACHE_DIR``), so the per-call cost is
+disk, in the package's kernel cache, :mod:`._kernel_cache`), so the per-call cost is
 the call itself (about a microsecond per array argument).  ``_jit`` is the
 one numba decorator of the beam kernels (the tree, mass, equation-of-motion
 and linear-algebra kernels import it from here).
@@ -36,7 +36,10 @@ except ImportError as exc:  # pragma: no cover - exercised only without numba
         "rosdep install --from-paths . (python3-numba) or 'sudo apt install python3-numba')"
     ) from exc
 
-_jit = _nb.njit(cache=True, nogil=True, fastmath=False)
+from ._kernel_cache import package_cache
+
+# the package's kernel cache (read-only installs, content stamps): _kernel_cache.py
+_jit = package_cache(_nb.njit(cache=True, nogil=True, fastmath=False))
 
 _NSER = 8
 _XSER = 0.25     # series below (phi < 0.5): truncation < 0.25^8 / 16! ~ 1e-18

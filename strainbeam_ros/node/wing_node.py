@@ -65,6 +65,7 @@ from .params import (DOUBLES, NODE_NAME, RUNTIME, TABLE, StartupError,  # noqa: 
 from .aircraft import ON_DEMAND  # noqa: E402
 from .free_flight_node import FreeFlightTopics  # noqa: E402
 from .sim import WingSim  # noqa: E402
+from .wire import Wires, stamp_parts  # noqa: E402
 
 # QoS (documented in docs/node.md)
 QOS_LOADS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -300,7 +301,7 @@ class WingNode(FreeFlightTopics, Node):
         self.lift_scale = None
         self.pub_imu = {u.name: self.create_publisher(Imu, "imu/" + topic_token(u.name),
                                                       qos_flight) for u in model.imus}
-        self._poses_msg = None             # refilled tick after tick (messages.pose_array)
+        self.wires = Wires()               # per-tick messages refilled in place
         self._pubs_ready = True
         self.srv_reset = self.create_service(Trigger, "~/reset", self._srv_reset)
         self.srv_pause = self.create_service(SetBool, "~/pause", self._srv_pause)
@@ -494,46 +495,51 @@ class WingNode(FreeFlightTopics, Node):
 
     def _publish(self, out):
         # a topic without a subscriber costs nothing: its message is neither
-        # built nor published (a pose array of 17 nodes is 0.3 ms to build
-        # and 0.2 ms to publish, more than a 1 kHz tick can spare; markers
-        # several ms); the counts are DDS matches, a few us each
-        stamp = ros_msgs.time_from_ns(out.stamp_ns)
+        # built nor published; the counts are DDS matches, about 1 us each.
+        # The per-tick topics go out as serialized bytes refilled in place
+        # (node/wire.py: a few us each; a pose array of 33 nodes built as a
+        # message was 0.2 ms to fill and 0.06-0.2 ms to publish)
+        sec, nsec = stamp_parts(out.stamp_ns)
+        stamp = None                     # the Time message, only if one is built
+        wires, frame = self.wires, self.frame_id
         if self.pub_clock is not None:
+            stamp = ros_msgs.time_from_ns(out.stamp_ns)
             self.pub_clock.publish(ClockMsg(clock=stamp))
         if self.pub_input_stamp.get_subscription_count():
+            stamp = stamp or ros_msgs.time_from_ns(out.stamp_ns)
             ref = TimeReference(source="body_imu" if out.input_stamp_ns is not None else "")
             ref.header.stamp = stamp
-            ref.header.frame_id = self.frame_id
+            ref.header.frame_id = frame
             if out.input_stamp_ns is not None:
                 ref.time_ref = ros_msgs.time_from_ns(out.input_stamp_ns)
             self.pub_input_stamp.publish(ref)
         if self.pub_poses.get_subscription_count():
-            self._poses_msg = ros_msgs.pose_array(out.H, self.frame_id, stamp,
-                                                  reuse=self._poses_msg)
-            self.pub_poses.publish(self._poses_msg)
+            self.pub_poses.publish(wires.poses(out.H, frame, sec, nsec))
         if self.pub_strain.get_subscription_count():
-            self.pub_strain.publish(ros_msgs.multiarray(out.eps, ("element", "component")))
+            self.pub_strain.publish(wires.multiarray("strain", out.eps, ("element", "component")))
         if self.pub_gauges.get_subscription_count():
-            self.pub_gauges.publish(ros_msgs.multiarray(out.gauges, ("gauge",)))
+            self.pub_gauges.publish(wires.multiarray("gauges", out.gauges, ("gauge",)))
         if out.root_force is not None:
             for i, name in enumerate(out.root_members):
                 pub = self.pub_root.get(name)
                 if pub is not None and pub.get_subscription_count():
-                    pub.publish(ros_msgs.wrench_stamped(out.root_force[i], out.root_moment[i],
-                                                        self.frame_id, stamp))
+                    pub.publish(wires.wrench(name, frame, out.root_force[i],
+                                             out.root_moment[i], sec, nsec))
             for i, name in enumerate(out.imus):
                 pub = self.pub_imu[name]
                 if not pub.get_subscription_count():
                     continue
                 q = None if out.imu_orientation is None else out.imu_orientation[i]
-                pub.publish(ros_msgs.imu_message(
-                    out.imu_specific_force[i], out.imu_angular_velocity[i], q,
-                    f"{self.frame_id}/{name}", stamp))
+                pub.publish(wires.imu(name, f"{frame}/{name}", out.imu_specific_force[i],
+                                      out.imu_angular_velocity[i], q, sec, nsec))
+        if stamp is None and (out.flight is not None or out.mass_properties is not None
+                              or out.markers_due):
+            stamp = ros_msgs.time_from_ns(out.stamp_ns)
         if out.flight is not None:
             self._publish_flight(out.flight, stamp)
         if out.body_force is not None and self.pub_body.get_subscription_count():
-            self.pub_body.publish(ros_msgs.wrench_stamped(out.body_force, out.body_moment,
-                                                          self.frame_id, stamp))
+            self.pub_body.publish(wires.wrench(None, frame, out.body_force, out.body_moment,
+                                               sec, nsec))
         if out.mass_properties is not None:
             mp = out.mass_properties
             for name, pub in self.pub_inertia.items():

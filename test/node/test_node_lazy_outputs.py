@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import PoseArray, WrenchStamped
 
-from strainbeam_ros.node import messages as ros_msgs
+from strainbeam_ros.node.wire import Wires
 
 from test_sim_flight import flight_model
 
 
 def test_topics_without_subscribers_cost_nothing(probe, inproc_node, tmp_path, monkeypatch):
     built = []
-    orig = ros_msgs.pose_array
-    monkeypatch.setattr(ros_msgs, "pose_array",
+    orig = Wires.poses
+    monkeypatch.setattr(Wires, "poses",
                         lambda *a, **k: built.append(1) or orig(*a, **k))
     m = flight_model(tmp_path / "w.yaml")
     node = inproc_node(model_file=m.source, rate_hz=100.0, start_static=True)

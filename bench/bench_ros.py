@@ -37,10 +37,19 @@ Four parts (``--only startup,one,three,aircraft`` picks some):
   and ``poses`` of every node consumed by this process: tick median /
   p99 and overrun fraction per node.
 
+``--reference DIR`` runs the ``one``, ``three`` and ``aircraft`` parts
+also with the ``wing_node`` of another checkout (e.g. ``git worktree add
+/tmp/node-base 80c9aa2``; its package first on PYTHONPATH, this
+checkout's model files), each run right after the same run of this
+checkout, so both figures come from the same machine state.  ``--busy``
+repeats every run with one busy process beside the nodes (a CPU loop in
+a child process, at the same priority), after the quiet ones.
+
 ``--executor`` (default ``events``) sets the nodes' ``executor`` parameter
 for those runs (``single`` is the node's default).  ``--consume``
 subscribes this process to topics of every node (e.g.
-``strain,root_wrench/wing``): a node builds and publishes only topics with
+``strain,root_wrench/wing``; ``flight``: every ``root_wrench/*``, every
+``imu/*``, ``poses`` and ``gauges`` of each node's model): a node builds and publishes only topics with
 a subscriber and evaluates the root wrench / IMU readings only when one of
 those topics has one (docs/node.md "Timing"), so the figures without
 consumers are the solver's; with ``root_wrench/...`` or ``imu/...``
@@ -52,6 +61,7 @@ environment or ``--domain``).
 Usage:  python3 bench/bench_ros.py [--seconds 60] [--three-seconds 60]
             [--launches 3] [--imu-rate 250] [--consume TOPICS] [--only PARTS]
             [--aircraft-rates 100,250] [--aircraft-dt 0.004] [--aircraft-seconds 20]
+            [--aircraft-recipes one,three] [--reference DIR] [--busy]
 """
 
 import argparse
@@ -86,12 +96,12 @@ def machine() -> str:
             f"python {m['python']}, numpy {m['numpy']}, numba {m['numba']}")
 
 
-def child_env(extra=None) -> dict:
+def child_env(extra=None, repo=REPO) -> dict:
     """The parent's environment (the ROS wheels need its LD_LIBRARY_PATH)
-    with this checkout first on PYTHONPATH."""
+    with ``repo`` (default this checkout) first on PYTHONPATH."""
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(
-        [REPO] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+        [repo] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
     env["PYTHONUNBUFFERED"] = "1"
     env.update(extra or {})
     return env
@@ -106,7 +116,8 @@ def ros_value(v) -> str:
 class NodeProc:
     """One ``wing_node`` process (stdout and stderr to a log file)."""
 
-    def __init__(self, params: dict, ns: str = "", env=None, log_dir=None):
+    def __init__(self, params: dict, ns: str = "", env=None, log_dir=None, repo=REPO,
+                 tag=""):
         cmd = [sys.executable, "-m", "strainbeam_ros.node.wing_node", "--ros-args"]
         for k, v in params.items():
             cmd += ["-p", f"{k}:={ros_value(v)}"]
@@ -114,11 +125,11 @@ class NodeProc:
             cmd += ["-r", f"__ns:={ns}"]
         self.ns = ns
         self.log_path = os.path.join(log_dir or tempfile.mkdtemp(prefix="bench_ros_"),
-                                     f"wing_node{ns.replace('/', '_') or ''}.log")
+                                     f"wing_node{ns.replace('/', '_') or ''}{tag}.log")
         self._fh = open(self.log_path, "w")
         self.t_launch = time.monotonic()
         self.proc = subprocess.Popen(cmd, stdout=self._fh, stderr=subprocess.STDOUT,
-                                     env=child_env(env), cwd=REPO)
+                                     env=child_env(env, repo), cwd=repo)
 
     def stop(self, timeout=20.0) -> int:
         if self.proc.poll() is None:
@@ -231,14 +242,71 @@ class Probe:
         self.rclpy.try_shutdown()
 
 
-def run_nodes(probe, specs, seconds, imu_rate, consume, log_dir):
-    """Start ``specs`` [(namespace, params)], feed and consume, wait until
+_RUNS = [0]
+
+
+def _tag() -> str:
+    _RUNS[0] += 1
+    return f"_run{_RUNS[0]}"
+
+
+def revision(repo) -> str:
+    """``repo``'s commit (short), ``+changes`` when its work tree differs."""
+    try:
+        rev = subprocess.run(["git", "-C", repo, "rev-parse", "--short", "HEAD"],
+                             capture_output=True, text=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "-C", repo, "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "?"
+    return (rev or "?") + ("+changes" if dirty else "")
+
+
+class Busy:
+    """While active (``on``): one busy process beside the nodes, a CPU loop
+    in a child process at the default priority (ended by its pid)."""
+
+    def __init__(self, on: bool):
+        self.on, self.proc = on, None
+
+    def __enter__(self):
+        if self.on:
+            self.proc = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+        return self
+
+    def __exit__(self, *exc):
+        if self.proc is not None:
+            self.proc.kill()
+            self.proc.wait()
+            self.proc = None
+
+
+def conditions(a):
+    """[(label, repo, busy)]: this checkout, then ``--reference`` if given,
+    quiet, then (``--busy``) the same with one busy process beside."""
+    revs = [(f"this checkout {revision(REPO)}", REPO)]
+    if a.reference:
+        revs.append((f"reference {a.reference} {revision(a.reference)}",
+                     os.path.abspath(a.reference)))
+    return [(f"{name}, {'one busy process beside' if busy else 'quiet'}", repo, busy)
+            for busy in ((False, True) if a.busy else (False,)) for name, repo in revs]
+
+
+def run_nodes(probe, specs, seconds, imu_rate, consume, log_dir, repo=REPO, busy=False):
+    """Start ``specs`` [(namespace, params)] (the wing_node of ``repo``;
+    ``busy``: with one busy process beside), feed and consume, wait until
     every node has simulated ``seconds`` (stop_after) or three times that
     in wall time, stop them; returns [(namespace, summary or None, log path)]."""
-    procs = [NodeProc({**p, "stop_after": float(seconds)}, ns, log_dir=log_dir)
-             for ns, p in specs]
-    for ns, _ in specs:
-        probe.consume(ns, consume)
+    with Busy(busy):
+        return _run_nodes(probe, specs, seconds, imu_rate, consume, log_dir, repo)
+
+
+def _run_nodes(probe, specs, seconds, imu_rate, consume, log_dir, repo):
+    tag = _tag()
+    procs = [NodeProc({**p, "stop_after": float(seconds)}, ns, log_dir=log_dir, repo=repo,
+                      tag=tag) for ns, p in specs]
+    for ns, p in specs:
+        probe.consume(ns, expand_consume(consume, p["model_file"]))
     probe.imu_feed([ns for ns, _ in specs], imu_rate)
     deadline = time.monotonic() + 3.0 * seconds + 60.0
     try:
@@ -292,6 +360,15 @@ def startup(probe, launches, log_dir):
               f"(min {min(times):.2f}, max {max(times):.2f}; {launches} launches)")
 
 
+def expand_consume(topics, model_path) -> list:
+    """``topics`` with ``flight`` replaced by :func:`flight_topics` of the
+    model and ``gauges``."""
+    out = []
+    for t in topics:
+        out += flight_topics(model_path) + ["gauges"] if t == "flight" else [t]
+    return out
+
+
 def flight_topics(model_path) -> list:
     """``root_wrench/<member>`` of every root member, ``imu/<name>`` of
     every IMU of a model file, and ``poses``."""
@@ -309,29 +386,42 @@ def aircraft(probe, a, log_dir):
     one = [("/aircraft", os.path.join(CONFIG, "hale_aircraft.yaml"))]
     three = [("/left_wing", os.path.join(CONFIG, "hale_wing_flight_left.yaml")),
              ("/right_wing", flying), ("/tail", os.path.join(CONFIG, "tail.yaml"))]
+    recipes = set(a.aircraft_recipes.split(","))
     for rate in (float(r) for r in a.aircraft_rates.split(",")):
         for label, specs in (("one node, hale_aircraft.yaml", one),
                              ("three nodes (deprecated recipe)", three)):
+            if label.split()[0] not in recipes:
+                continue
             print(f"{label}: rate_hz {rate:g}, dt {a.aircraft_dt:g} s, "
                   f"{a.aircraft_seconds:g} s simulated, start_static, body_imu at "
                   f"{a.imu_rate:g} Hz each, executor {a.executor}; consumed: root_wrench/*, "
                   "imu/*, poses of every node")
-            procs = [NodeProc({"model_file": mf, "rate_hz": rate, "dt": a.aircraft_dt,
-                               "start_static": True, "executor": a.executor,
-                               "stop_after": float(a.aircraft_seconds)}, ns, log_dir=log_dir)
-                     for ns, mf in specs]
-            for (ns, mf) in specs:
-                probe.consume(ns, flight_topics(mf))
-            probe.imu_feed([ns for ns, _ in specs], a.imu_rate)
-            deadline = time.monotonic() + 6.0 * a.aircraft_seconds + 90.0
-            try:
-                while any(p.proc.poll() is None for p in procs) and time.monotonic() < deadline:
-                    probe.spin_for(0.2)
-            finally:
-                for p in procs:
-                    p.stop()
-                probe.release()
-            print_run("", [(p.ns, p.summary(), p.log_path) for p in procs], rate)
+            for cond, repo, busy in conditions(a):
+                print(f" {cond}:")
+                with Busy(busy):
+                    procs = _aircraft_run(probe, a, specs, rate, repo, log_dir)
+                print_run("", [(p.ns, p.summary(), p.log_path) for p in procs], rate)
+
+
+def _aircraft_run(probe, a, specs, rate, repo, log_dir):
+    tag = _tag()
+    procs = [NodeProc({"model_file": mf, "rate_hz": rate, "dt": a.aircraft_dt,
+                       "start_static": True, "executor": a.executor,
+                       "stop_after": float(a.aircraft_seconds)}, ns, log_dir=log_dir,
+                      repo=repo, tag=tag)
+             for ns, mf in specs]
+    for (ns, mf) in specs:
+        probe.consume(ns, flight_topics(mf))
+    probe.imu_feed([ns for ns, _ in specs], a.imu_rate)
+    deadline = time.monotonic() + 6.0 * a.aircraft_seconds + 90.0
+    try:
+        while any(p.proc.poll() is None for p in procs) and time.monotonic() < deadline:
+            probe.spin_for(0.2)
+    finally:
+        for p in procs:
+            p.stop()
+        probe.release()
+    return procs
 
 
 def main():
@@ -355,7 +445,14 @@ def main():
                     help="dt of the aircraft part's nodes")
     ap.add_argument("--aircraft-seconds", type=float, default=20.0,
                     help="simulated seconds of each aircraft run")
+    ap.add_argument("--aircraft-recipes", default="one,three",
+                    help="aircraft part: 'one' (one node) and / or 'three' (three nodes)")
     ap.add_argument("--only", default="startup,one,three,aircraft")
+    ap.add_argument("--reference", default=None,
+                    help="another checkout whose wing_node runs the same runs (e.g. a "
+                         "'git worktree add' of the previous revision)")
+    ap.add_argument("--busy", action="store_true",
+                    help="repeat every run with one busy process (a CPU loop) beside")
     ap.add_argument("--executor", default="events", choices=("single", "events"),
                     help="the nodes' executor parameter for the 1 kHz and 250 Hz runs")
     ap.add_argument("--domain", default=None, help="ROS_DOMAIN_ID (default: environment)")
@@ -384,11 +481,13 @@ def main():
                   f"{a.seconds:g} s simulated, "
                   f"body_imu at {a.imu_rate:g} Hz, executor {a.executor}, consumed: "
                   f"{', '.join(consume) or 'none'}")
-            res = run_nodes(probe, [("", {"model_file": a.one_model, "rate_hz": 1000.0,
-                                          "dt": a.dt, "start_static": True,
-                                          "executor": a.executor})],
-                            a.seconds, a.imu_rate, consume, log_dir)
-            print_run("wing_node", res, 1000.0)
+            for cond, repo, busy in conditions(a):
+                print(f" {cond}:")
+                res = run_nodes(probe, [("", {"model_file": a.one_model, "rate_hz": 1000.0,
+                                              "dt": a.dt, "start_static": True,
+                                              "executor": a.executor})],
+                                a.seconds, a.imu_rate, consume, log_dir, repo, busy)
+                print_run("wing_node", res, 1000.0)
         if "three" in parts:
             print(f"three wing_nodes side by side, one process each: rate_hz 250, dt "
                   f"{a.three_dt:g} s, {a.three_seconds:g} s simulated, start_static, body_imu "
@@ -396,12 +495,14 @@ def main():
                   f"{', '.join(consume) or 'none'}")
             specs = [("/left_wing", os.path.join(CONFIG, "hale_wing_flight_left.yaml")),
                      ("/right_wing", flying), ("/tail", os.path.join(CONFIG, "tail.yaml"))]
-            res = run_nodes(probe, [(ns, {"model_file": mf, "rate_hz": 250.0,
-                                          "dt": a.three_dt, "start_static": True,
-                                          "executor": a.executor})
-                                    for ns, mf in specs],
-                            a.three_seconds, a.imu_rate, consume, log_dir)
-            print_run("", res, 250.0)
+            for cond, repo, busy in conditions(a):
+                print(f" {cond}:")
+                res = run_nodes(probe, [(ns, {"model_file": mf, "rate_hz": 250.0,
+                                              "dt": a.three_dt, "start_static": True,
+                                              "executor": a.executor})
+                                        for ns, mf in specs],
+                                a.three_seconds, a.imu_rate, consume, log_dir, repo, busy)
+                print_run("", res, 250.0)
         if "aircraft" in parts:
             aircraft(probe, a, log_dir)
     finally:

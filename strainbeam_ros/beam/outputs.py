@@ -51,8 +51,35 @@ import numpy as np
 
 from .body_motion import body_accel
 
-__all__ = ["Readings", "FlightOutputs", "constraint_loads", "gauge_matrix", "gauge_strains",
-           "gauge_values"]
+__all__ = ["Readings", "FlightOutputs", "constraint_loads", "cross_rows", "gauge_matrix",
+           "gauge_strains", "gauge_values"]
+
+
+# --------------------------------------------------------------------------
+# small vector sums (numpy's cross costs tens of microseconds per call on
+# these small arrays, most of a 1 kHz tick's output budget)
+
+def cross_rows(a, b) -> np.ndarray:
+    """Row-wise cross products a x b of (..., 3) arrays (broadcast)."""
+    a = np.asarray(a, float)
+    b = np.asarray(b, float)
+    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
+    bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=-1)
+
+
+#: X.ravel() index pairs of the cross product: (a x b)_i = X[j, k] - X[k, j]
+#: with X = outer(a, b) and (i, j, k) cyclic
+_CROSS_PLUS = [5, 6, 1]
+_CROSS_MINUS = [7, 2, 3]
+
+
+def _summed_cross(weights, a, b) -> np.ndarray:
+    """(r, 3): sum_n weights[r, n] sum_k a[n, k] x b[n, k] for a, b (n, k, 3)
+    (one outer-product sum instead of k cross products)."""
+    X = np.einsum("nkb,nkc->nbc", a, b).reshape(a.shape[0], 9)
+    Y = X if weights is None else weights @ X
+    return Y[..., _CROSS_PLUS] - Y[..., _CROSS_MINUS]
 
 
 # --------------------------------------------------------------------------
@@ -170,8 +197,7 @@ class FlightOutputs:
         p0 = H[self.root_nodes, 0]                              # (nr, 3)
         F = self.S @ f[:, 0]
         # sum_n p_n x f_n0 - p0 x F, plus the frame-row couples w_i x f_i
-        m = np.cross(H[:, 0], f[:, 0]) + np.cross(H[:, 1:], f[:, 1:]).sum(axis=1)
-        M = self.S @ m - np.cross(p0, F)
+        M = _summed_cross(self.S, H, f) - cross_rows(p0, F)
         return F, M
 
     def _readings(self, H, Hd, acc, f_total, g, w_body):
@@ -180,7 +206,7 @@ class FlightOutputs:
         if n.size:
             W = H[n, 1:]
             fsp = np.einsum("nij,nj->ni", W, acc[n, 0] - g)
-            w_el = 0.5 * np.cross(W, Hd[n, 1:]).sum(axis=1) if Hd is not None else 0.0
+            w_el = 0.5 * _summed_cross(None, W, Hd[n, 1:]) if Hd is not None else 0.0
             om = np.einsum("nij,nj->ni", W, w_body[None, :] + w_el)
         else:
             fsp = om = np.zeros((0, 3))

@@ -43,6 +43,7 @@ import math
 import numpy as np
 
 from ..beam.mass_properties import mass_properties, wrench_transform
+from ..beam.outputs import cross_rows
 
 __all__ = ["body_wrench", "total_added_mass", "added_mass_now", "mass_properties_now",
            "Every", "WRENCH_LABELS", "ACCEL_LABELS"]
@@ -67,7 +68,7 @@ def body_wrench(root_force, root_moment, points, reference=(0.0, 0.0, 0.0)):
     F = np.asarray(root_force, float)
     M = np.asarray(root_moment, float)
     d = np.asarray(points, float) - np.asarray(reference, float)[None, :]
-    return F.sum(axis=0), (M + np.cross(d, F)).sum(axis=0)
+    return F.sum(axis=0), (M + cross_rows(d, F)).sum(axis=0)
 
 
 def total_added_mass(per_member: dict, points: dict, reference=(0.0, 0.0, 0.0)) \

@@ -222,7 +222,10 @@ class WingSim(StepperDrive, LockstepCore, FreeFlightCore):
     def has_flight_outputs(self) -> bool:
         """The stepper gives root wrench and IMU readings (a
         :class:`~strainbeam_ros.node.stepper.FlightStepper`; test fakes are not)."""
-        return isinstance(self.transient, FlightStepper)
+        tr = self.transient     # a Protocol's isinstance is slow: once per stepper
+        if getattr(self, "_flight_checked", (None,))[0] is not tr:
+            self._flight_checked = (tr, isinstance(tr, FlightStepper))
+        return self._flight_checked[1]
 
     def current_readings(self):
         """The root wrench and IMU readings of the last good state
@@ -242,7 +245,7 @@ class WingSim(StepperDrive, LockstepCore, FreeFlightCore):
         last good state until the next step, and ticks that publish no
         flight output skip the evaluation."""
         tr = self.transient
-        if not isinstance(tr, FlightStepper):
+        if not self.has_flight_outputs:
             return
         try:
             r = tr.outputs()

@@ -24,6 +24,7 @@ flight stack"; tentative steps on ``tentative/body_imu``).
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
 import time
@@ -339,8 +340,15 @@ class WingNode(FreeFlightTopics, Node):
         """The simulation core for the declared parameters (a subclass may
         return another, e.g. one over a different stepper).  Output stamps
         follow this node's clock."""
-        return WingSim.from_params(
-            params, stamp_clock=lambda: self.get_clock().now().nanoseconds, log=self._log)
+        return WingSim.from_params(params, stamp_clock=self._stamp_clock, log=self._log)
+
+    def _stamp_clock(self) -> int:
+        # the ROS clock without use_sim_time is the system clock
+        # (CLOCK_REALTIME, as time.time_ns); asking rclpy for it makes a
+        # Time object per tick (about 5 us here)
+        if not self.p["use_sim_time"]:
+            return time.time_ns()
+        return self.get_clock().now().nanoseconds
 
     def _log(self, level, text, throttle=False):
         # one call site per level: rclpy throttles per call site, and a
@@ -661,6 +669,11 @@ def run(node, executor=None, stop=None) -> int:
     if own:
         executor = make_executor(node.p.get("executor", "single"))
     executor.add_node(node)
+    # everything made at start-up (modules, kernels, the model: ~10^5
+    # objects) out of the collector's way: a full collection over them
+    # took 0.1 s of CPU here, a hundred 1 kHz ticks; later ones scan only
+    # what the run itself allocates (docs/node.md "Timing")
+    gc.freeze()
     try:
         while rclpy.ok() and not node.core.finished and not (stop is not None
                                                             and stop.is_set()):

@@ -44,6 +44,8 @@ checkout's model files), each run right after the same run of this
 checkout, so both figures come from the same machine state.  ``--busy``
 repeats every run with one busy process beside the nodes (a CPU loop in
 a child process, at the same priority), after the quiet ones.
+``--realtime-priority N`` adds runs of this checkout with the nodes'
+``realtime_priority`` parameter N (SCHED_FIFO).
 
 ``--executor`` (default ``events``) sets the nodes' ``executor`` parameter
 for those runs (``single`` is the node's default).  ``--consume``
@@ -62,6 +64,7 @@ Usage:  python3 bench/bench_ros.py [--seconds 60] [--three-seconds 60]
             [--launches 3] [--imu-rate 250] [--consume TOPICS] [--only PARTS]
             [--aircraft-rates 100,250] [--aircraft-dt 0.004] [--aircraft-seconds 20]
             [--aircraft-recipes one,three] [--reference DIR] [--busy]
+            [--realtime-priority N]
 """
 
 import argparse
@@ -282,14 +285,20 @@ class Busy:
 
 
 def conditions(a):
-    """[(label, repo, busy)]: this checkout, then ``--reference`` if given,
-    quiet, then (``--busy``) the same with one busy process beside."""
-    revs = [(f"this checkout {revision(REPO)}", REPO)]
+    """[(label, repo, busy, extra parameters)]: this checkout, then
+    ``--reference`` if given, then (``--realtime-priority``) this checkout
+    with that ``realtime_priority``; quiet, then (``--busy``) the same with
+    one busy process beside."""
+    revs = [(f"this checkout {revision(REPO)}", REPO, {})]
     if a.reference:
         revs.append((f"reference {a.reference} {revision(a.reference)}",
-                     os.path.abspath(a.reference)))
-    return [(f"{name}, {'one busy process beside' if busy else 'quiet'}", repo, busy)
-            for busy in ((False, True) if a.busy else (False,)) for name, repo in revs]
+                     os.path.abspath(a.reference), {}))
+    if a.realtime_priority:
+        revs.append((f"this checkout {revision(REPO)} with realtime_priority "
+                     f"{a.realtime_priority}", REPO,
+                     {"realtime_priority": a.realtime_priority}))
+    return [(f"{name}, {'one busy process beside' if busy else 'quiet'}", repo, busy, extra)
+            for busy in ((False, True) if a.busy else (False,)) for name, repo, extra in revs]
 
 
 def run_nodes(probe, specs, seconds, imu_rate, consume, log_dir, repo=REPO, busy=False):
@@ -396,18 +405,18 @@ def aircraft(probe, a, log_dir):
                   f"{a.aircraft_seconds:g} s simulated, start_static, body_imu at "
                   f"{a.imu_rate:g} Hz each, executor {a.executor}; consumed: root_wrench/*, "
                   "imu/*, poses of every node")
-            for cond, repo, busy in conditions(a):
+            for cond, repo, busy, extra in conditions(a):
                 print(f" {cond}:")
                 with Busy(busy):
-                    procs = _aircraft_run(probe, a, specs, rate, repo, log_dir)
+                    procs = _aircraft_run(probe, a, specs, rate, repo, log_dir, extra)
                 print_run("", [(p.ns, p.summary(), p.log_path) for p in procs], rate)
 
 
-def _aircraft_run(probe, a, specs, rate, repo, log_dir):
+def _aircraft_run(probe, a, specs, rate, repo, log_dir, extra):
     tag = _tag()
     procs = [NodeProc({"model_file": mf, "rate_hz": rate, "dt": a.aircraft_dt,
                        "start_static": True, "executor": a.executor,
-                       "stop_after": float(a.aircraft_seconds)}, ns, log_dir=log_dir,
+                       "stop_after": float(a.aircraft_seconds), **extra}, ns, log_dir=log_dir,
                       repo=repo, tag=tag)
              for ns, mf in specs]
     for (ns, mf) in specs:
@@ -451,6 +460,9 @@ def main():
     ap.add_argument("--reference", default=None,
                     help="another checkout whose wing_node runs the same runs (e.g. a "
                          "'git worktree add' of the previous revision)")
+    ap.add_argument("--realtime-priority", type=int, default=0,
+                    help="also run this checkout's nodes with this realtime_priority "
+                         "(SCHED_FIFO)")
     ap.add_argument("--busy", action="store_true",
                     help="repeat every run with one busy process (a CPU loop) beside")
     ap.add_argument("--executor", default="events", choices=("single", "events"),
@@ -481,11 +493,11 @@ def main():
                   f"{a.seconds:g} s simulated, "
                   f"body_imu at {a.imu_rate:g} Hz, executor {a.executor}, consumed: "
                   f"{', '.join(consume) or 'none'}")
-            for cond, repo, busy in conditions(a):
+            for cond, repo, busy, extra in conditions(a):
                 print(f" {cond}:")
                 res = run_nodes(probe, [("", {"model_file": a.one_model, "rate_hz": 1000.0,
                                               "dt": a.dt, "start_static": True,
-                                              "executor": a.executor})],
+                                              "executor": a.executor, **extra})],
                                 a.seconds, a.imu_rate, consume, log_dir, repo, busy)
                 print_run("wing_node", res, 1000.0)
         if "three" in parts:
@@ -495,11 +507,11 @@ def main():
                   f"{', '.join(consume) or 'none'}")
             specs = [("/left_wing", os.path.join(CONFIG, "hale_wing_flight_left.yaml")),
                      ("/right_wing", flying), ("/tail", os.path.join(CONFIG, "tail.yaml"))]
-            for cond, repo, busy in conditions(a):
+            for cond, repo, busy, extra in conditions(a):
                 print(f" {cond}:")
                 res = run_nodes(probe, [(ns, {"model_file": mf, "rate_hz": 250.0,
                                               "dt": a.three_dt, "start_static": True,
-                                              "executor": a.executor})
+                                              "executor": a.executor, **extra})
                                         for ns, mf in specs],
                                 a.three_seconds, a.imu_rate, consume, log_dir, repo, busy)
                 print_run("", res, 250.0)

@@ -23,8 +23,20 @@ core (inputs, gauges, stamps, outputs).  ``--no-consumers`` runs the core
 as ``wing_node`` does with no subscriber on those topics
 (``WingSim.wants`` false: no readings, no lift arrows).
 
+``--node`` times the real node instead (bench/_node_split.py: wing_node
+in this process with rclpy, every flight topic, ``poses`` and ``gauges``
+subscribed by a probe node here, ticks driven by hand), split into the
+solver step, the flight outputs, the rest of the core, and per topic the
+message and its publication, as CPU time of the ticking thread (median,
+p99, mean per tick): the flying wing (config/hale_wing_flight.yaml) at
+1 kHz, dt 1 ms and the one-node aircraft (config/hale_aircraft.yaml) at
+250 Hz, dt 4 ms, each fed body_imu at 250 Hz.  ``--reference DIR`` runs
+the same split with another checkout's package (a second process, DIR
+first on its path) right after, for figures of both in the same run.
+
 Usage:  python3 bench/bench_tick.py [--ticks 400] [--dt 0.0025] [--rate 100]
                                     [--no-consumers]
+        python3 bench/bench_tick.py --node [--ticks 3000] [--reference DIR]
 """
 
 import argparse
@@ -35,7 +47,10 @@ import time
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")     # as wing_node does
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, ".."))
-sys.path.insert(0, REPO)
+# --repo DIR (what --reference runs): that checkout's package instead
+PKG = (os.path.abspath(sys.argv[sys.argv.index("--repo") + 1]) if "--repo" in sys.argv
+       else REPO)
+sys.path.insert(0, PKG)
 
 import numpy as np  # noqa: E402
 
@@ -106,7 +121,16 @@ def main():
     ap.add_argument("--rate", type=float, default=100.0)
     ap.add_argument("--no-consumers", action="store_true",
                     help="no subscriber on root_wrench / imu / markers (WingSim.wants false)")
+    ap.add_argument("--node", action="store_true",
+                    help="split the real node's tick (rclpy in this process) instead")
+    ap.add_argument("--cases", default="wing,aircraft",
+                    help="--node: 'wing' (flying wing, 1 kHz) and / or 'aircraft' (250 Hz)")
+    ap.add_argument("--reference", default=None,
+                    help="--node: also run the split with this checkout's package")
+    ap.add_argument("--repo", default=None, help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.node:
+        return node_split(a)
     man = read_motion_csv(os.path.join(REPO, "config", "manoeuvre.csv"))
     air = read_motion_csv(os.path.join(REPO, "config", "flight_demo.csv"))
     flying = os.path.join(REPO, "config", "hale_wing_flight.yaml")
@@ -122,6 +146,26 @@ def main():
               f"({100 * mean / period:.0f} % of the period; solver failures {fails})")
         print(f"  {'':15s} of the mean: step {st:.3f}, flight outputs {ou:.3f}, rest of the "
               f"core {rest:.3f} ms")
+
+
+def node_split(a):
+    import subprocess
+
+    import _node_split
+    ticks = a.ticks if a.ticks != 400 else 3000
+    cases = {"wing": (os.path.join(REPO, "config", "hale_wing_flight.yaml"), 1000.0, 0.001),
+             "aircraft": (os.path.join(REPO, "config", "hale_aircraft.yaml"), 250.0, 0.004)}
+    for name in a.cases.split(","):
+        mf, rate, dt = cases[name]
+        if a.repo is None:
+            print(f"{name}: one BLAS thread, {os.cpu_count()} cores, load average "
+                  f"{os.getloadavg()[0]:.2f}")
+        _node_split.report("reference " + a.repo if a.repo else "this checkout", mf, rate,
+                           dt, ticks)
+        sys.stdout.flush()
+        if a.reference and a.repo is None:
+            subprocess.run([sys.executable, os.path.abspath(__file__), "--node", "--cases", name,
+                            "--ticks", str(ticks), "--repo", a.reference], check=False)
 
 
 if __name__ == "__main__":

@@ -48,6 +48,7 @@
     lag_error_s: 1.0          # s behind the driving clock: diagnostics ERROR (WARN above a tick)
     # real-time headroom (docs/node.md "Timing")
     executor: single          # single (rclpy SingleThreadedExecutor) | events (EventsExecutor, for 1 kHz)
+    realtime_priority: 0      # 0 off; 1-99: SCHED_FIFO priority of the ticking thread
     # the aircraft in one node (docs/node.md "Aircraft")
     wrench_reference: [0.0, 0.0, 0.0]  # m, body frame: point of body_wrench and the total added_mass
     mass_properties_period: 1.0        # s: inertia[/member] while subscribed; 0: once

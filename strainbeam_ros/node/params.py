@@ -312,6 +312,11 @@ TABLE = [
           "Executor that spins the node: single (rclpy's SingleThreadedExecutor) or events "
           "(rclpy's experimental EventsExecutor: about 0.1 ms of CPU per wake-up against "
           "0.7 ms here, for rate_hz of several hundred Hz and more).", False, check=_executor),
+    Param("realtime_priority", 0,
+          "0: the default scheduler. 1-99: the process's spinning thread (and the "
+          "executor's) runs SCHED_FIFO at this priority, so that other processes on its "
+          "core no longer delay its ticks (needs CAP_SYS_NICE or an rtprio limit; refused "
+          "with a warning otherwise).", False, lo=0, hi=99),
     # the aircraft in one node: body wrench, mass properties, added mass
     # (docs/node.md "Aircraft: body wrench and inertia")
     Param("wrench_reference", [0.0, 0.0, 0.0],

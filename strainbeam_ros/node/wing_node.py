@@ -60,7 +60,7 @@ from . import messages as ros_msgs  # noqa: E402
 from ..viz.frame import MirrorFrame  # noqa: E402
 from ..viz.geometry import (default_load_scale, lift_scale, load_arrows,  # noqa: E402
                             model_extent)
-from .common import first_line, topic_token  # noqa: E402
+from .common import first_line, set_realtime, topic_token  # noqa: E402
 from .params import (DOUBLES, NODE_NAME, RUNTIME, TABLE, StartupError,  # noqa: E402
                      check_change, coerce, unknown_parameters)
 from .aircraft import ON_DEMAND  # noqa: E402
@@ -666,6 +666,9 @@ def run(node, executor=None, stop=None) -> int:
     from rclpy.executors import ExternalShutdownException
 
     own = executor is None
+    # before the executor exists, so that its own threads (the events
+    # executor's timer thread) inherit the policy
+    rt = set_realtime(int(node.p.get("realtime_priority", 0)), node.get_logger())
     if own:
         executor = make_executor(node.p.get("executor", "single"))
     executor.add_node(node)
@@ -698,6 +701,8 @@ def run(node, executor=None, stop=None) -> int:
         executor.remove_node(node)
         if own:
             executor.shutdown()
+        if rt:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
     return 0
 
 

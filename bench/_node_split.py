@@ -1,6 +1,8 @@
 """bench/bench_tick.py ``--node``: one wing_node tick split into its parts,
-with the real node in this process (rclpy, its publishers, a probe node
-subscribed to the flight topics) and the ticks driven by hand (no timer,
+with the real node in this process (rclpy, its publishers; a probe node in
+a child process subscribed to the flight topics, as a flight stack would
+be: a subscriber in the same process would have the middleware deliver
+each message inside the publishing call) and the ticks driven by hand (no timer,
 no executor), so that every part is timed on its own: the solver's
 substeps (``Transient.step``), the flight outputs (``Transient.outputs``:
 root wrench, IMU readings), the rest of the core (inputs, gauges, stamp,
@@ -20,9 +22,30 @@ from __future__ import annotations
 
 import gc
 import os
+import subprocess
+import sys
 import time
 
 import numpy as np
+
+#: the child process that consumes the topics (argv: topic names)
+PROBE = """
+import sys, rclpy
+from rclpy.qos import qos_profile_sensor_data
+from geometry_msgs.msg import PoseArray, WrenchStamped
+from sensor_msgs.msg import Imu
+from std_msgs.msg import Float64MultiArray
+rclpy.init()
+node = rclpy.create_node("bench_tick_probe")
+for t in sys.argv[1:]:
+    typ = (PoseArray if t == "poses" else WrenchStamped if t.startswith("root_wrench")
+           else Imu if t.startswith("imu/") else Float64MultiArray)
+    node.create_subscription(typ, t, lambda m: None, qos_profile_sensor_data)
+try:
+    rclpy.spin(node)
+except BaseException:
+    pass
+"""
 
 
 class Split:
@@ -67,11 +90,8 @@ def run(model_file, rate, dt, ticks, imu_rate=250.0, warm=200):
     subscribed; returns (rows of per-part ms, tick CPU ms, tick wall ms,
     gc collections, topics)."""
     import rclpy
-    from geometry_msgs.msg import PoseArray, WrenchStamped
     from rclpy.parameter import Parameter
-    from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import Imu
-    from std_msgs.msg import Float64MultiArray
 
     from strainbeam_ros.node import messages
     from strainbeam_ros.node import wing_node as wn
@@ -82,21 +102,46 @@ def run(model_file, rate, dt, ticks, imu_rate=250.0, warm=200):
         Parameter("rate_hz", value=float(rate)), Parameter("dt", value=float(dt))])
     node.destroy_timer(node.timer)
     node.destroy_timer(node.diag_timer)
-    probe = rclpy.create_node("bench_tick_probe")
     topics = _topics(model_file)
-    subs = []
-    for t in topics:
-        typ = (PoseArray if t == "poses" else WrenchStamped if t.startswith("root_wrench")
-               else Imu if t.startswith("imu/") else Float64MultiArray)
-        subs.append(probe.create_subscription(typ, t, lambda m: None, qos_profile_sensor_data))
+    probe = subprocess.Popen([sys.executable, "-c", PROBE, *topics], env=dict(os.environ))
     pubs = {"poses": node.pub_poses, "gauges": node.pub_gauges,
             **{"root_wrench/" + k: p for k, p in node.pub_root.items()},
             **{"imu/" + k: p for k, p in node.pub_imu.items()}}
     t0 = time.monotonic()
-    while time.monotonic() - t0 < 10.0 and not all(
+    while time.monotonic() - t0 < 30.0 and not all(
             p.get_subscription_count() for p in pubs.values()):
         time.sleep(0.05)
     core, tr = node.core, node.core.transient
+    every = max(1, int(round(rate / imu_rate))) if imu_rate > 0 else 0
+    n_gc = [0]
+    gc.callbacks.append(lambda phase, info: n_gc.__setitem__(0, n_gc[0] + (phase == "stop")))
+    k0 = [0]
+
+    def drive(n, sp=None):
+        cpu, wall = [], []
+        for _ in range(n):
+            k = k0[0]
+            k0[0] += 1
+            if every and k % every == 0:
+                m = Imu()
+                m.header.stamp.sec, m.header.stamp.nanosec = 1 + k // 1000, (k % 1000) * 1000000
+                m.angular_velocity.x, m.angular_velocity.y = 0.05, 0.02
+                m.linear_acceleration.z = 9.81
+                m.orientation_covariance[0] = -1.0
+                node._on_body_imu(m)
+            c0, w0 = time.thread_time_ns(), time.perf_counter_ns()
+            core.tick(publish=node._publish)
+            c1, w1 = time.thread_time_ns(), time.perf_counter_ns()
+            if sp is not None:
+                sp.end_tick(True)
+            cpu.append((c1 - c0) / 1e6)
+            wall.append((w1 - w0) / 1e6)
+        return np.array(cpu), np.array(wall)
+    drive(warm)
+    # the tick as it is (two clock reads per tick), then split (two per part)
+    gc_before = n_gc[0]
+    cpu, wall = drive(ticks)
+    gcs = n_gc[0] - gc_before
     sp = Split()
     sp.wrap(tr, "step", "solver step")
     sp.wrap(tr, "outputs", "flight outputs")
@@ -110,38 +155,26 @@ def run(model_file, rate, dt, ticks, imu_rate=250.0, warm=200):
             sp.wrap(wires, name, f"  wire refill: {name}")
     for t, p in pubs.items():
         sp.wrap(p, "publish", f"  publish: {t}")
-    n_gc = [0]
-    gc.callbacks.append(lambda phase, info: n_gc.__setitem__(0, n_gc[0] + (phase == "stop")))
-    every = max(1, int(round(rate / imu_rate))) if imu_rate > 0 else 0
-    cpu, wall = [], []
-    gc_before = 0
-    for k in range(warm + ticks):
-        if k == warm:
-            gc_before = n_gc[0]
-        if every and k % every == 0:
-            m = Imu()
-            m.header.stamp.sec, m.header.stamp.nanosec = 1 + k // 1000, (k % 1000) * 1000000
-            m.angular_velocity.x, m.angular_velocity.y = 0.05, 0.02
-            m.linear_acceleration.z = 9.81
-            m.orientation_covariance[0] = -1.0
-            node._on_body_imu(m)
-        c0, w0 = time.thread_time_ns(), time.perf_counter_ns()
-        core.tick(publish=node._publish)
-        c1, w1 = time.thread_time_ns(), time.perf_counter_ns()
-        sp.end_tick(k >= warm)
-        if k >= warm:
-            cpu.append((c1 - c0) / 1e6)
-            wall.append((w1 - w0) / 1e6)
-    gcs = n_gc[0] - gc_before
+    drive(ticks, sp)
     node.destroy_node()
-    probe.destroy_node()
     rclpy.try_shutdown()
+    probe.terminate()
+    probe.wait(30)
     rows = [{k: v / 1e6 for k, v in r.items()} for r in sp.rows]
     return rows, np.array(cpu), np.array(wall), gcs, topics
 
 
+def clock_cost() -> float:
+    """Microseconds per time.thread_time_ns() call here."""
+    t = time.perf_counter_ns()
+    for _ in range(2000):
+        time.thread_time_ns()
+    return (time.perf_counter_ns() - t) / 2000 / 1e3
+
+
 def report(label, model_file, rate, dt, ticks):
     rows, cpu, wall, gcs, topics = run(model_file, rate, dt, ticks)
+    step = np.array([r.get("solver step", 0.0) for r in rows])
     period = 1e3 / rate
     keys = []
     for r in rows:
@@ -153,16 +186,17 @@ def report(label, model_file, rate, dt, ticks):
 
     def line(name, x):
         print(f"   {name:42s} {np.median(x):8.3f} {np.percentile(x, 99):8.3f} {np.mean(x):8.3f}")
-    line("tick (CPU)", cpu)
-    line("tick (wall)", wall)
-    step = np.array([r.get("solver step", 0.0) for r in rows])
+    line("tick, CPU (run without the split)", cpu)
+    line("tick, wall (run without the split)", wall)
+    tick_split = np.array([sum(v for k, v in r.items() if not k.startswith(" ")
+                               and k != "flight outputs") for r in rows])
     line("solver step", step)
-    line("node side: tick CPU - solver step", cpu - step)
+    line("core outputs + messages (split run)", tick_split - step)
     for k in keys:
         if k == "solver step":
             continue
         line(k, np.array([r.get(k, 0.0) for r in rows]))
     over = float(np.mean(cpu > period)) * 100
-    node_over = float(np.mean(cpu - step > period)) * 100
-    print(f"   ticks whose CPU time exceeds the period: {over:.2f} % (node side alone: "
-          f"{node_over:.2f} %); garbage collections during the ticks: {gcs}")
+    print(f"   ticks whose CPU time exceeds the period: {over:.2f} % (run without the split); "
+          f"garbage collections during the {ticks} ticks: {gcs}; the split's clock reads "
+          f"cost about 2 x {clock_cost():.1f} us per part")

@@ -171,7 +171,7 @@ class BodyOutputs:
     def fill(self, sim, out, readings):
         p = sim.p
         ref = p["wrench_reference"]
-        if readings is not None:
+        if readings is not None and sim.wants("body_wrench"):
             out.body_force, out.body_moment = body_wrench(
                 readings.root_force, readings.root_moment,
                 root_points(out.H, self.root_nodes), ref)

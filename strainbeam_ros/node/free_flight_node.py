@@ -49,9 +49,10 @@ class FreeFlightTopics:
     def _publish_flight(self, fl, stamp):
         if self.pub_odom.get_subscription_count():
             self.pub_odom.publish(ros_msgs.odometry(fl, stamp, "odom", self.frame_id))
-        if self.pub_imu_body.get_subscription_count():
-            self.pub_imu_body.publish(ros_msgs.imu_message(
-                fl.specific_force, fl.angular_velocity, fl.orientation, self.frame_id, stamp))
+        if self.pub_imu_body.get_subscription_count():    # refilled in place (node/wire.py)
+            self.pub_imu_body.publish(self.wires.imu(
+                "body", self.frame_id, fl.specific_force, fl.angular_velocity, fl.orientation,
+                stamp.sec, stamp.nanosec))
 
     def _srv_trim(self, request, response):
         response.success, response.message = self.core.trim()

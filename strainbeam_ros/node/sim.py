@@ -130,10 +130,10 @@ class WingSim(StepperDrive, LockstepCore, FreeFlightCore):
         self.readings = None          # beam.outputs.Readings of the last good state
         #: ``wants(kind) -> bool``: whether anything consumes an optional
         #: output this tick; kinds ``"flight"`` (root wrench and IMU
-        #: readings, one kinematics and load evaluation per good state, about
-        #: as costly as a solver step) and ``"lift"`` (the strips' air loads for
-        #: the markers); ``"inertia"`` and ``"added_mass"`` (node.aircraft,
-        #: on demand).  Default: everything but the on-demand kinds.
+        #: readings, about a third of a solver step), ``"body_wrench"``
+        #: (their sum) and ``"lift"`` (the strips' air loads for the
+        #: markers); ``"inertia"`` and ``"added_mass"`` (node.aircraft, on
+        #: demand).  Default: everything but the on-demand kinds.
         #: ``wing_node`` passes one that asks its publishers for subscribers
         #: (docs/node.md "Timing").
         self.wants: Callable[[str], bool] = lambda kind: kind not in ON_DEMAND

@@ -499,6 +499,8 @@ class WingNode(FreeFlightTopics, Node):
             return any(pub.get_subscription_count() > 0 for pub in self.pub_added.values())
         if kind == "lift":
             return self.pub_markers.get_subscription_count() > 0
+        if kind == "body_wrench":
+            return self.pub_body.get_subscription_count() > 0
         return True
 
     def _publish(self, out):

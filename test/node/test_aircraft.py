@@ -136,6 +136,9 @@ def test_on_demand_outputs_follow_their_period_and_wants(tiny_model):
     sim = WingSim.from_params(p)
     wanted = set()
     sim.wants = lambda kind: kind in wanted or kind in ("flight", "lift")
+    out = sim.tick()                # the root wrench alone: no body wrench summed
+    assert out.root_force is not None and out.body_force is None
+    wanted.add("body_wrench")
     outs = [sim.tick() for _ in range(3)]
     assert all(o.mass_properties is None and o.added_mass is None for o in outs)
     assert all(o.body_force is not None for o in outs)

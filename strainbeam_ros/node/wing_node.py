@@ -24,6 +24,7 @@ flight stack"; tentative steps on ``tentative/body_imu``).
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
 import time
@@ -61,12 +62,13 @@ from ..beam._kernel_cache import report_once as report_kernels  # noqa: E402
 from ..viz.frame import MirrorFrame  # noqa: E402
 from ..viz.geometry import (default_load_scale, lift_scale, load_arrows,  # noqa: E402
                             model_extent)
-from .common import first_line, topic_token  # noqa: E402
+from .common import first_line, set_realtime, topic_token  # noqa: E402
 from .params import (DOUBLES, NODE_NAME, RUNTIME, TABLE, StartupError,  # noqa: E402
                      check_change, coerce, unknown_parameters)
 from .aircraft import ON_DEMAND  # noqa: E402
 from .free_flight_node import FreeFlightTopics  # noqa: E402
 from .sim import WingSim  # noqa: E402
+from .wire import Wires, stamp_parts  # noqa: E402
 
 # QoS (documented in docs/node.md)
 QOS_LOADS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -303,7 +305,7 @@ class WingNode(FreeFlightTopics, Node):
         self.lift_scale = None
         self.pub_imu = {u.name: self.create_publisher(Imu, "imu/" + topic_token(u.name),
                                                       qos_flight) for u in model.imus}
-        self._poses_msg = None             # refilled tick after tick (messages.pose_array)
+        self.wires = Wires()               # per-tick messages refilled in place
         self._pubs_ready = True
         self.srv_reset = self.create_service(Trigger, "~/reset", self._srv_reset)
         self.srv_pause = self.create_service(SetBool, "~/pause", self._srv_pause)
@@ -341,8 +343,15 @@ class WingNode(FreeFlightTopics, Node):
         """The simulation core for the declared parameters (a subclass may
         return another, e.g. one over a different stepper).  Output stamps
         follow this node's clock."""
-        return WingSim.from_params(
-            params, stamp_clock=lambda: self.get_clock().now().nanoseconds, log=self._log)
+        return WingSim.from_params(params, stamp_clock=self._stamp_clock, log=self._log)
+
+    def _stamp_clock(self) -> int:
+        # the ROS clock without use_sim_time is the system clock
+        # (CLOCK_REALTIME, as time.time_ns); asking rclpy for it makes a
+        # Time object per tick (about 5 us here)
+        if not self.p["use_sim_time"]:
+            return time.time_ns()
+        return self.get_clock().now().nanoseconds
 
     def _log(self, level, text, throttle=False):
         # one call site per level: rclpy throttles per call site, and a
@@ -494,50 +503,57 @@ class WingNode(FreeFlightTopics, Node):
             return any(pub.get_subscription_count() > 0 for pub in self.pub_added.values())
         if kind == "lift":
             return self.pub_markers.get_subscription_count() > 0
+        if kind == "body_wrench":
+            return self.pub_body.get_subscription_count() > 0
         return True
 
     def _publish(self, out):
         # a topic without a subscriber costs nothing: its message is neither
-        # built nor published (a pose array of 17 nodes is 0.3 ms to build
-        # and 0.2 ms to publish, more than a 1 kHz tick can spare; markers
-        # several ms); the counts are DDS matches, a few us each
-        stamp = ros_msgs.time_from_ns(out.stamp_ns)
+        # built nor published; the counts are DDS matches, about 1 us each.
+        # The per-tick topics go out as serialized bytes refilled in place
+        # (node/wire.py: a few us each; a pose array of 33 nodes built as a
+        # message was 0.2 ms to fill and 0.06-0.2 ms to publish)
+        sec, nsec = stamp_parts(out.stamp_ns)
+        stamp = None                     # the Time message, only if one is built
+        wires, frame = self.wires, self.frame_id
         if self.pub_clock is not None:
+            stamp = ros_msgs.time_from_ns(out.stamp_ns)
             self.pub_clock.publish(ClockMsg(clock=stamp))
         if self.pub_input_stamp.get_subscription_count():
+            stamp = stamp or ros_msgs.time_from_ns(out.stamp_ns)
             ref = TimeReference(source="body_imu" if out.input_stamp_ns is not None else "")
             ref.header.stamp = stamp
-            ref.header.frame_id = self.frame_id
+            ref.header.frame_id = frame
             if out.input_stamp_ns is not None:
                 ref.time_ref = ros_msgs.time_from_ns(out.input_stamp_ns)
             self.pub_input_stamp.publish(ref)
         if self.pub_poses.get_subscription_count():
-            self._poses_msg = ros_msgs.pose_array(out.H, self.frame_id, stamp,
-                                                  reuse=self._poses_msg)
-            self.pub_poses.publish(self._poses_msg)
+            self.pub_poses.publish(wires.poses(out.H, frame, sec, nsec))
         if self.pub_strain.get_subscription_count():
-            self.pub_strain.publish(ros_msgs.multiarray(out.eps, ("element", "component")))
+            self.pub_strain.publish(wires.multiarray("strain", out.eps, ("element", "component")))
         if self.pub_gauges.get_subscription_count():
-            self.pub_gauges.publish(ros_msgs.multiarray(out.gauges, ("gauge",)))
+            self.pub_gauges.publish(wires.multiarray("gauges", out.gauges, ("gauge",)))
         if out.root_force is not None:
             for i, name in enumerate(out.root_members):
                 pub = self.pub_root.get(name)
                 if pub is not None and pub.get_subscription_count():
-                    pub.publish(ros_msgs.wrench_stamped(out.root_force[i], out.root_moment[i],
-                                                        self.frame_id, stamp))
+                    pub.publish(wires.wrench(name, frame, out.root_force[i],
+                                             out.root_moment[i], sec, nsec))
             for i, name in enumerate(out.imus):
                 pub = self.pub_imu[name]
                 if not pub.get_subscription_count():
                     continue
                 q = None if out.imu_orientation is None else out.imu_orientation[i]
-                pub.publish(ros_msgs.imu_message(
-                    out.imu_specific_force[i], out.imu_angular_velocity[i], q,
-                    f"{self.frame_id}/{name}", stamp))
+                pub.publish(wires.imu(name, f"{frame}/{name}", out.imu_specific_force[i],
+                                      out.imu_angular_velocity[i], q, sec, nsec))
+        if stamp is None and (out.flight is not None or out.mass_properties is not None
+                              or out.markers_due):
+            stamp = ros_msgs.time_from_ns(out.stamp_ns)
         if out.flight is not None:
             self._publish_flight(out.flight, stamp)
         if out.body_force is not None and self.pub_body.get_subscription_count():
-            self.pub_body.publish(ros_msgs.wrench_stamped(out.body_force, out.body_moment,
-                                                          self.frame_id, stamp))
+            self.pub_body.publish(wires.wrench(None, frame, out.body_force, out.body_moment,
+                                               sec, nsec))
         if out.mass_properties is not None:
             mp = out.mass_properties
             for name, pub in self.pub_inertia.items():
@@ -656,9 +672,17 @@ def run(node, executor=None, stop=None) -> int:
     from rclpy.executors import ExternalShutdownException
 
     own = executor is None
+    # before the executor exists, so that its own threads (the events
+    # executor's timer thread) inherit the policy
+    rt = set_realtime(int(node.p.get("realtime_priority", 0)), node.get_logger())
     if own:
         executor = make_executor(node.p.get("executor", "single"))
     executor.add_node(node)
+    # everything made at start-up (modules, kernels, the model: ~10^5
+    # objects) out of the collector's way: a full collection over them
+    # took 0.1 s of CPU here, a hundred 1 kHz ticks; later ones scan only
+    # what the run itself allocates (docs/node.md "Timing")
+    gc.freeze()
     try:
         while rclpy.ok() and not node.core.finished and not (stop is not None
                                                             and stop.is_set()):
@@ -683,6 +707,8 @@ def run(node, executor=None, stop=None) -> int:
         executor.remove_node(node)
         if own:
             executor.shutdown()
+        if rt:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
     return 0
 
 

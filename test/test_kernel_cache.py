@@ -70,6 +70,9 @@ if what == "probes":
     from strainbeam_ros.beam._probe_a import probe_a
     from strainbeam_ros.beam._probe_b import probe_b
     assert probe_a(1.0) == 3.0 and probe_b(2.0) == 1.0
+elif what == "caller":
+    from strainbeam_ros.beam._probe_c import probe_c
+    value = probe_c(1.0)
 elif what == "wing":
     from strainbeam_ros.node.params import defaults
     from strainbeam_ros.node.sim import WingSim
@@ -83,7 +86,8 @@ elif what == "wing":
         assert sim.solver_error == "", sim.solver_error
 print("RESULT " + json.dumps({"file": strainbeam_ros.__file__, "compiled": compiled,
                               "preloaded": locals().get("preloaded"),
-                              "attempts": attempts, "stats": kc.stats()}))
+                              "attempts": attempts, "stats": kc.stats(),
+                              "value": locals().get("value")}))
 """
 
 PROBE = '''"""A test kernel."""
@@ -93,6 +97,17 @@ from ._exp_kernels import _jit
 @_jit
 def {name}(x):
     return {body}
+'''
+
+
+CALLER = '''"""A test kernel calling a kernel of another file."""
+from ._exp_kernels import _jit
+from ._probe_a import probe_a
+
+
+@_jit
+def probe_c(x):
+    return probe_a(x) + 10.0
 '''
 
 
@@ -234,3 +249,21 @@ def test_precompiled_read_only_copy_ticks_without_compiling(tmp_path):
         assert files(tmp_path / "user") == []
     finally:
         make_writable(c)
+
+
+def test_a_changed_callee_in_another_file_invalidates_its_callers(tmp_path):
+    """numba compiles probe_a (its own file) into probe_c's machine code: a
+    change of probe_a's body must reach probe_c (stamped by its import
+    closure, _kernel_cache.source_stamp), not run the cached old callee."""
+    a = copy_package(tmp_path / "a", with_cache=False)
+    beam = a / "strainbeam_ros" / "beam"
+    (beam / "_probe_a.py").write_text(PROBE.format(name="probe_a", body="2.0 * x + 1.0"))
+    (beam / "_probe_c.py").write_text(CALLER)
+    res = run_child(a, "caller", tmp_path / "user", read_only=False)
+    assert res["value"] == 13.0 and "probe_c" in res["compiled"]
+    (beam / "_probe_a.py").write_text(PROBE.format(name="probe_a", body="3.0 * x + 1.0"))
+    res = run_child(a, "caller", tmp_path / "user", read_only=False)
+    assert res["value"] == 14.0, "probe_c ran the cached code of the old probe_a"
+    assert "probe_c" in res["compiled"]
+    res = run_child(a, "caller", tmp_path / "user", read_only=False)
+    assert res["value"] == 14.0 and res["compiled"] == []

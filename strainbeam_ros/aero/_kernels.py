@@ -36,7 +36,11 @@ import math
 
 import numpy as np
 
+from ..beam._kernel_cache import package_cache
 from ..beam._kernels import _jit, _nb
+
+#: the inlined strip helpers: in the package's kernel cache like every _jit kernel
+_jit_inline = package_cache(_nb.njit(cache=True, nogil=True, inline="always"))
 
 _P_SIGN, _P_B, _P_A, _P_CLA, _P_ALPHA0, _P_CD0, _P_CM0, _P_QUASI, _P_WIDTH = range(9)
 #: columns of the details array (AeroModel.strip_loads(details=True) keys)
@@ -46,7 +50,7 @@ DETAILS = ("U_T", "U_P", "V", "alpha", "q", "lift", "drag", "normal_apparent", "
 V_FLOOR2 = 1e-24
 
 
-@_nb.njit(cache=True, nogil=True, inline="always")
+@_jit_inline
 def _strip(H, Hd, Hdd, mu, Amu, delta, vg, vgd, u, P, cld, cmd, i, air, pet, h_inf, rho,
            steady, f, mud, det, o):
     """Loads of strip i into f[o] (4, 3) conjugate to its node's H [N, N m],
@@ -187,14 +191,14 @@ def strip_loads(H, Hd, Hdd, mu, delta, vg, vgd, P, cld, cmd, air, pet, Ainv, h_i
 _G_ROWS = 25
 
 
-@_nb.njit(cache=True, nogil=True, inline="always")
+@_jit_inline
 def _lin(g, dst, a, x, b, y, m):
     """g[dst] = a g[x] + b g[y] (gradient rows of length m)."""
     for k in range(m):
         g[dst, k] = a * g[x, k] + b * g[y, k]
 
 
-@_nb.njit(cache=True, nogil=True, inline="always")
+@_jit_inline
 def _add(g, dst, a, x, m):
     """g[dst] += a g[x]."""
     for k in range(m):

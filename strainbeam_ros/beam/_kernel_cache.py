@@ -14,10 +14,12 @@ this package a :class:`PackageCache` instead:
   directory (:func:`user_cache_dir`);
 * save a newly compiled kernel into the package directory when it can be
   written, else into the user directory (never an error);
-* stamp each entry by the SHA-256 of its source file's content (not its
-  mtime), so a cache made at build time stays valid after pip or colcon
-  copy the files; a changed source invalidates the entries of that file
-  only.
+* stamp each entry by the SHA-256 of its source file's content and of
+  the package files it imports, transitively (:func:`source_stamp`; not
+  the mtime), so a cache made at build time stays valid after pip or
+  colcon copy the files, and a changed source invalidates the entries of
+  its own kernels and of every kernel above it (numba compiles the
+  callees from other files into the caller).
 
 numba also keys every entry by the numba version, the Python version and
 the CPU (LLVM target triple, CPU name and features): on another CPU, or
@@ -77,6 +79,83 @@ def _content_hash(path: str, mtime_ns: int, size: int) -> str:
         return hashlib.sha256(fh.read()).hexdigest()
 
 
+def _package_imports(path: str) -> list:
+    """The source files of this package that ``path`` imports (relative or
+    ``strainbeam_ros.`` imports, read from its syntax tree, not executed)."""
+    import ast
+    here = os.path.dirname(os.path.abspath(path))
+    try:
+        with open(path, "rb") as fh:
+            tree = ast.parse(fh.read(), filename=path)
+    except (OSError, SyntaxError):
+        return []
+    found = []
+
+    def add(base: str, names):
+        mod = base + ".py"
+        subs = [os.path.join(base, n) + ".py" for n in names]
+        subs = [f for f in subs if os.path.isfile(f)]     # from . import _kernels
+        if os.path.isfile(mod):
+            found.append(mod)
+        elif len(subs) < len(names) and os.path.isfile(os.path.join(base, "__init__.py")):
+            found.append(os.path.join(base, "__init__.py"))
+        found.extend(subs)
+
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            names = [a.name for a in node.names]
+            if node.level:
+                base = here
+                for _ in range(node.level - 1):
+                    base = os.path.dirname(base)
+            elif (node.module or "").split(".")[0] == "strainbeam_ros":
+                base = os.path.dirname(PACKAGE_ROOT)
+            else:
+                continue
+            if node.module:
+                base = os.path.join(base, *node.module.split("."))
+            add(base, names)
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.split(".")[0] == "strainbeam_ros":
+                    add(os.path.join(os.path.dirname(PACKAGE_ROOT), *a.name.split(".")), [])
+    return [os.path.abspath(f) for f in found
+            if os.path.abspath(f).startswith(PACKAGE_ROOT + os.sep)]
+
+
+def source_stamp(py_file: str) -> str:
+    """SHA-256 over the content of ``py_file`` and of every package source
+    file it imports, transitively.  A kernel compiles the kernels it calls
+    from other files into its own machine code (numba inlines them at the
+    LLVM level), so an entry stamped by its own file only would survive a
+    change of a callee and run the old callee's code; with the import
+    closure in the stamp, a change anywhere below a kernel invalidates it.
+    Relative paths, so a copied install keeps its stamps."""
+    todo, seen = [os.path.abspath(py_file)], set()
+    while todo:
+        f = todo.pop()
+        if f in seen:
+            continue
+        seen.add(f)
+        todo.extend(_package_imports_cached(f, *_stat_key(f)))
+    h = hashlib.sha256()
+    for f in sorted(seen):
+        st = os.stat(f)
+        h.update(os.path.relpath(f, PACKAGE_ROOT).encode())
+        h.update(_content_hash(f, st.st_mtime_ns, st.st_size).encode())
+    return h.hexdigest()
+
+
+def _stat_key(path: str):
+    st = os.stat(path)
+    return st.st_mtime_ns, st.st_size
+
+
+@functools.lru_cache(maxsize=None)
+def _package_imports_cached(path: str, mtime_ns: int, size: int) -> list:
+    return _package_imports(path)
+
+
 class _Locator(_caching._CacheLocator):
     """One directory for one kernel, stamped by the source's content."""
 
@@ -89,8 +168,7 @@ class _Locator(_caching._CacheLocator):
         return self._cache_path
 
     def get_source_stamp(self):
-        st = os.stat(self._py_file)
-        return ("sha256", _content_hash(self._py_file, st.st_mtime_ns, st.st_size))
+        return ("sha256", source_stamp(self._py_file))
 
     def get_disambiguator(self):
         return str(self._lineno)

@@ -261,7 +261,8 @@ def test_linear_free_model_predicts_the_nonlinear_elevator_response():
     aircraft, 1 s at dt = 2.5 ms.  The linear response (exact, by the
     matrix exponential) and the transient agree within 1 % of the largest
     response of each output (measured: below 0.45 %; the second-order time error
-    and the O(delta) nonlinearity); the lateral outputs stay zero."""
+    and the O(delta) nonlinearity); the lateral outputs stay zero (to
+    round-off: the bounds below say how much)."""
     from scipy.linalg import expm
     from strainbeam_ros.aero.flight_modes import free_state_space
     from strainbeam_ros.beam.transient import Transient
@@ -294,7 +295,15 @@ def test_linear_free_model_predicts_the_nonlinear_elevator_response():
     peak = np.abs(lin).max(axis=0)
     assert np.all(peak[:6] > 0)
     np.testing.assert_array_less(np.abs(lin - non)[:, :6].max(axis=0), 0.01 * peak[:6])
-    assert np.abs(non[:, 6]).max() < 1e-12 and np.abs(lin[:, 6]).max() < 1e-12
+    # the lateral rate stays zero: in the transient to round-off (measured
+    # 8e-16 rad/s); in the linear model to round-off of a symmetric trim
+    # amplified by expm of a matrix with |A|_1 ~ 2e11 (its a-priori error
+    # bound, eps |A T| ~ 4e-5 of the response, says nothing here; measured
+    # 0.3-2.5e-12 rad/s, i.e. 1e-9-5e-9 of the pitch rate, moving with the
+    # trim's last-bit asymmetry): bounded at 1e-7 of the pitch-rate response,
+    # five orders below any real coupling (1 % would be 1e-2)
+    assert np.abs(non[:, 6]).max() < 1e-12
+    assert np.abs(lin[:, 6]).max() < 1e-7 * peak[2]
 
 
 def _outputs(m, sim, z0):

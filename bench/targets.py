@@ -485,7 +485,7 @@ def revision(repo):
 
 
 def machine_line():
-    sys.path.insert(0, HERE)
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))   # bench/_machine.py
     from _machine import machine
     m = machine()
     load = "?" if m["load"] is None else f"{m['load']:.2f}"
@@ -650,11 +650,20 @@ def main(argv=None):
         ap.error(f"unknown figures {bad}; choose among {list(ALL)}")
     if a.quick:
         a.repeat = min(a.repeat, 1)
+    if a.write:                                 # before half an hour of measuring
+        try:
+            with open(a.write) as fh:
+                rewrite(fh.read(), "")
+        except (OSError, ValueError) as e:
+            ap.error(f"--write {a.write}: {e}")
     mline, _ = machine_line()
     this_rev = revision(REPO)
     stack = []
     try:
-        ref, ref_rev = reference_checkout(a, stack)
+        try:
+            ref, ref_rev = reference_checkout(a, stack)
+        except subprocess.CalledProcessError as e:
+            ap.error(f"git worktree add of {a.reference_rev}: {e.stderr.strip()}")
         print(f"bench/targets.py: {mline}")
         print(f"this checkout {this_rev}, reference {ref_rev}; figures: {', '.join(a.only)}"
               f"{' (--quick: short runs, not the targets conditions)' if a.quick else ''}")
@@ -664,8 +673,10 @@ def main(argv=None):
         for f in reversed(stack):
             f()
     rows = table(res, a.only, this_rev, ref_rev)
-    mline_end, _ = machine_line()
-    print(f"machine at the end: {mline_end}")
+    _, m_end = machine_line()
+    load_end = "?" if m_end["load"] is None else f"{m_end['load']:.2f}"
+    print(f"load average at the end: {load_end}")
+    mline = f"{mline} (at the start; {load_end} at the end)"
     print()
     print_table(rows, this_rev, ref_rev)
     for n in res["notes"]:

@@ -154,3 +154,27 @@ def test_startup_text_is_read_into_installs(targets):
     assert fig["this"] == {"startup_first": 2.1, "startup_maxratio": 2.5}
     assert fig["ref"] == {"startup_first": 30.0,
                           "startup_maxratio": "n/a: no exit summary of the first launch"}
+
+
+def test_write_regenerates_the_section_end_to_end(targets, tmp_path, monkeypatch, capsys):
+    """main() with --reference and --write on a copy of a page: the fake
+    bench.py's figure lands in the table of the section, the rest of the
+    page is byte for byte what it was."""
+    bench = tmp_path / "bench"
+    bench.mkdir()
+    (bench / "bench.py").write_text(
+        "import json\nprint(json.dumps(dict(rows=[dict(n=20, step1=8e-5)])))\n")
+    monkeypatch.setattr(targets, "HERE", str(bench))
+    page = tmp_path / "performance.md"
+    head, tail = "# Performance\n\n## Real-time targets\n\n", "\n\n## Growth\n\nkept | as is\n"
+    page.write_text(f"{head}{targets.BEGIN}\nhand-written\n{targets.END}{tail}")
+    ref = tmp_path / "ref"
+    ref.mkdir()
+    assert targets.main(["--only", "table1", "--quick", "--reference", str(ref),
+                         "--write", str(page)]) == 0
+    out = page.read_text()
+    assert out.startswith(head + targets.BEGIN) and out.endswith(targets.END + tail)
+    assert "hand-written" not in out
+    row = next(ln for ln in out.splitlines() if ln.startswith("| Table 1 beam"))
+    assert row.split(" | ")[1:] == ["0.08 ms", "0.08 ms", "<= 0.05 ms", "no |"]
+    assert "Table 1 beam" in capsys.readouterr().out

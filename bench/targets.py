@@ -501,20 +501,27 @@ def measure(a, ref, ref_rev):
     why, notes = {}, []
 
     def gather(keys_groups, f, *args):
+        t = time.monotonic()
         try:
             got = f(*args)
         except NA as e:
+            got = {}
             for k, g, *_ in ROWS:
                 if g in keys_groups:
                     why[k] = str(e)
-            return
         except Exception as e:                       # never end the run on one script
+            got = {}
             for k, g, *_ in ROWS:
                 if g in keys_groups:
                     why[k] = f"{type(e).__name__}: {str(e)[:160]}"
-            return
         for side in ("this", "ref"):
             fig[side].update(got.get(side, {}))
+        # progress: the figures as they come (a long run stopped early says something)
+        for k, g, label, unit, *_ in ROWS:
+            if g in keys_groups:
+                print(f"  [{time.monotonic() - t:5.0f} s] {label}: this "
+                      + ", reference ".join(cell(fig[side].get(k), unit, why.get(k))
+                                            for side in ("this", "ref")), flush=True)
 
     t0 = time.monotonic()
     # solver figures first (they also load each checkout's compiled kernels

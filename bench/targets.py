@@ -47,7 +47,31 @@ regenerates the section between ``<!-- targets:begin -->`` and
 ``<!-- targets:end -->`` of that page from the measured figures (date,
 machine, load average, commit hashes, the command).  A script that is
 missing, fails or lacks a figure gives "n/a: <why>" in its rows; the run
-goes on.  Usage:
+goes on.
+
+What is read from each script (its last stdout line that is a JSON object;
+times in seconds unless named _ms):
+
+* bench.py ``--json --table1-only --root DIR --elements ...``:
+  ``rows[*].n, step1, step25, rtf25``;
+* bench_sharpy.py ``--json --sharpy DIR --root DIR``:
+  ``sharpy[elements=20].ratio_xbeam_dead`` (and ``ratio_dead``, ``ours_dead_ms``);
+* bench_aero.py ``--json --root DIR``: ``parts.tangent`` (and
+  ``parts.iteration_blocks`` or ``parts.linear_blocks``);
+* bench_free_node.py ``--json --root DIR --only free --ticks N``:
+  ``free.overruns, free.ticks, free.p99_ms`` (and ``free.error``);
+* bench_ros.py ``--only one,aircraft --consume flight --reference DIR
+  --busy --aircraft-rates 250 --aircraft-recipes one``, with ``--json``
+  when it has one: ``{"runs": [{"part": "one" | "aircraft", "rate",
+  "checkout": "this" | "reference", "busy", "nodes": [{"ns", "ticks",
+  "overruns", "tick_p99" [ms], ...}]}]}``; without ``--json`` its printed
+  runs are read into that document (parse_ros_text);
+* bench_startup.py ``--only cache,base --base REV``, with ``--json`` when it
+  has one: ``{"installs": [{"key": "cache" | "base", "launches":
+  [{"first", "p50" [ms], "max" [ms], ...}]}]}``; without, its printed
+  launches are read into that document (parse_startup_text).
+
+Usage:
 
     python3 bench/targets.py [--only table1,growth,...] [--quick] [--repeat 3]
                              [--reference DIR | --reference-rev REV]

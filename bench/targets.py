@@ -518,6 +518,31 @@ def machine_line():
             f"numba {m['numba']}"), m
 
 
+def warm_up(ref, groups, notes):
+    """Short untimed runs of bench.py (Table 1 beam, 20 elements: the
+    articulated path its own warm-up at 10 elements does not reach) and
+    bench_free_node.py (the flying wing and the free aircraft through
+    WingSim) in each checkout, so that no timed figure includes a first
+    compile of numba kernels into a fresh checkout's cache (the start-up
+    figure measures that, on its own installs)."""
+    t = time.monotonic()
+    runs = []
+    if groups - {"startup", "sharpy"}:
+        runs.append(("bench.py", ["--json", "--table1-only", "--elements", "20",
+                                  "--duration", "0.01", "--repeat", "1"]))
+    if groups & {"wing1k", "aircraft250", "free100", "airtangent"}:
+        runs.append(("bench_free_node.py", ["--json", "--ticks", "3"]))
+    for name, args in runs:
+        for side, root in (("this", REPO), ("ref", ref)):
+            try:
+                run_json([sys.executable, script(name), *args, "--root", root], env_for(root))
+            except NA as e:
+                notes.append(f"warm-up {name} ({side}): {e}")
+    if runs:
+        print(f"  [{time.monotonic() - t:5.0f} s] warm-up ({', '.join(n for n, _ in runs)} "
+              "in each checkout, untimed)", flush=True)
+
+
 def measure(a, ref, ref_rev):
     """{"this": {...}, "ref": {...}, "why": {key: reason}, "notes": [...]}."""
     groups = set(a.only)
@@ -548,6 +573,7 @@ def measure(a, ref, ref_rev):
                                             for side in ("this", "ref")), flush=True)
 
     t0 = time.monotonic()
+    warm_up(ref, groups, notes)
     # solver figures first (they also load each checkout's compiled kernels
     # before the node runs start)
     if groups & {"table1", "growth"}:

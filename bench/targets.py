@@ -55,7 +55,8 @@ times in seconds unless named _ms):
 * bench.py ``--json --table1-only --root DIR --elements ...``:
   ``rows[*].n, step1, step25, rtf25``;
 * bench_sharpy.py ``--json --sharpy DIR --root DIR``:
-  ``sharpy[elements=20].ratio_xbeam_dead`` (and ``ratio_dead``, ``ours_dead_ms``);
+  ``sharpy[elements=20].ratio_xbeam_dead`` (``ratio_xbeam_dead_cpu`` with
+  ``--cpu-time``; and ``ratio_dead``, ``ours_dead_ms``);
 * bench_aero.py ``--json --root DIR``: ``parts.tangent`` (and
   ``parts.iteration_blocks`` or ``parts.linear_blocks``);
 * bench_free_node.py ``--json --root DIR --only free --ticks N``:
@@ -346,16 +347,20 @@ def sharpy_figures(a, ref, notes):
             out[side] = na({"sharpy"}, e)
             continue
         cases = [c for c in doc.get("sharpy", []) if c.get("elements") == 20]
-        if cases and "ratio_xbeam_dead" in cases[0]:
-            out[side] = {"sharpy_ratio": cases[0]["ratio_xbeam_dead"]}
-            if "ratio_dead" in cases[0]:
-                c = cases[0]
-                notes.append(f"SHARPy ({side}): xbeam call / ours {c['ratio_xbeam_dead']:.0f}x"
-                             f" (the row), run() / ours {cases[0]['ratio_dead']:.0f}x; ours "
-                             f"{doc.get('ours_dead_ms', float('nan')):.4f} ms per step")
+        key = "ratio_xbeam_dead_cpu" if a.cpu_time else "ratio_xbeam_dead"
+        other = "ratio_xbeam_dead" if a.cpu_time else "ratio_xbeam_dead_cpu"
+        if cases and key in cases[0]:
+            c = cases[0]
+            out[side] = {"sharpy_ratio": c[key]}
+            notes.append(f"SHARPy ({side}): xbeam call / ours {c[key]:.0f}x (the row, "
+                         f"{'CPU' if a.cpu_time else 'wall'} time; "
+                         f"{'wall' if a.cpu_time else 'CPU'} time "
+                         f"{c.get(other, float('nan')):.0f}x), run() / ours "
+                         f"{c.get('ratio_dead', float('nan')):.0f}x; ours "
+                         f"{doc.get('ours_dead_ms', float('nan')):.4f} ms per step")
         else:
             out[side] = na({"sharpy"}, "bench_sharpy.py printed no "
-                                       "sharpy[elements=20].ratio_xbeam_dead")
+                                       f"sharpy[elements=20].{key}")
     return out
 
 
@@ -696,7 +701,8 @@ def main(argv=None):
                     help="revision of the temporary reference worktree (without --reference)")
     ap.add_argument("--sharpy", default=None, help="SHARPy 2.4 tree (default $SHARPY_DIR)")
     ap.add_argument("--cpu-time", action="store_true",
-                    help="bench.py figures in thread CPU time instead of wall time")
+                    help="bench.py figures in thread CPU time instead of wall time, and "
+                         "the SHARPy ratio in CPU time")
     ap.add_argument("--write", default=None, metavar="PAGE",
                     help="regenerate the targets section of PAGE (docs/performance.md)")
     ap.add_argument("--json-out", default=None, help="also write the figures as JSON here")

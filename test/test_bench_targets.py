@@ -178,3 +178,25 @@ def test_write_regenerates_the_section_end_to_end(targets, tmp_path, monkeypatch
     row = next(ln for ln in out.splitlines() if ln.startswith("| Table 1 beam"))
     assert row.split(" | ")[1:] == ["0.08 ms", "0.08 ms", "<= 0.05 ms", "no |"]
     assert "Table 1 beam" in capsys.readouterr().out
+
+
+def test_sharpy_ratio_from_a_fake_peer(targets, tmp_path, monkeypatch):
+    """With a SHARPy tree present the row is the xbeam-call ratio of the
+    20-element case (wall time; CPU time with --cpu-time)."""
+    bench = tmp_path / "bench"
+    bench.mkdir()
+    (bench / "bench_sharpy.py").write_text(textwrap.dedent("""
+        import json
+        case = dict(elements=20, ratio_xbeam_dead=160.0, ratio_xbeam_dead_cpu=170.0,
+                    ratio_dead=200.0)
+        print(json.dumps(dict(ours_dead_ms=0.04, sharpy=[dict(case, elements=10), case])))
+    """))
+    lib = tmp_path / "sharpy" / "lib" / "xbeam" / "lib"
+    lib.mkdir(parents=True)
+    (lib / "libxbeam.so").write_bytes(b"")
+    monkeypatch.setattr(targets, "HERE", str(bench))
+    for cpu, want in ((False, "160x"), (True, "170x")):
+        a = _args(only=["sharpy"], sharpy=str(tmp_path / "sharpy"), cpu_time=cpu)
+        res = targets.measure(a, str(tmp_path), "abc1234")
+        (row,) = targets.table(res, a.only, "t", "r")
+        assert row[1:] == (want, want, ">= 150x", "yes")

@@ -49,9 +49,12 @@ NOT_CONVERGED = 4
 def rates_kernel(order, parent, joint_of, joint_start, emap, Tstat, H_clamp, s_joint,
                  q, v, qdd, E, dE, dEv, d2Ev, T, G, H, Hd, acc, tmp):
     """Kinematics along the rate and node rates at strains q, rates v and
-    accelerations qdd (flat (n_s,)): E, dE, dEv, d2Ev (joints), T, G, H
-    (nodes), Hd = J v and acc = J qdd + J' v (N, 4, 3) [m/s, m/s^2, B];
-    ``tmp`` (N, 4, 3) scratch."""
+    accelerations qdd (flat (n_s,)): E, dE, dEv, d2Ev (joints), T, H
+    (nodes), Hd = J v and acc = J qdd + J' v (N, 4, 3) [m/s, m/s^2, B], in
+    two passes over the tree after the element exponentials.  G and
+    ``tmp`` (N, 4, 3) are not written: the residual never reads the
+    cumulative transfers (a KinState on these buffers forms G when asked,
+    Eom.state), and the two forward recursions of acc are one pass."""
     ne = q.shape[0] // 4
     q2 = q.reshape((ne, 4))
     v2 = v.reshape((ne, 4))
@@ -59,16 +62,10 @@ def rates_kernel(order, parent, joint_of, joint_start, emap, Tstat, H_clamp, s_j
     e44 = np.zeros((0, 4, 4))
     e3 = np.zeros((0, 4, 3))
     _k.exp_kernel(q2, s_joint, emap, 1, v2, E, dE, np.zeros((0, 4, 4, 4, 4)), dEv, d2Ev)
-    _k.tree_kernel(order, parent, joint_of, Tstat, H_clamp, E, T, G, H)
+    _k.tree_kernel(order, parent, joint_of, Tstat, H_clamp, E, T, e44, H)
     _k.forward_kernel(order, parent, joint_of, joint_start, emap, T, dE, H, v2, dEv, e44, e3, Hd)
-    _k.forward_kernel(order, parent, joint_of, joint_start, emap, T, dE, H, a2, e44, e44, e3, acc)
-    _k.forward_kernel(order, parent, joint_of, joint_start, emap, T, dE, H, v2, dEv, d2Ev, Hd,
-                      tmp)
-    N = H.shape[0]
-    for n in range(N):
-        for a in range(4):
-            for c in range(3):
-                acc[n, a, c] += tmp[n, a, c]
+    _k.forward_kernel(order, parent, joint_of, joint_start, emap, T, dE, H, a2, dEv, d2Ev, Hd,
+                      acc)
 
 
 @_jit
@@ -342,7 +339,9 @@ class Eom:
     def state(self, q, v, bufs):
         """KinState (order 1 along v) on the buffers of an evaluation at q."""
         E, dE, dEv, d2Ev, T, G, H = bufs[:7]
-        st = KinState(self.kin, q.reshape(-1, 4), H, G)
+        # G: formed on first use, into the set's buffer (rates_kernel
+        # leaves it unwritten)
+        st = KinState(self.kin, q.reshape(-1, 4), H, None, G_out=G)
         st.T, st.E, st.dE = T, E, dE
         st.direction, st.dEv, st.d2Ev = v.reshape(-1, 4), dEv, d2Ev
         return st

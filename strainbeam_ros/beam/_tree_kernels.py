@@ -109,9 +109,29 @@ def tree_topology(parent, joint_of, rows):
 
 
 @_jit
+def _transfer(T, n, X, p, out, m):
+    """out[m] = T_n X[p] (4, 3) for a transfer of the form [[1, t^T], [0,
+    R]]: row 0 is X_p[0] + t^T X_p[1:], rows 1-3 are R X_p[1:] (the sums
+    of the full 4x4 product less its exact-zero terms)."""
+    for b in range(3):
+        x0 = X[p, 0, b]
+        x1 = X[p, 1, b]
+        x2 = X[p, 2, b]
+        x3 = X[p, 3, b]
+        out[m, 0, b] = x0 + T[n, 0, 1] * x1 + T[n, 0, 2] * x2 + T[n, 0, 3] * x3
+        for a in range(1, 4):
+            out[m, a, b] = T[n, a, 1] * x1 + T[n, a, 2] * x2 + T[n, a, 3] * x3
+
+
+@_jit
 def tree_kernel(order, parent, joint_of, Tstat, H_clamp, E, T, G, H):
-    """Transfers T_n, cumulative G_n (H_n = G_n H_root) and H_n = T_n H_p,
-    parents before children."""
+    """Transfers T_n, cumulative G_n (H_n = G_n H_root; not formed when G
+    is empty, as in the Newton loop, which never reads it) and H_n = T_n
+    H_p, parents before children.  Every transfer has the form [[1, t^T],
+    [0, R]] (an element exponential or a kink blockdiag(1, C)), so the
+    products skip its constant first column (the same sums: the skipped
+    terms are exact zeros)."""
+    with_g = G.shape[0] > 0
     for q in range(order.shape[0]):
         n = order[q]
         k = joint_of[n]
@@ -121,32 +141,33 @@ def tree_kernel(order, parent, joint_of, Tstat, H_clamp, E, T, G, H):
             T[n] = Tstat[n]
         p = parent[n]
         if p == n:
-            G[n] = T[n]
+            if with_g:
+                G[n] = T[n]
             H[n] = H_clamp[n]
             continue
-        for a in range(4):
-            for b in range(4):
-                acc = 0.0
-                for c in range(4):
-                    acc += T[n, a, c] * G[p, c, b]
-                G[n, a, b] = acc
-            for b in range(3):
-                acc = 0.0
-                for c in range(4):
-                    acc += T[n, a, c] * H[p, c, b]
-                H[n, a, b] = acc
-
-
+        if with_g:
+            for a in range(4):
+                for b in range(4):
+                    acc = 0.0
+                    for c in range(4):
+                        acc += T[n, a, c] * G[p, c, b]
+                    G[n, a, b] = acc
+        _transfer(T, n, H, p, H, n)
+        
 @_jit
 def forward_kernel(order, parent, joint_of, joint_start, emap, T, dE, H, v, dEv, d2Ev, Hd,
                    out):
-    """Directional derivative of H along strains v (n, 4): with Hd empty,
-    out = H' = J v (first derivative, from dE, or from dEv when given: v
-    is then the direction dEv was evaluated along); with Hd (N, 4, 3)
-    given, out = the second directional derivative J' v along the rate
-    used for dEv / d2Ev: out_n = T_n out_p + d2Ev_k H_s + 2 dEv_k Hd_s."""
+    """Directional derivatives of H in one pass over the tree.  With Hd
+    empty, out = H' = J v (first derivative, from dE, or from dEv when
+    given: v is then the direction dEv was evaluated along).  With Hd (N,
+    4, 3) given, out = the second directional derivative J' u along the
+    rate u used for dEv / d2Ev (Hd = J u): out_n = T_n out_p + d2Ev_k H_s +
+    2 dEv_k Hd_s; plus J v when v (n, 4) is non-empty (the node
+    accelerations J qdd + J' u of the residual, one pass instead of two:
+    the recursion is linear in its joint terms)."""
     second = Hd.shape[0] > 0
     along = (not second) and dEv.shape[0] > 0
+    with_v = v.shape[0] > 0 and not along
     D = np.zeros((4, 4))
     for q in range(order.shape[0]):
         n = order[q]
@@ -156,40 +177,36 @@ def forward_kernel(order, parent, joint_of, joint_start, emap, T, dE, H, v, dEv,
                 for b in range(3):
                     out[n, a, b] = 0.0
             continue
-        for a in range(4):
-            for b in range(3):
-                acc = 0.0
-                for c in range(4):
-                    acc += T[n, a, c] * out[p, c, b]
-                out[n, a, b] = acc
+        _transfer(T, n, out, p, out, n)
         k = joint_of[n]
         if k < 0:
             continue
         st = joint_start[k]
         e = emap[k]
-        if second:
+        # D = dE_k[v] (dE has a zero first column, and eps_x moves row 0
+        # only: the exact-zero terms are skipped)
+        if along:
             for a in range(4):
-                for b in range(3):
-                    acc = 0.0
-                    for c in range(4):
+                for c in range(1, 4):
+                    D[a, c] = dEv[k, a, c]
+        elif with_v:
+            for c in range(1, 4):
+                D[0, c] = (v[e, 0] * dE[k, 0, 0, c] + v[e, 1] * dE[k, 1, 0, c]
+                           + v[e, 2] * dE[k, 2, 0, c] + v[e, 3] * dE[k, 3, 0, c])
+            for a in range(1, 4):
+                for c in range(1, 4):
+                    D[a, c] = (v[e, 1] * dE[k, 1, a, c] + v[e, 2] * dE[k, 2, a, c]
+                               + v[e, 3] * dE[k, 3, a, c])
+        for a in range(4):
+            for b in range(3):
+                acc = 0.0
+                if second:
+                    for c in range(1, 4):
                         acc += d2Ev[k, a, c] * H[st, c, b] + 2.0 * dEv[k, a, c] * Hd[st, c, b]
-                    out[n, a, b] += acc
-        else:
-            for a in range(4):
-                for c in range(4):
-                    if along:
-                        D[a, c] = dEv[k, a, c]
-                    else:
-                        acc = 0.0
-                        for j in range(4):
-                            acc += v[e, j] * dE[k, j, a, c]
-                        D[a, c] = acc
-            for a in range(4):
-                for b in range(3):
-                    acc = 0.0
-                    for c in range(4):
+                if along or with_v:
+                    for c in range(1, 4):
                         acc += D[a, c] * H[st, c, b]
-                    out[n, a, b] += acc
+                out[n, a, b] += acc
 
 
 @_jit
@@ -202,12 +219,13 @@ def _adjoint_loads(order, parent, T, y, Y):
         p = parent[n]
         if p == n:
             continue
-        for a in range(4):
-            for b in range(3):
-                acc = 0.0
-                for c in range(4):
-                    acc += T[n, c, a] * Y[n, c, b]
-                Y[p, a, b] += acc
+        # T_n^T of a transfer [[1, t^T], [0, R]] (tree_kernel): its first
+        # row is (1, 0, 0, 0)
+        for b in range(3):
+            Y[p, 0, b] += Y[n, 0, b]
+            for a in range(1, 4):
+                Y[p, a, b] += (T[n, 0, a] * Y[n, 0, b] + T[n, 1, a] * Y[n, 1, b]
+                               + T[n, 2, a] * Y[n, 2, b] + T[n, 3, a] * Y[n, 3, b])
 
 
 @_jit
@@ -222,14 +240,18 @@ def adjoint_kernel(order, parent, joint_node, joint_start, emap, T, dE, H, y, Y,
         e = emap[k]
         # <Y_n, dE_kj H_s> = <dE_kj, Y_n H_s^T>: the 4x4 product once per
         # joint instead of once per strain component
+        # (dE has a zero first column and eps_x moves row 0 only: the
+        # exact-zero terms are skipped)
         for a in range(4):
-            for c in range(4):
+            for c in range(1, 4):
                 Q[a, c] = Y[n, a, 0] * H[st, c, 0] + Y[n, a, 1] * H[st, c, 1] + \
                     Y[n, a, 2] * H[st, c, 2]
-        for j in range(4):
+        r[4 * e] += dE[k, 0, 0, 1] * Q[0, 1] + dE[k, 0, 0, 2] * Q[0, 2] + \
+            dE[k, 0, 0, 3] * Q[0, 3]
+        for j in range(1, 4):
             acc = 0.0
             for a in range(4):
-                for c in range(4):
+                for c in range(1, 4):
                     acc += dE[k, j, a, c] * Q[a, c]
             r[4 * e + j] += acc
 

@@ -232,13 +232,26 @@ class KinState:
     dH_n / d eps_{e,j} = G_n sum_k D[n, k] W[k, j].
     """
 
-    def __init__(self, kin, eps, H, G):
+    def __init__(self, kin, eps, H, G, G_out=None):
         self.kin = kin
         self.eps = eps
         self.H = H
-        self.G = G
+        # G None: formed from T on first access (into G_out when given);
+        # the compiled residual does not form it (_eom_kernels.rates_kernel)
+        self._G = G
+        self._G_out = G_out
         self._J = None
         self._W = None
+
+    @property
+    def G(self) -> np.ndarray:
+        if self._G is None:
+            kin = self.kin
+            G = np.empty((kin.n_nodes, 4, 4)) if self._G_out is None else self._G_out
+            _k.tree_kernel(kin.order, kin.parent64, kin.joint_of, kin.T_static, kin.H_clamp,
+                           self.E, self.T, G, np.empty_like(self.H))
+            self._G = G
+        return self._G
 
     def _need(self, what, attr="dE"):
         # AttributeError, as reading the missing factors always raised
@@ -338,7 +351,7 @@ class KinState:
         Hdot = np.ascontiguousarray(Hdot, float).reshape(-1, 4, 3)
         out = np.empty((kin.n_nodes, 4, 3))
         _k.forward_kernel(kin.order, kin.parent64, kin.joint_of, kin.joint_start, kin.joint_elem,
-                          self.T, self.dE, self.H, v, self.dEv, self.d2Ev, Hdot, out)
+                          self.T, self.dE, self.H, _EMPTY2, self.dEv, self.d2Ev, Hdot, out)
         return out
 
     def hessian_contract(self, f: np.ndarray) -> np.ndarray:

@@ -83,29 +83,64 @@ _I3 = np.eye(3)
 
 
 @_jit
+def _w_sign(j, r, b):
+    """_WJ[j, r, b] (+1, -1 or 0) from the indices: non-zero when r != b
+    and j is the third axis, positive for (r, b) in cyclic order."""
+    if r == b or j != 3 - r - b:
+        return 0
+    return 1 if (b - r) % 3 == 1 else -1
+
+
+@_jit
 def _w_entry(th, r, b):
-    """W[r, b] = (-[theta]x)[r, b]."""
-    return _WJ[0, r, b] * th[0] + _WJ[1, r, b] * th[1] + _WJ[2, r, b] * th[2]
+    """W[r, b] = (-[theta]x)[r, b]: 0 on the diagonal, else +-theta of
+    the third axis (the table sum of _WJ less its exact-zero terms)."""
+    if r == b:
+        return 0.0
+    m = 3 - r - b
+    return th[m] if (b - r) % 3 == 1 else -th[m]
 
 
 @_jit
 def _F_all(th, f, f1, f2, o, nr, level, F, dF, d2F):
     """F_o(theta) rows 0..nr-1 into F (3, 3); for level >= 1 dF[j] =
-    dF/dtheta_j; for level >= 2 d2F[i, j] = d2F/dtheta_i dtheta_j."""
+    dF/dtheta_j; for level >= 2 d2F[i, j] = d2F/dtheta_i dtheta_j.  F and
+    dF are written term by term without the products by the exact zeros
+    and ones of I, W's and T's derivative tables (the same sums: they
+    are the work of every residual evaluation)."""
     for r in range(nr):
         for b in range(3):
             w = _w_entry(th, r, b)
             t = th[r] * th[b]
-            d = _I3[r, b]
-            F[r, b] = f[o] * d + f[o + 1] * w + f[o + 2] * t
+            diag = r == b
+            if diag:
+                F[r, b] = f[o] + f[o + 2] * t
+            else:
+                F[r, b] = f[o + 1] * w + f[o + 2] * t
             if level >= 1:
-                c1 = f1[o] * d + f1[o + 1] * w + f1[o + 2] * t          # dF/dx
+                if diag:
+                    c1 = f1[o] + f1[o + 2] * t                          # dF/dx
+                else:
+                    c1 = f1[o + 1] * w + f1[o + 2] * t
                 for j in range(3):
-                    # dW/dtheta_j and dT/dtheta_j at (r, b)
-                    wj = _WJ[j, r, b]
-                    tj = _I3[r, j] * th[b] + _I3[b, j] * th[r]
-                    dF[j, r, b] = 2.0 * th[j] * c1 + f[o + 1] * wj + f[o + 2] * tj
+                    # dW/dtheta_j (0, +-1) and dT/dtheta_j at (r, b)
+                    val = 2.0 * th[j] * c1
+                    sg = _w_sign(j, r, b)
+                    if sg > 0:
+                        val += f[o + 1]
+                    elif sg < 0:
+                        val -= f[o + 1]
+                    if r == j and b == j:
+                        val += f[o + 2] * (th[b] + th[r])
+                    elif r == j:
+                        val += f[o + 2] * th[b]
+                    elif b == j:
+                        val += f[o + 2] * th[r]
+                    dF[j, r, b] = val
                     if level >= 2:
+                        d = _I3[r, b]
+                        wj = _WJ[j, r, b]
+                        tj = _I3[r, j] * th[b] + _I3[b, j] * th[r]
                         g1 = f1[o + 1] * wj + f1[o + 2] * tj             # d(dF/dx)/dtheta_j, fixed x part
                         c2 = f2[o] * d + f2[o + 1] * w + f2[o + 2] * t
                         for i in range(j + 1):
@@ -137,10 +172,15 @@ def _F_dir(th, dth, f, f1, f2, o, nr, Fd, Fdd):
             wd = _w_entry(dth, r, b)
             t = th[r] * th[b]
             td = dth[r] * th[b] + th[r] * dth[b]
-            d = 1.0 if r == b else 0.0
-            c1 = f1[o] * d + f1[o + 1] * w + f1[o + 2] * t
-            c2 = f2[o] * d + f2[o + 1] * w + f2[o + 2] * t
-            Fd[r, b] = 2.0 * xd * c1 + f[o + 1] * wd + f[o + 2] * td
+            if r == b:
+                # (the products by d = 1 and w = wd = 0 left out)
+                c1 = f1[o] + f1[o + 2] * t
+                c2 = f2[o] + f2[o + 2] * t
+                Fd[r, b] = 2.0 * xd * c1 + f[o + 2] * td
+            else:
+                c1 = f1[o + 1] * w + f1[o + 2] * t
+                c2 = f2[o + 1] * w + f2[o + 2] * t
+                Fd[r, b] = 2.0 * xd * c1 + f[o + 1] * wd + f[o + 2] * td
             Fdd[r, b] = (2.0 * xdd * c1 + 4.0 * xd * xd * c2
                          + 4.0 * xd * (f1[o + 1] * wd + f1[o + 2] * td)
                          + 2.0 * f[o + 2] * dth[r] * dth[b])

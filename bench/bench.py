@@ -30,7 +30,8 @@ For the paper's Table 1 cantilever with 10, 20, 25, 50, 100, 200 and 400 element
   median and 99th percentile;
 * with ``--reference DIR`` (a checkout of an earlier revision, e.g.
   ``git worktree add /tmp/ref <commit>``) the same Table 1 figures measured
-  in a second process that imports that checkout, and the speed-up ratio.
+  in a second process that imports that checkout, and the speed-up ratio
+  (also of the default-wing rows).
 
 The machine is described first (CPU, cores, BLAS, Python, numpy, numba).
 Each figure is the median of ``--repeat`` runs.  Usage:
@@ -291,6 +292,17 @@ def table1_rows(elements, duration, repeat):
     return rows
 
 
+def hale_rows(duration, repeat):
+    """The default wing's transient figures (bench_hale) at 16 and 20
+    elements, dt 1 ms and 2.5 ms: what --reference compares."""
+    rows = []
+    for n in (16, 20):
+        s1, i1, r1 = bench_hale(n, 1e-3, max(duration, 1.0), repeat)
+        s2, i2, r2 = bench_hale(n, 2.5e-3, max(duration, 1.0), repeat)
+        rows.append(dict(n=n, step1=s1, evals1=i1, rtf1=r1, step25=s2, evals25=i2, rtf25=r2))
+    return rows
+
+
 def bench_node(rate_hz, dt, seconds, repeat):
     """WingSim.tick on the default wing (start_static, no loads): median
     and 99th percentile tick time [s] over ``seconds`` of simulated time."""
@@ -327,7 +339,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.json:
         print(json.dumps(dict(machine=machine(),
-                              rows=table1_rows(args.elements, args.duration, args.repeat))))
+                              rows=table1_rows(args.elements, args.duration, args.repeat),
+                              hale=hale_rows(args.duration, args.repeat))))
         return
     mc = machine()
     print(f"strainbeam_ros benchmark: {mc['cpu']}, {mc['cores']} cores (load {mc['load']:.1f}), "
@@ -401,11 +414,18 @@ def main(argv=None):
            f"{'step 2.5ms [ms]':>15} {'evals':>5} {'tick [ms]':>9} {'RTF':>5}")
     print(hdr)
     print("-" * len(hdr))
-    for n in (16, 20):
-        s1, i1, r1 = bench_hale(n, 1e-3, max(args.duration, 1.0), args.repeat)
-        s2, i2, r2 = bench_hale(n, 2.5e-3, max(args.duration, 1.0), args.repeat)
-        print(f"{n:>8} | {s1 * 1e3:>13.2f} {i1:>5.2f} {s1 * 1e4:>9.2f} {r1:>5.2f} | "
-              f"{s2 * 1e3:>15.2f} {i2:>5.2f} {s2 * 4e3:>9.2f} {r2:>5.2f}")
+    hrows = hale_rows(args.duration, args.repeat)
+    for h in hrows:
+        n, s1, i1, r1, s2, i2, r2 = (h[k] for k in ("n", "step1", "evals1", "rtf1", "step25",
+                                                    "evals25", "rtf25"))
+        print(f"{n:>8} | {s1 * 1e3:>13.3f} {i1:>5.2f} {s1 * 1e4:>9.2f} {r1:>5.2f} | "
+              f"{s2 * 1e3:>15.3f} {i2:>5.2f} {s2 * 4e3:>9.2f} {r2:>5.2f}")
+    if args.reference:
+        print(f"reference {args.reference}, the same rows: step [ms] (speed-up of this checkout)")
+        for h, o in zip(hrows, ref["hale"]):
+            print(f"{o['n']:>8} | {o['step1'] * 1e3:>13.3f} ({o['step1'] / h['step1']:.2f}x) "
+                  f"evals {o['evals1']:.2f} | {o['step25'] * 1e3:>9.3f} "
+                  f"({o['step25'] / h['step25']:.2f}x) evals {o['evals25']:.2f}")
     print()
     print("wing_node core (WingSim.tick, default wing, start_static, outputs made every tick, "
           "no publishing): tick time [ms]")

@@ -93,6 +93,11 @@ class BeamSystem:
         M4 = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                            shape=(4 * N, 4 * N)).tocsr()
         M4.sum_duplicates()
+        # the blocks' exact zeros (a section without mass offset or with
+        # a diagonal inertia holds 12 of 16; 75-80 % of the entries of the
+        # Table 1 beam and the default wing) out of every product: the
+        # same sums, a quarter of the work
+        M4.eliminate_zeros()
         self.M4 = M4
         # the same CSR arrays with one index type for the compiled product
         self._M4_csr = (M4.indptr.astype(np.int64), M4.indices.astype(np.int64),

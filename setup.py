@@ -17,6 +17,7 @@ and colcon installs ship their machine code in
 """
 
 import os
+import shutil
 import subprocess
 import sys
 from glob import glob
@@ -55,6 +56,13 @@ class BuildWithKernels(build_py):
         super().run()
         if getattr(self, "editable_mode", False) or os.environ.get("STRAINBEAM_PRECOMPILE") == "0":
             return
+        # seed from the checkout's own cache when it has one (entries are
+        # stamped by content: those of changed sources are ignored, and
+        # whatever is missing compiles below); a fresh clone compiles all
+        seed = os.path.join(HERE, PACKAGE, "beam", "_numba_cache")
+        dest = os.path.join(self.build_lib, PACKAGE, "beam", "_numba_cache")
+        if os.path.isdir(seed) and not os.path.exists(dest):
+            shutil.copytree(seed, dest)
         cmd = [sys.executable, "-m", PACKAGE + ".node.precompile"]
         print("precompiling the numba kernels:", " ".join(cmd), flush=True)
         r = subprocess.run(cmd, cwd=self.build_lib, env=_runtime_env(self.build_lib))

@@ -2,9 +2,10 @@
 ``install/strainbeam_ros/lib/strainbeam_ros/wing_node``, which is what
 ``ros2 run strainbeam_ros wing_node`` starts.  The node must find the
 default wing in ``install/strainbeam_ros/share/strainbeam_ros/config``.
-Both builds here (colcon, pip) compile the numba kernels into the package
-(setup.py's build_py; docs/performance.md "Start-up"): the installed copy
-ships them and its first run compiles nothing."""
+Both builds here (colcon, pip) put the numba kernels' machine code into the
+package (setup.py's build_py runs the precompile, seeded from the
+checkout's cache; docs/performance.md "Start-up"): the installed copy ships
+it and its first run compiles nothing."""
 
 import re
 import shutil
@@ -23,8 +24,11 @@ PACKAGE_FILES = ["package.xml", "setup.py", "setup.cfg", "LICENSE", "resource",
 def copy_package(dest: Path) -> Path:
     """The files a build needs (no tests, no build leftovers)."""
     dest.mkdir(parents=True)
-    # (no kernel cache: the build must make its own)
-    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info", "*.rrd", "_numba_cache")
+    # with the checkout's kernel cache, as a developer's workspace has it:
+    # the build seeds its copy from it and compiles only what is missing
+    # (test_kernel_cache.py covers copies without one; scripts/venv.sh
+    # compiles a fresh clone's from nothing)
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info", "*.rrd")
     for name in PACKAGE_FILES:
         p = REPO / name
         if p.is_dir():

@@ -298,6 +298,9 @@ def warm_up():
     bench_static(model, 1)
     bench_transient(model, tip_sine(model, 30.0, 20.0), 1e-3, 0.02, 1)
     bench_parts(model, tip_sine(model, 30.0, 20.0), 1)
+    # 20 elements and more take the articulated solve (its kernels too)
+    model = table1(20)
+    bench_transient(model, tip_sine(model, 30.0, 20.0), 1e-3, 0.02, 1)
 
 
 def table1_rows(elements, duration, repeat):

@@ -59,17 +59,19 @@ DOFS = ("x", "y", "z", "roll", "pitch", "yaw")
 class Snapshot:
     """What :func:`restore` puts back: the integrator state (a StepState)
     and the kept factorization of the iteration matrix with its step size
-    [s] (None: none kept)."""
+    [s] (None: none kept), and the air blocks an aeroelastic step's
+    mass-only refresh builds on (beam/aero_step.py ``_aero_mass``)."""
 
     state: object
     factors: object
     factors_h: float
+    aero_mass: object = None
 
 
 def snapshot(sim) -> Snapshot:
     """The state of a Transient ``sim`` for :func:`restore` (references: a
     step replaces the StepState, never writes it)."""
-    return Snapshot(sim.state, sim._lu, sim._lu_h)
+    return Snapshot(sim.state, sim._lu, sim._lu_h, sim.__dict__.get("_aero_mass"))
 
 
 def restore(sim, snap: Snapshot):
@@ -79,6 +81,7 @@ def restore(sim, snap: Snapshot):
     step from there repeats bit for bit."""
     sim.state = snap.state
     sim._lu, sim._lu_h = snap.factors, snap.factors_h
+    sim._aero_mass = snap.aero_mass
 
 
 class TentativeStep:

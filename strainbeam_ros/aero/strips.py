@@ -254,7 +254,11 @@ def flight_air(velocity, angular_velocity, acceleration, angular_acceleration, w
     v = np.asarray(velocity, float)
     w = np.asarray(angular_velocity, float)
     W = np.asarray(wind_B, float)
-    return BodyVelocity(v, w, np.asarray(acceleration, float) + np.cross(w, W),
+    # w x W by components (np.cross's formulas; its axis handling costs ten
+    # times the arithmetic for two 3-vectors)
+    wW = np.array([w[1] * W[2] - w[2] * W[1], w[2] * W[0] - w[0] * W[2],
+                   w[0] * W[1] - w[1] * W[0]])
+    return BodyVelocity(v, w, np.asarray(acceleration, float) + wW,
                         np.asarray(angular_acceleration, float), W)
 
 

@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import quaternion as _q
+from . import _free_kernels as _fk
 from .body_motion import BodyState, body_accel, skew
 
 __all__ = ["Thruster", "RigidPart", "FreeFlightSpec", "FlightState", "BodyStep",
@@ -48,6 +49,7 @@ __all__ = ["Thruster", "RigidPart", "FreeFlightSpec", "FlightState", "BodyStep",
            "node_velocities", "rigid_basis", "mass_blocks", "FreeBody"]
 
 WORLDS = ("ENU", "NED")
+_NO_THRUST = np.zeros(0)
 
 
 # ----------------------------------------------------------------------
@@ -140,21 +142,26 @@ class RigidPart:
 
     def residual(self, beta, betad, g_B, thrust=None) -> np.ndarray:
         """Newton-Euler of the rigid part about B's origin (6,) [N, N m]:
-        inertial force and moment minus gravity and thrust (Sec. 2)."""
-        v, w = beta[:3], beta[3:]
-        a = betad[:3] + _cross(w, v)
-        al = betad[3:]
-        m, c, Ic = self.mass, np.asarray(self.cg, float), np.asarray(self.inertia, float)
-        ac = a + _cross(al, c) + _cross(w, _cross(w, c))
-        F = m * (ac - g_B)
-        M = _cross(c, F) + Ic @ al + _cross(w, Ic @ w)
-        if thrust is not None:
-            for th, T in zip(self.thrusters, thrust):
-                if T:
-                    fT = T * np.asarray(th.direction, float)
-                    F = F - fT
-                    M = M - _cross(th.position, fT)
-        return np.concatenate([F, M])
+        inertial force and moment minus gravity and thrust (Sec. 2;
+        compiled: :func:`._free_kernels.rigid_residual_kernel`)."""
+        out = np.empty(6)
+        T = _NO_THRUST if thrust is None else np.asarray(thrust, float)[:len(self.thrusters)]
+        d, p = self._thrusters(len(T))
+        _fk.rigid_residual_kernel(np.asarray(beta, float), np.asarray(betad, float),
+                                  np.asarray(g_B, float), float(self.mass),
+                                  np.asarray(self.cg, float), np.asarray(self.inertia, float),
+                                  T, d, p, out)
+        return out
+
+    def _thrusters(self, n):
+        """(directions, positions) (n, 3) of the first n thrusters, cached."""
+        c = self.__dict__.get("_thr")
+        if c is None or c[0].shape[0] != n:
+            ths = self.thrusters[:n]
+            c = (np.array([np.asarray(t.direction, float) for t in ths]).reshape(-1, 3),
+                 np.array([np.asarray(t.position, float) for t in ths]).reshape(-1, 3))
+            object.__setattr__(self, "_thr", c)
+        return c
 
 
 @dataclass(frozen=True)
@@ -286,8 +293,23 @@ class FreeBody:
 
     # -- gravity in B (Sec. 3): the system's gravity attributes follow the
     # attitude of the evaluation (every Eq. 68 term then sees g_B)
+    def rotation(self, zeta) -> np.ndarray:
+        """R (3, 3) of the attitude zeta (wxyz): world = R @ B (the last
+        one kept: an evaluation asks for it three times; do not modify)."""
+        c = self.__dict__.get("_rot")
+        if c is not None and np.array_equal(c[0], zeta):
+            return c[1]
+        z = np.array(zeta, float)
+        R = np.empty((3, 3))
+        _fk.attitude_matrix(z, R)
+        self._rot = (z, R)
+        return R
+
     def g_body(self, zeta) -> np.ndarray:
-        return quat_to_matrix(zeta).T @ self.g_world
+        R = self.rotation(zeta)
+        g = self.g_world
+        # R^T g_w, column by column
+        return R[0] * g[0] + R[1] * g[1] + R[2] * g[2]
 
     def set_gravity(self, g_B):
         sys = self.sys
@@ -299,10 +321,11 @@ class FreeBody:
     # -- kinematics (Sec. 4)
     @staticmethod
     def advance(s: BodyStep, beta1, h):
-        """(zeta_{n+1}, p_{n+1}) from the step's start and the end velocity."""
-        w_mid = 0.5 * (s.beta[3:] + beta1[3:])
-        z1 = _normalize(quat_multiply(s.zeta, quat_exp(h * w_mid)))
-        p1 = s.p + 0.5 * h * (quat_to_matrix(s.zeta) @ s.beta[:3] + quat_to_matrix(z1) @ beta1[:3])
+        """(zeta_{n+1}, p_{n+1}) from the step's start and the end velocity
+        (compiled: :func:`._free_kernels.advance_kernel`)."""
+        z1, p1 = np.empty(4), np.empty(3)
+        _fk.advance_kernel(np.asarray(s.zeta, float), np.asarray(s.p, float),
+                           np.asarray(s.beta, float), np.asarray(beta1, float), float(h), z1, p1)
         return z1, p1
 
     def rigid_residual(self, beta, betad, g_B):
@@ -310,18 +333,18 @@ class FreeBody:
 
     def body_rows(self, H, f, inert, beta, betad, g_B):
         """r_B (6,) and its force scale from the last residual's node loads
-        (f applied incl. gravity and air, inert = M (H'' + H_b))."""
-        rr = self.rigid_residual(beta, betad, g_B)
-        rB = rigid_project(H, inert - f) + rr
-        # the force level: the rigid part's separate inertial terms (they
-        # cancel each other in torque-free motion), its weight, the thrust
+        (N, 4, 3) (f applied incl. gravity and air, inert = M (H'' + H_b);
+        compiled: :func:`._free_kernels.body_rows_kernel`)."""
         rp = self.rigid
-        w, Ic = beta[3:], np.asarray(rp.inertia, float)
-        a = betad[:3] + _cross(w, beta[:3])
-        big = max(float(rp.mass * np.abs(a).max()), float(np.abs(Ic @ betad[3:]).max()),
-                  float(np.abs(_cross(w, Ic @ w)).max()),
-                  float(rp.mass * np.abs(g_B).max()),
-                  float(np.abs(self.thrust).max(initial=0.0)))
+        c = self.__dict__.get("_rigid_args")
+        if c is None:
+            c = self._rigid_args = (float(rp.mass), np.asarray(rp.cg, float),
+                                    np.ascontiguousarray(rp.inertia, float))
+        T = np.asarray(self.thrust, float)[:len(rp.thrusters)]
+        d, p = rp._thrusters(len(T))
+        rB = np.empty(6)
+        big = _fk.body_rows_kernel(H, f, inert, np.asarray(beta, float), np.asarray(betad, float),
+                                   np.asarray(g_B, float), *c, T, d, p, rB)
         return rB, big
 
     # -- read-outs (Sec. 6)

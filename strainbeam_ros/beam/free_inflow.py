@@ -43,6 +43,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _eom_kernels as _eom
+from . import _free_kernels as _fk
 from .free_flight import moment_sum
 
 #: the strip rows of f (4, 3), row-major, that carry load (a force on the
@@ -140,27 +141,28 @@ def _speed(sim, st):
 def correct(sim, st, mu, mud, cmu, blocks=None):
     """One staggered Newton correction of the inflow states after a
     residual evaluation at ``st``: returns (mu, mud, rel, blocks), rel the
-    inflow residual relative to its scale (as the prescribed step's)."""
+    inflow residual relative to its scale (as the prescribed step's);
+    ``blocks`` the LU factors (lu (k, N, N), piv (k, N)) of the strips'
+    blocks, made at the first correction of a step (the airspeed of its
+    evaluation) and kept for the step's later ones (compiled:
+    beam/_free_kernels.py)."""
     aero = sim.aero
     ss = aero.state_strips
-    r = (mud - sim._mud_model)
-    vb = aero.speed / aero.b.min()
-    smu = max(float(np.abs(sim._mud_model[ss]).max(initial=0.0)),
-              float(np.abs(mud[ss]).max(initial=0.0)),
-              vb * float(np.abs(mu[ss]).max(initial=0.0)),
-              sim.policy.inflow_floor * vb * max(aero.speed, 1e-6))
-    rel = float(np.abs(r[ss]).max() / smu)
     if blocks is None:
-        V = _speed(sim, st)[ss]
-        b = aero.b[ss]
+        V = np.ascontiguousarray(_speed(sim, st)[ss])
         N = aero.N
-        blocks = np.eye(N)[None] + (cmu * V / b)[:, None, None] * aero.Ainv[None]
-    d = -np.linalg.solve(blocks, r[ss][..., None])[..., 0]
-    mud = mud.copy()
-    mu = mu.copy()
-    mud[ss] += d
-    mu[ss] += cmu * d
-    return mu, mud, rel, blocks
+        lu = np.empty((len(ss), N, N))
+        piv = np.empty((len(ss), N), np.int32)
+        _fk.inflow_factor_kernel(V, np.ascontiguousarray(aero.b[ss], float), float(cmu),
+                                 np.ascontiguousarray(aero.Ainv, float), lu, piv)
+        blocks = (lu, piv)
+    mu2, mud2, stats = np.empty_like(mu), np.empty_like(mud), np.empty(4)
+    _fk.inflow_correct_kernel(mu, mud, sim._mud_model, ss, blocks[0], blocks[1], float(cmu),
+                              mu2, mud2, stats)
+    vb = aero.speed / aero.b.min()
+    smu = max(stats[1], stats[2], vb * stats[3],
+              sim.policy.inflow_floor * vb * max(aero.speed, 1e-6))
+    return mu2, mud2, float(stats[0] / smu), blocks
 
 
 #: relative (and absolute floor) step of the central differences of the air

@@ -64,6 +64,17 @@ KEEP = object()
 _NAMES = ("loads", "body_motion", "air", "gust", "flaps", "thrust", "wind")
 
 
+def _cross_rows(w, p):
+    """w x p[k] for every row of p (n, 3): np.cross's component formulas
+    (its axis handling costs ten times the arithmetic at this size)."""
+    out = np.empty(p.shape)
+    w0, w1, w2 = w
+    out[:, 0] = w1 * p[:, 2] - w2 * p[:, 1]
+    out[:, 1] = w2 * p[:, 0] - w0 * p[:, 2]
+    out[:, 2] = w0 * p[:, 1] - w1 * p[:, 0]
+    return out
+
+
 class UniformGust:
     """A gust velocity ``velocity`` (3,) [m/s, B] at every strip, constant
     in time (zero rate): what a measured gust input is between samples.
@@ -336,9 +347,8 @@ class StepperInputs:
         velocities and the wind in B (docs/theory/flight-dynamics.md Sec. 3)."""
         fb = self._free_body()
         if fb is not None:
-            from .free_flight import quat_to_matrix
             beta, betad, zeta = fb
-            W = quat_to_matrix(zeta).T @ self._wind
+            W = self.free.rotation(zeta).T @ self._wind
             return self.aero.flight_air(beta[:3], beta[3:], betad[:3], betad[3:], W)
         body = self.aero.air_motion(self.body_state(t))
         if np.any(self._wind):
@@ -367,16 +377,15 @@ class StepperInputs:
             # prescribed: the air frame, B at t = 0 moving at -V_inf
             V = self.aero.V_inf + self._wind
             return field(t, p - V * t, np.broadcast_to(-V, p.shape))
-        from .free_flight import quat_to_matrix
         beta, _, zeta = fb
-        R = quat_to_matrix(zeta)
+        R = self.free.rotation(zeta)
         if isinstance(field, UniformGust):
             vg, vgd = field(t, p)
         else:
             s = self.state
             # B's origin at t: the step's start plus R v (t - t_n) (second order)
             p0 = s.flight.p + (t - s.t) * (R @ beta[:3])
-            u = (np.cross(beta[3:], p) + beta[:3]) @ R.T - self._wind
+            u = (_cross_rows(beta[3:], p) + beta[:3]) @ R.T - self._wind
             vg, vgd = field(t, p0 + p @ R.T - self._wind * t, u)    # air frame
         return vg @ R, vgd @ R
 

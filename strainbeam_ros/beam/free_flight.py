@@ -216,7 +216,7 @@ class BodyStep:
     def flight_state(self) -> FlightState:
         v, w = self.beta[:3], self.beta[3:]
         return FlightState(self.p.copy(), self.zeta.copy(), v.copy(), w.copy(),
-                           self.betad[:3] + np.cross(w, v), self.betad[3:].copy())
+                           self.betad[:3] + _cross(w, v), self.betad[3:].copy())
 
 
 # ----------------------------------------------------------------------
@@ -296,13 +296,13 @@ class FreeBody:
     def rotation(self, zeta) -> np.ndarray:
         """R (3, 3) of the attitude zeta (wxyz): world = R @ B (the last
         one kept: an evaluation asks for it three times; do not modify)."""
+        key = np.asarray(zeta, float).tolist()
         c = self.__dict__.get("_rot")
-        if c is not None and np.array_equal(c[0], zeta):
+        if c is not None and c[0] == key:
             return c[1]
-        z = np.array(zeta, float)
         R = np.empty((3, 3))
-        _fk.attitude_matrix(z, R)
-        self._rot = (z, R)
+        _fk.attitude_matrix(np.array(key), R)
+        self._rot = (key, R)
         return R
 
     def g_body(self, zeta) -> np.ndarray:

@@ -143,7 +143,7 @@ def correct(sim, st, mu, mud, cmu, blocks=None):
     residual evaluation at ``st``: returns (mu, mud, rel, blocks), rel the
     inflow residual relative to its scale (as the prescribed step's);
     ``blocks`` the LU factors (lu (k, N, N), piv (k, N)) of the strips'
-    blocks, made at the first correction of a step (the airspeed of its
+    blocks and the scale's speeds (V/b [1/s], the floor [m/s^2]), made at the first correction of a step (the airspeed of its
     evaluation) and kept for the step's later ones (compiled:
     beam/_free_kernels.py)."""
     aero = sim.aero
@@ -155,13 +155,12 @@ def correct(sim, st, mu, mud, cmu, blocks=None):
         piv = np.empty((len(ss), N), np.int32)
         _fk.inflow_factor_kernel(V, np.ascontiguousarray(aero.b[ss], float), float(cmu),
                                  np.ascontiguousarray(aero.Ainv, float), lu, piv)
-        blocks = (lu, piv)
+        vb = aero.speed / aero.b.min()
+        blocks = (lu, piv, vb, sim.policy.inflow_floor * vb * max(aero.speed, 1e-6))
+    lu, piv, vb, floor = blocks
     mu2, mud2, stats = np.empty_like(mu), np.empty_like(mud), np.empty(4)
-    _fk.inflow_correct_kernel(mu, mud, sim._mud_model, ss, blocks[0], blocks[1], float(cmu),
-                              mu2, mud2, stats)
-    vb = aero.speed / aero.b.min()
-    smu = max(stats[1], stats[2], vb * stats[3],
-              sim.policy.inflow_floor * vb * max(aero.speed, 1e-6))
+    _fk.inflow_correct_kernel(mu, mud, sim._mud_model, ss, lu, piv, float(cmu), mu2, mud2, stats)
+    smu = max(stats[1], stats[2], vb * stats[3], floor)
     return mu2, mud2, float(stats[0] / smu), blocks
 
 

@@ -13,41 +13,28 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._output_kernels import quaternions_kernel
+
 __all__ = ["quaternions_from_axes", "quat_multiply", "quat_to_matrix", "quat_from_rotvec",
            "euler_from_matrix",
            "quat_from_euler"]
 
 
-#: per case (w, x, y, z largest) the columns of [R21 - R12, R02 - R20,
-#: R10 - R01, R01 + R10, R02 + R20, R12 + R21 (each over s), s / 4] that
-#: give x, y, z, w
-_SHEPPERD = np.array([[0, 1, 2, 6], [6, 3, 4, 0], [3, 6, 5, 1], [4, 5, 6, 2]])
+def quaternions_from_axes(axes: np.ndarray, out: np.ndarray = None) -> np.ndarray:
+    """(n, 3, 3) axes (rows w_x, w_y, w_z, body frame) -> (n, 4) unit
+    quaternions (x, y, z, w), w >= 0.  Shepperd's method (the largest of
+    |w|, |x|, |y|, |z| from the diagonal, the other three from the
+    off-diagonal sums and differences), one compiled loop
+    (:func:`._output_kernels.quaternions_kernel`; numpy's many small
+    operations cost 0.17 ms per 1 kHz tick of the flying wing's poses).
 
-
-def quaternions_from_axes(axes: np.ndarray) -> np.ndarray:
-    """(n, 3, 3) axes (rows w_x, w_y, w_z) -> (n, 4) unit quaternions
-    (x, y, z, w), w >= 0.  Shepperd's method, vectorized."""
-    a = np.asarray(axes, float).reshape(-1, 3, 3)
-    R = np.transpose(a, (0, 2, 1))          # columns = w_x, w_y, w_z
-    n = R.shape[0]
-    R00, R11, R22 = R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]
-    tr = R00 + R11 + R22
-    k = np.argmax(np.stack([tr, R00, R11, R22], axis=1), axis=1)
-    # the largest of w, x, y, z (case k) from the diagonal: s = 4 |q_k|
-    four = np.stack([1.0 + tr, 1.0 + R00 - R11 - R22, 1.0 + R11 - R00 - R22,
-                     1.0 + R22 - R00 - R11], axis=1)
-    s = np.sqrt(np.maximum(four[np.arange(n), k], 0.0)) * 2.0
-    # the other three from the off-diagonal sums / differences over s:
-    # every case in one pass and picked per row (boolean masks per case
-    # copied every operand and cost three times as much)
-    off = np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0],
-                    R[:, 1, 0] - R[:, 0, 1], R[:, 0, 1] + R[:, 1, 0],
-                    R[:, 0, 2] + R[:, 2, 0], R[:, 1, 2] + R[:, 2, 1]], axis=1) / s[:, None]
-    cand = np.concatenate([off, 0.25 * s[:, None]], axis=1)
-    q = np.take_along_axis(cand, _SHEPPERD[k], axis=1)
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    q[q[:, 3] < 0] *= -1.0
-    return q
+    out: a preallocated C-contiguous (n, 4) float array to write into (the
+    node's poses wire reuses one); returned."""
+    a = np.ascontiguousarray(axes, dtype=float).reshape(-1, 3, 3)
+    if out is None:
+        out = np.empty((a.shape[0], 4))
+    quaternions_kernel(a, out)
+    return out
 
 
 def quat_multiply(a, b) -> np.ndarray:

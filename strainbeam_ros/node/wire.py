@@ -206,6 +206,7 @@ class Wires:
 
     def __init__(self):
         self._w = {}
+        self._q = {}        # n -> preallocated (n, 4) node quaternions of ``poses``
 
     def _get(self, key, make):
         w = self._w.get(key, False)
@@ -227,7 +228,10 @@ class Wires:
             return messages.pose_array(H, frame_id, messages.Time(sec=sec, nanosec=nanosec))
         v = w["poses"].reshape(n, 7)
         v[:, :3] = H[:, 0]
-        v[:, 3:] = quaternions_from_axes(H[:, 1:4])
+        q = self._q.get(n)
+        if q is None:
+            q = self._q[n] = np.empty((n, 4))
+        v[:, 3:] = quaternions_from_axes(H[:, 1:4], out=q)     # compiled, into q
         w.set_stamp(sec, nanosec)
         return w.bytes()
 

@@ -49,6 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._output_kernels import readings_kernel
 from .body_motion import body_accel
 
 __all__ = ["Readings", "FlightOutputs", "constraint_loads", "cross_rows", "gauge_matrix",
@@ -66,20 +67,6 @@ def cross_rows(a, b) -> np.ndarray:
     ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
     bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
     return np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=-1)
-
-
-#: X.ravel() index pairs of the cross product: (a x b)_i = X[j, k] - X[k, j]
-#: with X = outer(a, b) and (i, j, k) cyclic
-_CROSS_PLUS = [5, 6, 1]
-_CROSS_MINUS = [7, 2, 3]
-
-
-def _summed_cross(weights, a, b) -> np.ndarray:
-    """(r, 3): sum_n weights[r, n] sum_k a[n, k] x b[n, k] for a, b (n, k, 3)
-    (one outer-product sum instead of k cross products)."""
-    X = np.einsum("nkb,nkc->nbc", a, b).reshape(a.shape[0], 9)
-    Y = X if weights is None else weights @ X
-    return Y[..., _CROSS_PLUS] - Y[..., _CROSS_MINUS]
 
 
 # --------------------------------------------------------------------------
@@ -189,27 +176,36 @@ class FlightOutputs:
         # S[r, n] = 1 when node n hangs (through the tree) off root member r
         self.S = (kin.group_root[None, :] == self.root_nodes[:, None]).astype(float)
         self.imus = [u.name for u in model.imus]
-        self.imu_nodes = np.array([u.node for u in model.imus], int)
+        self.imu_nodes = np.array([u.node for u in model.imus], np.intp)
+        # the compiled kernel's operands (readings_kernel)
+        self._group_root = np.ascontiguousarray(kin.group_root, np.intp)
+        self._root_nodes = np.ascontiguousarray(self.root_nodes, np.intp)
+        self._no_imus = np.zeros(0, np.intp)
 
     # ------------------------------------------------------------------
     def wrench(self, H, f):
         """(force, moment) (n_roots, 3) of node loads f (N, 4, 3) at H."""
-        p0 = H[self.root_nodes, 0]                              # (nr, 3)
-        F = self.S @ f[:, 0]
-        # sum_n p_n x f_n0 - p0 x F, plus the frame-row couples w_i x f_i
-        M = _summed_cross(self.S, H, f) - cross_rows(p0, F)
-        return F, M
+        H = np.ascontiguousarray(H, float)
+        f = np.ascontiguousarray(f, float)
+        return self._evaluate(H, None, H, f, np.zeros_like(f), np.zeros(3), np.zeros(3),
+                              self._no_imus)[:2]
 
-    def _readings(self, H, Hd, acc, f_total, g, w_body):
-        F, M = self.wrench(H, f_total)
-        n = self.imu_nodes
-        if n.size:
-            W = H[n, 1:]
-            fsp = np.einsum("nij,nj->ni", W, acc[n, 0] - g)
-            w_el = 0.5 * _summed_cross(None, W, Hd[n, 1:]) if Hd is not None else 0.0
-            om = np.einsum("nij,nj->ni", W, w_body[None, :] + w_el)
-        else:
-            fsp = om = np.zeros((0, 3))
+    def _evaluate(self, H, Hd, acc, f, inert, g, w_body, imu_nodes):
+        """One compiled pass (:func:`._output_kernels.readings_kernel`) over
+        the loads f - inert on the trees and the IMU nodes."""
+        nr, ni = self._root_nodes.shape[0], imu_nodes.shape[0]
+        F, M = np.empty((nr, 3)), np.empty((nr, 3))
+        fsp, om = np.empty((ni, 3)), np.empty((ni, 3))
+        readings_kernel(H, H if Hd is None else Hd, Hd is not None, acc, f, inert, g,
+                        w_body, self._group_root, self._root_nodes, imu_nodes, F, M, fsp, om)
+        return F, M, fsp, om
+
+    def _readings(self, H, Hd, acc, f, inert, g, w_body):
+        """Readings of the node loads f - inert (N, 4, 3) at H, Hd, acc."""
+        c = np.ascontiguousarray
+        F, M, fsp, om = self._evaluate(c(H, float), None if Hd is None else c(Hd, float),
+                                       c(acc, float), c(f, float), c(inert, float),
+                                       c(g, float), c(w_body, float), self.imu_nodes)
         return Readings(self.root_members, F, M, self.imus, fsp, om)
 
     def static(self, st, lam, loads, t, body, cons=None, f_air=None) -> Readings:
@@ -221,11 +217,11 @@ class FlightOutputs:
         if f_air is not None:
             f = f + f_air
         acc = np.zeros_like(st.H) if body is None else body_accel(body, st.H)
-        f_total = f - sys.mass_times(acc)
+        inert = sys.mass_times(acc)
         if cons is not None and cons.m:
-            f_total = f_total + constraint_loads(cons, st, lam)
+            f = f + constraint_loads(cons, st, lam)
         w = np.zeros(3) if body is None else body.w
-        return self._readings(st.H, None, acc, f_total, sys.g, w)
+        return self._readings(st.H, None, acc, f, inert, sys.g, w)
 
     def transient(self, sim) -> Readings:
         """Readings of a :class:`~strainbeam_ros.beam.transient.Transient` at
@@ -233,8 +229,7 @@ class FlightOutputs:
         :meth:`~strainbeam_ros.beam.transient.Transient.balance`)."""
         st, Hd, acc, f, inert = sim.balance()
         body = sim.body_state(sim.t)
-        f_total = f - inert
         if sim.cons.m:
-            f_total = f_total + constraint_loads(sim.cons, st, sim.lam)
+            f = f + constraint_loads(sim.cons, st, sim.lam)
         w = np.zeros(3) if body is None else body.w
-        return self._readings(st.H, Hd, acc, f_total, self.sys.g, w)
+        return self._readings(st.H, Hd, acc, f, inert, self.sys.g, w)

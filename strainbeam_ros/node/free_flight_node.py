@@ -18,7 +18,7 @@ from .params import StartupError
 
 class FreeFlightTopics:
     """Free-flight topics of WingNode (uses its ``core``, ``subs``,
-    ``frame_id``, ``_warn_rejected`` and rclpy's create_* methods)."""
+    ``frame_id``, ``_warn_rejected``, ``_subscribed`` and rclpy's create_* methods)."""
 
     def _setup_free_flight(self, core, qos_loads, qos_stream):
         """flight_mode free (node/free_flight.py, docs/node.md "Free flight"):
@@ -47,9 +47,9 @@ class FreeFlightTopics:
                                                            msg.header.frame_id))
 
     def _publish_flight(self, fl, stamp):
-        if self.pub_odom.get_subscription_count():
+        if self._subscribed(self.pub_odom):
             self.pub_odom.publish(ros_msgs.odometry(fl, stamp, "odom", self.frame_id))
-        if self.pub_imu_body.get_subscription_count():    # refilled in place (node/wire.py)
+        if self._subscribed(self.pub_imu_body):    # refilled in place (node/wire.py)
             self.pub_imu_body.publish(self.wires.imu(
                 "body", self.frame_id, fl.specific_force, fl.angular_velocity, fl.orientation,
                 stamp.sec, stamp.nanosec))

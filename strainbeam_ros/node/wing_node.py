@@ -68,7 +68,7 @@ from .params import (DOUBLES, NODE_NAME, RUNTIME, TABLE, StartupError,  # noqa: 
 from .aircraft import ON_DEMAND  # noqa: E402
 from .free_flight_node import FreeFlightTopics  # noqa: E402
 from .sim import WingSim  # noqa: E402
-from .wire import Wires, stamp_parts  # noqa: E402
+from .wire import SubscriberCounts, Wires, stamp_parts  # noqa: E402
 
 # QoS (documented in docs/node.md)
 QOS_LOADS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -81,6 +81,8 @@ QOS_MARKERS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 QOS_CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.RELIABLE)
 QOS_DIAG = QoSProfile(depth=10)
+#: seconds of ticks between refreshes of a topic's subscription count
+SUBSCRIBER_REFRESH_S = 0.1
 #: latched: the last message is kept for late subscribers (mass properties,
 #: added mass, gauge names: published seldom or once)
 QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
@@ -182,6 +184,7 @@ class WingNode(FreeFlightTopics, Node):
         # optional outputs are evaluated only when something consumes them
         core.wants = self._wants
         self._pubs_ready = False
+        self._sub_counts = SubscriberCounts(SUBSCRIBER_REFRESH_S, p["rate_hz"])
         model = self.model = core.model
         self.model_file = core.model_file
         self.extent = model_extent(model)
@@ -493,33 +496,40 @@ class WingNode(FreeFlightTopics, Node):
             return kind not in ON_DEMAND
         if self.mirror is not None and kind in ("flight", "lift"):
             return True
+        sub = self._subscribed
         if kind == "flight":
-            return any(pub.get_subscription_count() > 0
-                       for pub in (*self.pub_root.values(), *self.pub_imu.values(),
-                                   self.pub_body))
+            return any(sub(pub) for pub in (*self.pub_root.values(), *self.pub_imu.values(),
+                                             self.pub_body))
         if kind == "inertia":
-            return any(pub.get_subscription_count() > 0 for pub in self.pub_inertia.values())
+            return any(sub(pub) for pub in self.pub_inertia.values())
         if kind == "added_mass":
-            return any(pub.get_subscription_count() > 0 for pub in self.pub_added.values())
+            return any(sub(pub) for pub in self.pub_added.values())
         if kind == "lift":
-            return self.pub_markers.get_subscription_count() > 0
+            return sub(self.pub_markers)
         if kind == "body_wrench":
-            return self.pub_body.get_subscription_count() > 0
+            return sub(self.pub_body)
         return True
+
+    def _subscribed(self, pub) -> bool:
+        """Whether ``pub`` has a subscriber (a count refreshed every
+        SUBSCRIBER_REFRESH_S of ticks: node/wire.py SubscriberCounts)."""
+        return self._sub_counts(pub, self.core.ticks)
 
     def _publish(self, out):
         # a topic without a subscriber costs nothing: its message is neither
-        # built nor published; the counts are DDS matches, about 1 us each.
+        # built nor published; the counts are DDS matches (about 1 us each),
+        # refreshed every SUBSCRIBER_REFRESH_S of ticks (_subscribed).
         # The per-tick topics go out as serialized bytes refilled in place
         # (node/wire.py: a few us each; a pose array of 33 nodes built as a
         # message was 0.2 ms to fill and 0.06-0.2 ms to publish)
         sec, nsec = stamp_parts(out.stamp_ns)
+        sub = self._subscribed
         stamp = None                     # the Time message, only if one is built
         wires, frame = self.wires, self.frame_id
         if self.pub_clock is not None:
             stamp = ros_msgs.time_from_ns(out.stamp_ns)
             self.pub_clock.publish(ClockMsg(clock=stamp))
-        if self.pub_input_stamp.get_subscription_count():
+        if sub(self.pub_input_stamp):
             stamp = stamp or ros_msgs.time_from_ns(out.stamp_ns)
             ref = TimeReference(source="body_imu" if out.input_stamp_ns is not None else "")
             ref.header.stamp = stamp
@@ -527,21 +537,21 @@ class WingNode(FreeFlightTopics, Node):
             if out.input_stamp_ns is not None:
                 ref.time_ref = ros_msgs.time_from_ns(out.input_stamp_ns)
             self.pub_input_stamp.publish(ref)
-        if self.pub_poses.get_subscription_count():
+        if sub(self.pub_poses):
             self.pub_poses.publish(wires.poses(out.H, frame, sec, nsec))
-        if self.pub_strain.get_subscription_count():
+        if sub(self.pub_strain):
             self.pub_strain.publish(wires.multiarray("strain", out.eps, ("element", "component")))
-        if self.pub_gauges.get_subscription_count():
+        if sub(self.pub_gauges):
             self.pub_gauges.publish(wires.multiarray("gauges", out.gauges, ("gauge",)))
         if out.root_force is not None:
             for i, name in enumerate(out.root_members):
                 pub = self.pub_root.get(name)
-                if pub is not None and pub.get_subscription_count():
+                if pub is not None and sub(pub):
                     pub.publish(wires.wrench(name, frame, out.root_force[i],
                                              out.root_moment[i], sec, nsec))
             for i, name in enumerate(out.imus):
                 pub = self.pub_imu[name]
-                if not pub.get_subscription_count():
+                if not sub(pub):
                     continue
                 q = None if out.imu_orientation is None else out.imu_orientation[i]
                 pub.publish(wires.imu(name, f"{frame}/{name}", out.imu_specific_force[i],
@@ -551,7 +561,7 @@ class WingNode(FreeFlightTopics, Node):
             stamp = ros_msgs.time_from_ns(out.stamp_ns)
         if out.flight is not None:
             self._publish_flight(out.flight, stamp)
-        if out.body_force is not None and self.pub_body.get_subscription_count():
+        if out.body_force is not None and sub(self.pub_body):
             self.pub_body.publish(wires.wrench(None, frame, out.body_force, out.body_moment,
                                                sec, nsec))
         if out.mass_properties is not None:
@@ -564,7 +574,7 @@ class WingNode(FreeFlightTopics, Node):
             for name, pub in self.pub_added.items():
                 pub.publish(ros_msgs.added_mass_message(
                     am["total"] if name is None else am["members"][name]))
-        if out.markers_due and self.pub_markers.get_subscription_count():
+        if out.markers_due and sub(self.pub_markers):
             o, v, kinds = load_arrows(self.model, out.H, out.point_loads, out.distributed_loads)
             ma = MarkerArray()
             ma.markers = ros_msgs.beam_markers(out.H, self.member_nodes, self.frame_id, stamp,

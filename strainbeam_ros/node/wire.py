@@ -277,3 +277,29 @@ class Wires:
             return messages.multiarray(values, labels)
         w["data"][:] = values.ravel()
         return w.bytes()
+
+
+class SubscriberCounts:
+    """Whether a publisher has a subscriber, from counts refreshed at most
+    once every ``round(refresh_s * rate_hz)`` ticks (at least 1): about 20
+    ``get_subscription_count`` calls (DDS match queries) per tick cost tens
+    of microseconds at 1 kHz.  A subscriber that appears (or leaves) is
+    noticed within that interval (docs/node.md, "What a tick costs")."""
+
+    def __init__(self, refresh_s: float, rate_hz: float):
+        self.every = max(1, int(round(refresh_s * rate_hz)))
+        self._epoch = -1
+        self._has = {}
+
+    def __call__(self, pub, tick: int) -> bool:
+        """``pub``'s count > 0 as of the refresh at or before tick ``tick``
+        (the node's tick counter); each publisher queried lazily, once
+        per interval."""
+        epoch = tick // self.every
+        if epoch != self._epoch:
+            self._epoch = epoch
+            self._has.clear()
+        has = self._has.get(id(pub))
+        if has is None:
+            has = self._has[id(pub)] = pub.get_subscription_count() > 0
+        return has

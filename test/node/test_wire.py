@@ -87,3 +87,32 @@ def test_a_block_that_is_not_one_run_of_doubles_is_refused():
         o.x, a.x = vals
     with pytest.raises(WireError):
         Wire(Imu, {"split": (2, put)})
+
+
+def test_subscriber_counts_refresh_once_per_interval():
+    """SubscriberCounts queries each publisher at most once per refresh
+    interval (round(0.1 s * rate) ticks) and sees a late subscriber from the
+    next interval on."""
+    from strainbeam_ros.node.wire import SubscriberCounts
+
+    class Pub:
+        def __init__(self):
+            self.count, self.calls = 0, 0
+
+        def get_subscription_count(self):
+            self.calls += 1
+            return self.count
+
+    subs = SubscriberCounts(0.1, 1000.0)
+    assert subs.every == 100
+    a, b = Pub(), Pub()
+    seen = []
+    for tick in range(300):
+        if tick == 150:
+            a.count = 1                    # a subscriber comes late
+        seen.append(subs(a, tick))
+        subs(a, tick)
+        subs(b, tick)
+    assert a.calls == 3 and b.calls == 3   # one query per interval each
+    assert not any(seen[:200]) and all(seen[200:])
+    assert SubscriberCounts(0.1, 5.0).every == 1      # slow rates: every tick

@@ -206,6 +206,7 @@ class Wires:
 
     def __init__(self):
         self._w = {}
+        self._q = {}        # n -> preallocated (n, 4) node quaternions of ``poses``
 
     def _get(self, key, make):
         w = self._w.get(key, False)
@@ -227,7 +228,10 @@ class Wires:
             return messages.pose_array(H, frame_id, messages.Time(sec=sec, nanosec=nanosec))
         v = w["poses"].reshape(n, 7)
         v[:, :3] = H[:, 0]
-        v[:, 3:] = quaternions_from_axes(H[:, 1:4])
+        q = self._q.get(n)
+        if q is None:
+            q = self._q[n] = np.empty((n, 4))
+        v[:, 3:] = quaternions_from_axes(H[:, 1:4], out=q)     # compiled, into q
         w.set_stamp(sec, nanosec)
         return w.bytes()
 
@@ -273,3 +277,29 @@ class Wires:
             return messages.multiarray(values, labels)
         w["data"][:] = values.ravel()
         return w.bytes()
+
+
+class SubscriberCounts:
+    """Whether a publisher has a subscriber, from counts refreshed at most
+    once every ``round(refresh_s * rate_hz)`` ticks (at least 1): about 20
+    ``get_subscription_count`` calls (DDS match queries) per tick cost tens
+    of microseconds at 1 kHz.  A subscriber that appears (or leaves) is
+    noticed within that interval (docs/node.md, "What a tick costs")."""
+
+    def __init__(self, refresh_s: float, rate_hz: float):
+        self.every = max(1, int(round(refresh_s * rate_hz)))
+        self._epoch = -1
+        self._has = {}
+
+    def __call__(self, pub, tick: int) -> bool:
+        """``pub``'s count > 0 as of the refresh at or before tick ``tick``
+        (the node's tick counter); each publisher queried lazily, once
+        per interval."""
+        epoch = tick // self.every
+        if epoch != self._epoch:
+            self._epoch = epoch
+            self._has.clear()
+        has = self._has.get(id(pub))
+        if has is None:
+            has = self._has[id(pub)] = pub.get_subscription_count() > 0
+        return has

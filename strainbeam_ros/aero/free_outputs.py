@@ -108,7 +108,9 @@ def readings(sim, st, zeta):
     if sim.cons.m:
         f_total = f_total + constraint_loads(sim.cons, st, sim.lam)
     body = sim._ff_body
-    r = _flight_outputs(sim)._readings(st.H, Hd, acc, f_total, sim.sys.g, body.w)
+    # (f_total already holds - inert and the constraint loads: none left to subtract)
+    r = _flight_outputs(sim)._readings(st.H, Hd, acc, f_total, np.zeros_like(f_total),
+                                       sim.sys.g, body.w)
     return np.concatenate([np.ravel(np.c_[r.root_force, r.root_moment]),
                            np.ravel(np.c_[r.imu_specific_force, r.imu_angular_velocity]),
                            body.f0, body.w, euler_from_matrix(quat_to_matrix(zeta))])

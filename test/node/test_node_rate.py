@@ -65,20 +65,23 @@ def test_outputs_arrive_stamped_never_ahead(probe, start_node, tiny_model):
 
 
 def test_overrunning_ticks_are_counted_not_queued(probe, start_node, tiny_model):
-    """dt = 1e-4 s makes every tick 100 solver steps of the flying wing (air loads and
-    inflow states), far longer than the 10 ms period: each tick still advances exactly 10 ms of simulated time
+    """dt = 1e-5 s at rate_hz 1000 makes every tick 100 solver steps of the flying wing
+    (air loads and inflow states), far longer than the 1 ms period: each tick still
+    advances exactly 1 ms of simulated time
     (simulated time falls behind wall time, never runs ahead), skipped
     ticks are not replayed in a burst (a burst would arrive within a
     millisecond; each message here is at least a tick of work after the
     one before), and diagnostics reports the overruns with WARN (ERROR
     when the lag behind the wall clock passes lag_error_s).  A busier
     machine only makes ticks slower, which none of this minds."""
-    # 100 steps of the flying wing take about 70 ms here (7x the period);
-    # the default wing's, about 8 ms with the compiled Newton loop, no
-    # longer overran reliably
+    # 100 steps of the flying wing take about 9 ms here (9x the 1 ms period)
+    # since the aeroelastic Newton loop is compiled (issue 18): at 100 Hz
+    # they no longer overran reliably (nor did the default wing's)
     flying = os.path.join(os.path.dirname(__file__), "..", "..", "config",
                           "hale_wing_flight.yaml")
-    node = start_node({"rate_hz": 100.0, "dt": 1.0e-4, "model_file": os.path.abspath(flying)})
+    period = 1e-3
+    node = start_node({"rate_hz": 1.0 / period, "dt": 1.0e-5,
+                       "model_file": os.path.abspath(flying)})
     poses = _collect_with_system_time(probe, "poses", PoseArray)
     diags = probe.diagnostics()
     wait_first(probe, poses, node)
@@ -91,17 +94,17 @@ def test_overrunning_ticks_are_counted_not_queued(probe, start_node, tiny_model)
     sim = np.array([_stamp(m) for _, m in window])
     recv = np.array([t for t, _ in window])
     d = np.diff(sim)
-    # consecutive ticks 10 ms apart (a best-effort message lost: a multiple)
-    np.testing.assert_allclose(d, 0.01 * np.round(d / 0.01), atol=1e-6)
-    assert np.all(np.round(d / 0.01) >= 1)
+    # consecutive ticks a period apart (a best-effort message lost: a multiple)
+    np.testing.assert_allclose(d, period * np.round(d / period), atol=1e-6)
+    assert np.all(np.round(d / period) >= 1)
     assert (sim[-1] - sim[0]) / (recv[-1] - recv[0]) < 0.85
     assert np.all(sim - recv < 0.002)
-    assert np.median(np.diff(recv)) > 0.012
+    assert np.median(np.diff(recv)) > 1.2 * period
     probe.spin_until(lambda: latest_status(diags, "wing_node") is not None
                      and int(diag_values(latest_status(diags, "wing_node"))["tick_overruns"])
                      > 0, 10, "tick_overruns > 0")
     # WARN for the overruns, or ERROR once the honest lag passes lag_error_s
-    # (the simulation falls 60 ms behind the wall clock per tick here)
+    # (the simulation falls about 8 ms behind the wall clock per tick here)
     assert any(st.level in (DiagnosticStatus.WARN, DiagnosticStatus.ERROR)
                for _, a in diags for st in a.status)
     assert node.stop() == 0

@@ -59,7 +59,11 @@ def test_fifo_on_the_calling_thread_when_permitted():
         return ok, policy, prio
     ok, policy, prio = in_thread(go)
     if not ok:
-        pytest.skip("SCHED_FIFO not permitted here: " + log.lines[0][1])
+        # only a process with CAP_SYS_NICE or an rtprio limit may take
+        # SCHED_FIFO (root here and in CI; not every developer's shell); the
+        # refused path is test_a_refusal_is_a_warning's, with a faked refusal
+        pytest.skip("SCHED_FIFO needs CAP_SYS_NICE or an rtprio limit, refused here: "
+                    + log.lines[0][1])
     assert policy == os.SCHED_FIFO and prio == 5 and log.lines[0][0] == "info"
     assert os.sched_getscheduler(0) == os.SCHED_OTHER      # this thread untouched
 
